@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from deploy.pki import ROLES, Issued, create_ca, issue
-from models.keys import ROOT
+from models.wire.keys import ROOT
 
 PROFILES = ("local", "lab", "secure")
 ALL = f"{ROOT}/**"

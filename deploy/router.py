@@ -14,9 +14,9 @@ import sys
 import zenoh
 
 from models.errors import InputError
-from models.keys import ROOT
 from models.logs import setup_logging
 from models.process import stop_event
+from models.wire.keys import ROOT
 from models.zenoh_cli import add_zenoh_arguments, zenoh_options
 
 PROG = "dualsim-router"

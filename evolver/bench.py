@@ -30,10 +30,10 @@ from evolver.gate import Gate
 from evolver.local import LocalWorkers
 from evolver.pool import WorkerPool
 from evolver.store import RunStore
-from models import genome
-from models.messages import EvalItem
+from models.motion import genome
 from models.runconfig import RunConfig
-from models.settings import default_settings
+from models.task.settings import default_settings
+from models.wire.evaluation import EvalItem
 
 ENDPOINT = "tcp/127.0.0.1:7460"
 

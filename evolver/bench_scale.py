@@ -28,10 +28,10 @@ import zenoh
 
 from evolver.pool import Batch, WorkerPool, auto_batch_size
 from evolver.zero_workers import synthetic_episode
-from models import genome
-from models.messages import EvalItem, EvalReply, EvalRequest
-from models.scenario import Scenario
-from models.settings import default_settings
+from models.motion import genome
+from models.task.scenario import Scenario
+from models.task.settings import default_settings
+from models.wire.evaluation import EvalItem, EvalReply, EvalRequest
 from models.zenoh_cli import free_endpoint
 
 ENGINE = "mujoco"  # what the zero-cost workers claim; the protocol needs a real engine's name

@@ -19,13 +19,13 @@ from evolver.evolution import Evolution
 from evolver.pool import PoolError
 from evolver.store import RunStore, exclusive
 from models.errors import InputError
-from models.keys import RUN_PROGRESS
+from models.gate.tickets import load_or_create_key
 from models.logs import setup_logging
-from models.messages import Progress
 from models.process import stop_event
 from models.runconfig import RunConfig
-from models.settings import ENGINES
-from models.tickets import load_or_create_key
+from models.task.settings import ENGINES
+from models.wire.evaluation import Progress
+from models.wire.keys import RUN_PROGRESS
 from models.zenoh_cli import DEFAULT_ENDPOINT, add_zenoh_arguments, zenoh_options
 
 PROG = "dualsim-evolver"

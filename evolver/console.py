@@ -7,7 +7,7 @@ import logging
 import sys
 from typing import TextIO
 
-from models.messages import Progress
+from models.wire.evaluation import Progress
 
 log = logging.getLogger("evolver")
 

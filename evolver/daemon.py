@@ -16,10 +16,10 @@ from evolver.outcomes import OutcomeListener
 from evolver.pool import WorkerPool
 from evolver.store import RunStore
 from evolver.telemetry import Telemetry
-from models.gate import encode_candidate
-from models.keys import RUN_CANDIDATE
-from models.messages import Progress
+from models.gate.rules import encode_candidate
 from models.runconfig import RunConfig
+from models.wire.evaluation import Progress
+from models.wire.keys import RUN_CANDIDATE
 
 log = logging.getLogger("evolver")
 

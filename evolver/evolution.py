@@ -21,11 +21,11 @@ import numpy as np
 from evolver.ga import initial_population, next_generation
 from evolver.pool import Batch, PoolStopped, WorkerPool
 from evolver.store import EvalKey, RunStore
-from models import genome
-from models.episode import Episode
-from models.messages import EvalItem, Progress
+from models.motion import genome
 from models.runconfig import RunConfig
-from models.scenario import Scenario
+from models.task.episode import Episode
+from models.task.scenario import Scenario
+from models.wire.evaluation import EvalItem, Progress
 
 log = logging.getLogger("evolver")
 

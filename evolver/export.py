@@ -21,12 +21,12 @@ import numpy as np
 
 from evolver.gate_store import GateStore
 from evolver.store import RunStore
-from models import genome
 from models.errors import InputError
-from models.joints import JOINT_NAMES
-from models.motion import Motion
+from models.motion import genome
+from models.motion.keyframes import Motion
+from models.motion.timeline import Timeline
+from models.robot.joints import JOINT_NAMES
 from models.runconfig import RunConfig
-from models.timeline import Timeline
 
 PROG = "dualsim-export"
 FORMATS = ("naoqi-py", "json", "motion")

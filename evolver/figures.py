@@ -12,7 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from models import genome
+from models.motion import genome
 
 
 def _caption(runs: list[dict[str, Any]]) -> str:

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from models.genome import N_BITS
+from models.motion.genome import N_BITS
 from models.runconfig import GAConfig
 
 

@@ -10,19 +10,19 @@ import threading
 from collections.abc import Callable
 from typing import Any
 
-from evolver.gate_machine import GateError
 from evolver.gate_store import Candidate, GateStore
 from evolver.pool import PoolStopped, WorkerPool
 from evolver.store import RunStore
-from models import genome
-from models.episode import Episode
-from models.gate import ApproveRequest, classify
-from models.messages import EvalItem, Progress
-from models.motion import Motion
+from models.gate.lifecycle import GateError
+from models.gate.rules import ApproveRequest, classify
+from models.gate.tickets import Ticket, sign
+from models.motion import genome
+from models.motion.keyframes import Motion
 from models.runconfig import RunConfig
-from models.scenario import Scenario
-from models.settings import default_settings
-from models.tickets import Ticket, sign
+from models.task.episode import Episode
+from models.task.scenario import Scenario
+from models.task.settings import default_settings
+from models.wire.evaluation import EvalItem, Progress
 
 log = logging.getLogger("evolver.gate")
 

@@ -15,9 +15,9 @@ import zenoh
 
 from evolver.gate import Gate
 from models.errors import InputError
-from models.gate import GATE_VERBS, ApproveRequest, GateRequest, encode_gate_reply
-from models.keys import RUN_GATE
-from models.messages import encode_error
+from models.gate.rules import GATE_VERBS, ApproveRequest, GateRequest, encode_gate_reply
+from models.wire.evaluation import encode_error
+from models.wire.keys import RUN_GATE
 
 log = logging.getLogger("evolver.gate")
 

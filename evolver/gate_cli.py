@@ -24,13 +24,13 @@ from evolver.local import WorkerStartError, local_pools
 from evolver.store import RunStore
 from evolver.study import format_table, run_study, study_table
 from models.errors import InputError
-from models.gate import GateRequest, decode_gate_reply
-from models.keys import RUN_GATE
+from models.gate.rules import GateRequest, decode_gate_reply
+from models.gate.tickets import TARGETS, load_or_create_key
 from models.logs import setup_logging
-from models.messages import decode_error
-from models.reality import FAMILIES
 from models.runconfig import RunConfig
-from models.tickets import TARGETS, load_or_create_key
+from models.task.reality import FAMILIES
+from models.wire.evaluation import decode_error
+from models.wire.keys import RUN_GATE
 from models.zenoh_cli import DEFAULT_ENDPOINT, add_zenoh_arguments, zenoh_options
 
 PROG = "dualsim-gate"

@@ -8,9 +8,9 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
-from evolver.gate_machine import GateError, check
 from evolver.store import RunStore
-from models.episode import Episode
+from models.gate.lifecycle import GateError, check
+from models.task.episode import Episode
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS candidates (

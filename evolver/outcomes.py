@@ -17,8 +17,8 @@ import zenoh
 
 from evolver.gate import Gate
 from models.errors import InputError
-from models.keys import ROBOT_OUTCOME, ROBOT_TOKEN
-from models.robot import Outcome
+from models.wire.bridge import Outcome
+from models.wire.keys import ROBOT_OUTCOME, ROBOT_TOKEN
 
 log = logging.getLogger("evolver.outcomes")
 CATCH_UP_TIMEOUT_S = 5.0

@@ -19,10 +19,11 @@ from dataclasses import dataclass, field
 
 import zenoh
 
-from models.episode import Episode
 from models.errors import InputError
-from models.keys import WORKER_EVAL, WORKER_TOKEN
-from models.messages import (
+from models.task.episode import Episode
+from models.task.scenario import Scenario
+from models.task.settings import SimSettings
+from models.wire.evaluation import (
     MAX_REQUEST_STEPS,
     EvalItem,
     EvalReply,
@@ -30,8 +31,7 @@ from models.messages import (
     decode_error,
     request_steps,
 )
-from models.scenario import Scenario
-from models.settings import SimSettings
+from models.wire.keys import WORKER_EVAL, WORKER_TOKEN
 
 log = logging.getLogger("evolver.pool")
 

@@ -24,9 +24,9 @@ from typing import Any
 
 import numpy as np
 
-from models.episode import Episode
 from models.errors import InputError
-from models.genome import N_BITS
+from models.motion.genome import N_BITS
+from models.task.episode import Episode
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);

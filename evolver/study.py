@@ -9,9 +9,9 @@ from typing import Any
 
 from evolver.gate import Gate
 from evolver.pool import WorkerPool
-from models.episode import Episode
-from models.messages import EvalItem
-from models.reality import reality
+from models.task.episode import Episode
+from models.task.reality import reality
+from models.wire.evaluation import EvalItem
 
 #: An effective kick on "reality": no fall and the ball at least this far forward (m).
 KICK_M = 0.1

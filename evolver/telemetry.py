@@ -9,8 +9,8 @@ from typing import Any
 
 import zenoh
 
-from models.keys import RUN_PROGRESS, RUN_STATUS
-from models.messages import Progress, Status
+from models.wire.evaluation import Progress, Status
+from models.wire.keys import RUN_PROGRESS, RUN_STATUS
 
 log = logging.getLogger("evolver.telemetry")
 

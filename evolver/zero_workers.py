@@ -2,8 +2,8 @@
 
 Each worker is its own Zenoh session: it declares the liveliness token
 ``dualsim/worker/<engine>/<id>`` and the queryable ``.../eval``, decodes every
-request as ``dualsim-worker`` does (:class:`~models.messages.EvalRequest`, fully
-checked) and replies at once with an :class:`~models.messages.EvalReply` holding one
+request as ``dualsim-worker`` does (:class:`~models.wire.evaluation.EvalRequest`, fully
+checked) and replies at once with an :class:`~models.wire.evaluation.EvalReply` holding one
 synthetic episode per item, nothing simulated. The episode's ``fitness`` is the
 item's id, so a reply mapped to the wrong item shows. Many of them share one
 process (``python -m evolver.zero_workers``), so the pool's own cost can be measured
@@ -19,11 +19,11 @@ import threading
 
 import zenoh
 
-from models.episode import Episode
 from models.errors import InputError
-from models.keys import WORKER_EVAL, WORKER_TOKEN
-from models.messages import EvalReply, EvalRequest, encode_error
-from models.settings import ENGINES
+from models.task.episode import Episode
+from models.task.settings import ENGINES
+from models.wire.evaluation import EvalReply, EvalRequest, encode_error
+from models.wire.keys import WORKER_EVAL, WORKER_TOKEN
 
 
 def synthetic_episode(engine: str, item_id: int) -> Episode:

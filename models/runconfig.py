@@ -63,10 +63,10 @@ from typing import Any
 
 from models.errors import InputError
 from models.files import read_text
-from models.gate import GateConfig, Perturbation, Stage, Thresholds
-from models.genome import GenomeCoding
-from models.messages import MAX_REQUEST_STEPS, request_steps
-from models.settings import ENGINES, SimSettings, default_settings
+from models.gate.rules import GateConfig, Perturbation, Stage, Thresholds
+from models.motion.genome import GenomeCoding
+from models.task.settings import ENGINES, SimSettings, default_settings
+from models.wire.evaluation import MAX_REQUEST_STEPS, request_steps
 
 
 @dataclass(frozen=True)

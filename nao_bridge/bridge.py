@@ -26,18 +26,26 @@ from pathlib import Path
 import numpy as np
 import zenoh
 
-from models.joints import JOINT_NAMES
-from models.keys import (
+from models.gate.tickets import TicketError, UsedNonces, verify
+from models.motion.timeline import Timeline
+from models.robot.joints import JOINT_NAMES
+from models.wire.bridge import (
+    Accepted,
+    Estop,
+    EstopAck,
+    ExecuteRequest,
+    Heartbeat,
+    Refused,
+    RobotState,
+)
+from models.wire.codec import MessageError
+from models.wire.keys import (
     ROBOT_ESTOP,
     ROBOT_EXECUTE,
     ROBOT_HEARTBEAT,
     ROBOT_STATE,
     ROBOT_TOKEN,
 )
-from models.robot import Accepted, Estop, EstopAck, ExecuteRequest, Heartbeat, Refused, RobotState
-from models.tickets import TicketError, UsedNonces, verify
-from models.timeline import Timeline
-from models.wire import MessageError
 from nao_bridge.execution import Execution
 from nao_bridge.journal import Journal
 from nao_bridge.naoqi import LinkDown, NaoqiError, NaoqiLink

@@ -13,7 +13,7 @@ import threading
 
 import zenoh
 
-from models.keys import ROBOT_OUTCOME
+from models.wire.keys import ROBOT_OUTCOME
 
 KEEP = 100
 

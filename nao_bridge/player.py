@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from models.joints import JOINT_NAMES, STAND_INIT
+from models.robot.joints import JOINT_NAMES, STAND_INIT
 from nao_bridge.execution import Execution
 from nao_bridge.naoqi import LinkDown, NaoqiError, NaoqiLink
 from nao_bridge.reader import Reading

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models.joints import JOINT_NAMES, N_JOINTS
+from models.robot.joints import JOINT_NAMES, N_JOINTS
 from nao_bridge.naoqi import NaoqiError, NaoqiLink, Services
 from nao_bridge.safety import tilt_deg
 

@@ -13,12 +13,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models.joints import JOINT_NAMES, LOWER, MAX_VELOCITY, UPPER, couple
-from models.timeline import Timeline
+from models.motion.timeline import Timeline
+from models.robot.joints import JOINT_NAMES, LOWER, MAX_VELOCITY, UPPER, couple
 
 
 class Refusal(Exception):
-    """A request the bridge will not execute; ``code`` is one of models.robot.REFUSAL_CODES."""
+    """A request the bridge will not execute; ``code`` is one of
+    :data:`models.wire.bridge.REFUSAL_CODES`."""
 
     def __init__(self, code: str, reason: str) -> None:
         super().__init__(reason)

@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from models.joints import MAX_VELOCITY, couple
-from models.motion import Motion
-from models.scenario import Scenario
-from models.settings import SimSettings
-from models.timeline import Timeline
+from models.motion.keyframes import Motion
+from models.motion.timeline import Timeline
+from models.robot.joints import MAX_VELOCITY, couple
+from models.task.scenario import Scenario
+from models.task.settings import SimSettings
 
 
 def reference(

@@ -20,10 +20,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models import genome
-from models.joints import STAND_INIT
-from models.motion import Motion, sample_kick
-from models.settings import ENGINES
+from models.motion import genome
+from models.motion.keyframes import Motion, sample_kick
+from models.robot.joints import STAND_INIT
+from models.task.settings import ENGINES
 from sims.evaluator import Evaluator
 
 PAPER_EVALUATIONS = 120 * 500

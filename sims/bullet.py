@@ -16,11 +16,11 @@ from pathlib import Path
 import numpy as np
 import pybullet
 
-from models.body import Contacts, World
-from models.joints import JOINT_NAMES, MAX_EFFORT
-from models.scenario import Scenario
-from models.settings import SimSettings
-from models.urdf import world_urdfs
+from models.robot.body import Contacts, World
+from models.robot.joints import JOINT_NAMES, MAX_EFFORT
+from models.robot.urdf import world_urdfs
+from models.task.scenario import Scenario
+from models.task.settings import SimSettings
 from sims.engine import CAMERA, setup
 
 

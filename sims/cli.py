@@ -7,12 +7,12 @@ import json
 import sys
 from pathlib import Path
 
-from models import genome
-from models.episode import Episode
 from models.errors import InputError
-from models.motion import Motion
-from models.scenario import Scenario
-from models.settings import ENGINES, default_settings
+from models.motion import genome
+from models.motion.keyframes import Motion
+from models.task.episode import Episode
+from models.task.scenario import Scenario
+from models.task.settings import ENGINES, default_settings
 from sims.evaluator import Evaluator
 
 PROG = "dualsim-eval"

@@ -6,9 +6,9 @@ from __future__ import annotations
 import argparse
 import sys
 
-from models.episode import Episode
-from models.motion import sample_kick
-from models.settings import ENGINES
+from models.motion.keyframes import sample_kick
+from models.task.episode import Episode
+from models.task.settings import ENGINES
 from sims.evaluator import Evaluator
 
 

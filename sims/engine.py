@@ -10,9 +10,9 @@ from typing import Protocol
 
 import numpy as np
 
-from models.body import Contacts, StartPose, World
-from models.scenario import Scenario
-from models.settings import SimSettings, default_settings
+from models.robot.body import Contacts, StartPose, World
+from models.task.scenario import Scenario
+from models.task.settings import SimSettings, default_settings
 
 #: The side camera both engines render from: it looks at the kicking (right) side.
 CAMERA = {

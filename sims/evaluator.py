@@ -3,11 +3,11 @@ the worker, the gate and the tools use."""
 
 from __future__ import annotations
 
-from models.episode import Episode
 from models.errors import InputError
-from models.motion import Motion
-from models.scenario import Scenario
-from models.settings import ENGINES, SimSettings, default_settings
+from models.motion.keyframes import Motion
+from models.task.episode import Episode
+from models.task.scenario import Scenario
+from models.task.settings import ENGINES, SimSettings, default_settings
 from sims.engine import Engine
 from sims.kick import run_episode
 from sims.quiet import stdout_to_stderr

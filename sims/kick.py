@@ -13,11 +13,11 @@ import math
 import time
 from collections.abc import Callable
 
-from models.body import FOOT_LINKS
-from models.episode import Episode
-from models.fitness import kick_fitness
-from models.motion import Motion
-from models.scenario import Scenario
+from models.motion.keyframes import Motion
+from models.robot.body import FOOT_LINKS
+from models.task.episode import Episode
+from models.task.fitness import kick_fitness
+from models.task.scenario import Scenario
 from sims.actuation import reference
 from sims.engine import Engine
 

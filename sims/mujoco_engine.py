@@ -7,11 +7,11 @@ import time
 import mujoco
 import numpy as np
 
-from models.body import Contacts, World
-from models.joints import JOINT_NAMES
-from models.mjcf import ball_ground_friction, ball_robot_friction, ground_friction, mjcf
-from models.scenario import Scenario
-from models.settings import SimSettings
+from models.robot.body import Contacts, World
+from models.robot.joints import JOINT_NAMES
+from models.robot.mjcf import ball_ground_friction, ball_robot_friction, ground_friction, mjcf
+from models.task.scenario import Scenario
+from models.task.settings import SimSettings
 from sims.engine import CAMERA, setup
 
 

@@ -21,12 +21,12 @@ os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
 import numpy as np
 from PIL import Image, ImageDraw
 
-from models import genome
 from models.errors import InputError
-from models.genome import GenomeCoding
-from models.motion import Motion
-from models.scenario import Scenario
-from models.settings import ENGINES
+from models.motion import genome
+from models.motion.genome import GenomeCoding
+from models.motion.keyframes import Motion
+from models.task.scenario import Scenario
+from models.task.settings import ENGINES
 from sims.evaluator import make_engine
 from sims.kick import run_episode
 

@@ -23,9 +23,11 @@ import time
 import zenoh
 
 from models.errors import InputError
-from models.keys import WORKER_EVAL, WORKER_TOKEN
 from models.logs import setup_logging
-from models.messages import (
+from models.process import add_exit_with_parent, stop_event
+from models.task.settings import ENGINES, SimSettings, default_settings
+from models.wire.codec import MessageError
+from models.wire.evaluation import (
     MAX_REQUEST_STEPS,
     EvalReply,
     EvalRequest,
@@ -33,9 +35,7 @@ from models.messages import (
     encode_error,
     request_steps,
 )
-from models.process import add_exit_with_parent, stop_event
-from models.settings import ENGINES, SimSettings, default_settings
-from models.wire import MessageError
+from models.wire.keys import WORKER_EVAL, WORKER_TOKEN
 from models.zenoh_cli import add_zenoh_arguments, zenoh_options
 from sims.evaluator import Evaluator
 

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from models.settings import ENGINES
+from models.task.settings import ENGINES
 from sims.engine import Engine
 from sims.evaluator import make_engine
 
@@ -38,7 +38,7 @@ from collections.abc import Iterator  # noqa: E402
 
 import zenoh  # noqa: E402
 
-from models.keys import WORKER_TOKEN  # noqa: E402
+from models.wire.keys import WORKER_TOKEN  # noqa: E402
 from models.zenoh_cli import free_endpoint  # noqa: E402
 
 

@@ -7,12 +7,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from models import genome
-from models.joints import L_HIP_YAW_PITCH, MAX_VELOCITY, R_HIP_YAW_PITCH, STAND_INIT
-from models.motion import Motion
-from models.scenario import Scenario
-from models.settings import default_settings
-from models.timeline import Timeline
+from models.motion import genome
+from models.motion.keyframes import Motion
+from models.motion.timeline import Timeline
+from models.robot.joints import L_HIP_YAW_PITCH, MAX_VELOCITY, R_HIP_YAW_PITCH, STAND_INIT
+from models.task.scenario import Scenario
+from models.task.settings import default_settings
 from sims.actuation import rate_limit, reference
 
 

@@ -25,12 +25,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from models.errors import InputError
-from models.joints import JOINT_NAMES, LOWER, STAND_INIT, UPPER
-from models.keys import ROBOT_ESTOP, ROBOT_EXECUTE, ROBOT_HEARTBEAT, ROBOT_OUTCOME, ROBOT_STATE
-from models.motion import Motion, sample_kick
-from models.robot import Accepted, EstopAck, ExecuteRequest, Outcome, Refused
-from models.tickets import load_or_create_key
-from models.timeline import Timeline
+from models.gate.tickets import load_or_create_key
+from models.motion.keyframes import Motion, sample_kick
+from models.motion.timeline import Timeline
+from models.robot.joints import JOINT_NAMES, LOWER, STAND_INIT, UPPER
+from models.wire.bridge import Accepted, EstopAck, ExecuteRequest, Outcome, Refused
+from models.wire.keys import ROBOT_ESTOP, ROBOT_EXECUTE, ROBOT_HEARTBEAT, ROBOT_OUTCOME, ROBOT_STATE
 from nao_bridge.execution import Execution
 from nao_bridge.naoqi import Credentials, LinkDown, NaoqiLink
 from nao_bridge.safety import Refusal, check_speed, check_velocity, chunk, clamp, tilt_deg

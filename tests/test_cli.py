@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from models.motion import sample_kick
+from models.motion.keyframes import sample_kick
 
 BIN = Path(sys.executable).parent
 

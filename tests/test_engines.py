@@ -6,9 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from models import genome
-from models.body import FOOT_HEIGHT, Contacts
-from models.joints import (
+from models.motion import genome
+from models.motion.keyframes import Motion, sample_kick
+from models.robot.body import FOOT_HEIGHT, Contacts
+from models.robot.joints import (
     JOINT_NAMES,
     L_HIP_YAW_PITCH,
     LOWER,
@@ -17,9 +18,8 @@ from models.joints import (
     UPPER,
     posture,
 )
-from models.motion import Motion, sample_kick
-from models.scenario import Scenario
-from models.settings import ENGINES, default_settings
+from models.task.scenario import Scenario
+from models.task.settings import ENGINES, default_settings
 from sims.actuation import reference
 from sims.bullet import BulletEngine
 from sims.evaluator import make_engine

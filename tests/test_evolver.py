@@ -15,8 +15,8 @@ from pathlib import Path
 import pytest
 import zenoh
 
-from models.keys import RUN_PROGRESS, RUN_STATUS
-from models.messages import Progress, Status
+from models.wire.evaluation import Progress, Status
+from models.wire.keys import RUN_PROGRESS, RUN_STATUS
 
 BIN = Path(sys.executable).parent
 RUN_FILE = """

@@ -14,12 +14,12 @@ import qi
 
 from evolver.gate_store import GateStore
 from evolver.store import RunStore
-from models import genome
-from models.episode import Episode
-from models.joints import JOINT_NAMES, STAND_INIT
-from models.motion import Motion, sample_kick
+from models.motion import genome
+from models.motion.keyframes import Motion, sample_kick
+from models.motion.timeline import Timeline
+from models.robot.joints import JOINT_NAMES, STAND_INIT
 from models.runconfig import RunConfig
-from models.timeline import Timeline
+from models.task.episode import Episode
 from models.zenoh_cli import free_port
 
 BIN = Path(sys.executable).parent

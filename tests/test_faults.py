@@ -23,9 +23,9 @@ from pathlib import Path
 import pytest
 
 from evolver.store import unpack_population
-from models import genome
-from models.motion import sample_kick
-from models.robot import Accepted, Refused
+from models.motion import genome
+from models.motion.keyframes import sample_kick
+from models.wire.bridge import Accepted, Refused
 from sims.mock_robot.harness import RobotStack, wait_for
 
 pytestmark = [pytest.mark.slow, pytest.mark.faults]

@@ -1,4 +1,4 @@
-"""models.fitness.kick_fitness: 100 t, or (1 + d) 100 t when the ball moved forward."""
+"""models.task.fitness.kick_fitness: 100 t, or (1 + d) 100 t when the ball moved forward."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from models.fitness import kick_fitness
+from models.task.fitness import kick_fitness
 
 
 @pytest.mark.parametrize(

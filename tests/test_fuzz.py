@@ -34,24 +34,15 @@ from hypothesis import strategies as st
 
 from evolver.pool import PoolError, WorkerPool
 from evolver.zero_workers import synthetic_episode
-from models import genome
 from models.errors import InputError
-from models.gate import GATE_VERBS, GateRequest, decode_gate_reply
-from models.joints import N_JOINTS
-from models.keys import (
-    ROBOT_ESTOP,
-    ROBOT_EXECUTE,
-    ROBOT_HEARTBEAT,
-    ROBOT_OUTCOME,
-    ROBOT_STATE,
-    RUN_GATE,
-    RUN_STATUS,
-    WORKER_EVAL,
-    WORKER_TOKEN,
-)
-from models.messages import EvalItem, EvalReply, EvalRequest, Status, decode_error
-from models.motion import sample_kick
-from models.robot import (
+from models.gate.rules import GATE_VERBS, GateRequest, decode_gate_reply
+from models.gate.tickets import sign
+from models.motion import genome
+from models.motion.keyframes import sample_kick
+from models.robot.joints import N_JOINTS
+from models.task.scenario import Scenario
+from models.task.settings import default_settings
+from models.wire.bridge import (
     OUTCOME_STATES,
     EstopAck,
     ExecuteRequest,
@@ -62,10 +53,19 @@ from models.robot import (
     Summary,
     Trajectory,
 )
-from models.scenario import Scenario
-from models.settings import default_settings
-from models.tickets import sign
-from models.wire import MAX_PAYLOAD
+from models.wire.codec import MAX_PAYLOAD
+from models.wire.evaluation import EvalItem, EvalReply, EvalRequest, Status, decode_error
+from models.wire.keys import (
+    ROBOT_ESTOP,
+    ROBOT_EXECUTE,
+    ROBOT_HEARTBEAT,
+    ROBOT_OUTCOME,
+    ROBOT_STATE,
+    RUN_GATE,
+    RUN_STATUS,
+    WORKER_EVAL,
+    WORKER_TOKEN,
+)
 from models.zenoh_cli import free_port
 from sims.mock_robot.harness import RobotStack, wait_for
 

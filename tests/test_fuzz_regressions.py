@@ -9,8 +9,14 @@ import pytest
 
 from evolver.pool import WorkerPool
 from evolver.zero_workers import ZeroCostWorker, client_config, synthetic_episode
-from models import genome
-from models.messages import (
+from models.gate.tickets import sign
+from models.motion import genome
+from models.motion.keyframes import sample_kick
+from models.task.scenario import Scenario
+from models.task.settings import default_settings
+from models.wire.bridge import ExecuteRequest
+from models.wire.codec import MessageError
+from models.wire.evaluation import (
     MAX_ERROR,
     EvalItem,
     EvalReply,
@@ -18,12 +24,6 @@ from models.messages import (
     decode_error,
     encode_error,
 )
-from models.motion import sample_kick
-from models.robot import ExecuteRequest
-from models.scenario import Scenario
-from models.settings import default_settings
-from models.tickets import sign
-from models.wire import MessageError
 
 SETTINGS = default_settings("mujoco").with_(episode_s=0.05)
 MIXED = {b"binary": 1, "text": 2}  # unknown keys of both kinds: sorting them raised TypeError

@@ -14,11 +14,11 @@ from pathlib import Path
 import pytest
 import zenoh
 
-from models.gate import GateRequest, decode_candidate, decode_gate_reply
-from models.keys import RUN_CANDIDATE, RUN_GATE
-from models.messages import decode_error
-from models.motion import Motion
-from models.tickets import Ticket, load_key, verify
+from models.gate.rules import GateRequest, decode_candidate, decode_gate_reply
+from models.gate.tickets import Ticket, load_key, verify
+from models.motion.keyframes import Motion
+from models.wire.evaluation import decode_error
+from models.wire.keys import RUN_CANDIDATE, RUN_GATE
 
 BIN = Path(sys.executable).parent
 RUN = """
@@ -215,8 +215,8 @@ def test_gate_cli_offline_and_the_study(tmp_path, served_run):
 
 
 def test_outcomes_from_a_bridge_are_stored_with_the_candidate(served_run):
-    from models.keys import ROBOT_OUTCOME
-    from models.robot import Outcome, Summary
+    from models.wire.bridge import Outcome, Summary
+    from models.wire.keys import ROBOT_OUTCOME
 
     db, session, updates = served_run
     cid = next((c for c, v in _latest(updates).items() if v["verdict"] == "validated"), None)
@@ -270,8 +270,8 @@ def test_outcomes_from_a_bridge_are_stored_with_the_candidate(served_run):
 def test_outcomes_kept_by_a_bridge_reach_the_store_when_it_comes_up(served_run):
     """The evolver asks every bridge that appears for the outcomes it kept: an
     execution that ended while the evolver was away is stored all the same."""
-    from models.keys import ROBOT_OUTCOME, ROBOT_TOKEN
-    from models.robot import Outcome, Summary
+    from models.wire.bridge import Outcome, Summary
+    from models.wire.keys import ROBOT_OUTCOME, ROBOT_TOKEN
 
     db, session, updates = served_run
     cid = next(iter(_latest(updates)))

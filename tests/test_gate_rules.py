@@ -8,10 +8,9 @@ import stat
 
 import pytest
 
-from evolver.gate_machine import STATES, TRANSITIONS, GateError, check
-from models.episode import Episode
-from models.gate import Perturbation, Thresholds, classify
-from models.tickets import (
+from models.gate.lifecycle import STATES, TRANSITIONS, GateError, check
+from models.gate.rules import Perturbation, Thresholds, classify
+from models.gate.tickets import (
     Ticket,
     TicketError,
     UsedNonces,
@@ -20,6 +19,7 @@ from models.tickets import (
     sign,
     verify,
 )
+from models.task.episode import Episode
 
 KEY = bytes(range(32))
 HASH = "ab" * 32

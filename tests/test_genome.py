@@ -1,4 +1,4 @@
-"""models.genome: the 416-bit genome, its hex form, decoding and encoding.
+"""models.motion.genome: the 416-bit genome, its hex form, decoding and encoding.
 
 Expected values come from the documented definition (README "The motion", the module
 docstring) written out independently here, or are hand-computed numbers.
@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from models.errors import InputError
-from models.genome import (
+from models.motion.genome import (
     decode,
     encode,
     from_hex,
@@ -20,8 +20,8 @@ from models.genome import (
     restriction_values,
     to_hex,
 )
-from models.joints import JOINT_NAMES, LOWER, STAND_INIT, UPPER
-from models.motion import Motion
+from models.motion.keyframes import Motion
+from models.robot.joints import JOINT_NAMES, LOWER, STAND_INIT, UPPER
 
 N_BITS = 416
 N_GENES = 104

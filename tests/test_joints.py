@@ -1,4 +1,4 @@
-"""models.joints (the joint table, postures) and models.kinematics (forward kinematics)."""
+"""models.robot.joints (the joint table, postures) and models.robot.kinematics (forward kinematics)."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from models.body import nao_body
-from models.joints import (
+from models.robot.body import nao_body
+from models.robot.joints import (
     ALL_JOINTS,
     JOINT_NAMES,
     JOINTS,
@@ -28,7 +28,7 @@ from models.joints import (
     joint,
     posture,
 )
-from models.kinematics import axis_angle, link_frames, rotation_to_quat_wxyz, rpy_to_rotation
+from models.robot.kinematics import axis_angle, link_frames, rotation_to_quat_wxyz, rpy_to_rotation
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 

@@ -1,4 +1,4 @@
-"""models.keys: every Zenoh key of dualsim, with its builder, parser and wildcard.
+"""models.wire.keys: every Zenoh key of dualsim, with its builder, parser and wildcard.
 
 The literal keys are those of DESIGN.md's key table, written out here by hand.
 """
@@ -11,9 +11,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from models import keys
 from models.errors import InputError
-from models.keys import ALL_KEYS
+from models.wire import keys
+from models.wire.keys import ALL_KEYS
 
 FAST = settings(max_examples=30, deadline=None, database=None)
 CHUNK_CHARS = string.ascii_letters + string.digits + "_.-"

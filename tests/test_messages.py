@@ -1,4 +1,4 @@
-"""models.wire and models.messages: the MessagePack payloads of the evaluation protocol.
+"""models.wire.codec and models.wire.evaluation: the MessagePack payloads of the evaluation protocol.
 
 Round trips compare the decoded message with the one encoded. Every bad payload must
 give a MessageError (an InputError) whose message names the field: "Decoding never
@@ -16,9 +16,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from models.episode import Episode
 from models.errors import InputError
-from models.messages import (
+from models.motion.keyframes import sample_kick
+from models.task.episode import Episode
+from models.task.scenario import Scenario
+from models.task.settings import SimSettings, default_settings
+from models.wire.codec import MAX_PAYLOAD, SCHEMA_VERSION, Fields, MessageError, pack, unpack
+from models.wire.evaluation import (
     MAX_BATCH,
     EvalItem,
     EvalReply,
@@ -28,10 +32,6 @@ from models.messages import (
     decode_error,
     encode_error,
 )
-from models.motion import sample_kick
-from models.scenario import Scenario
-from models.settings import SimSettings, default_settings
-from models.wire import MAX_PAYLOAD, SCHEMA_VERSION, Fields, MessageError, pack, unpack
 
 FAST = settings(max_examples=60, deadline=None, database=None)
 HEX = "0123456789abcdef"

@@ -18,8 +18,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from models.errors import InputError
-from models.joints import JOINT_NAMES, LOWER, STAND_INIT, UPPER, posture
-from models.reality import reality
+from models.robot.joints import JOINT_NAMES, LOWER, STAND_INIT, UPPER, posture
+from models.task.reality import reality
 from models.zenoh_cli import free_port
 from sims.mock_robot import naoqi_args
 from sims.mock_robot.harness import wait_for

@@ -8,11 +8,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from models.body import World
-from models.cli import main as model_main
-from models.joints import JOINT_NAMES, LOWER, MAX_EFFORT, STAND_INIT, UPPER
-from models.mjcf import mjcf
-from models.urdf import world_urdfs
+from models.robot.body import World
+from models.robot.cli import main as model_main
+from models.robot.joints import JOINT_NAMES, LOWER, MAX_EFFORT, STAND_INIT, UPPER
+from models.robot.mjcf import mjcf
+from models.robot.urdf import world_urdfs
 
 
 def test_mjcf_reads_angles_as_radians_and_keeps_the_joint_order():

@@ -1,4 +1,4 @@
-"""models.motion: the Motion type, its file format dualsim.motion/1 and the content hash."""
+"""models.motion.keyframes: the Motion type, its file format dualsim.motion/1 and the content hash."""
 
 from __future__ import annotations
 
@@ -15,8 +15,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from models.errors import InputError
-from models.joints import JOINT_NAMES, LOWER, STAND_INIT, UPPER
-from models.motion import Motion, sample_kick
+from models.motion.keyframes import Motion, sample_kick
+from models.robot.joints import JOINT_NAMES, LOWER, STAND_INIT, UPPER
 
 FORMAT = "dualsim.motion/1"
 J = {name: i for i, name in enumerate(JOINT_NAMES)}
@@ -374,7 +374,7 @@ def test_content_hash_is_stable():
 
 
 def test_content_hash_is_stable_across_processes():
-    code = "from models.motion import sample_kick; print(sample_kick().content_hash())"
+    code = "from models.motion.keyframes import sample_kick; print(sample_kick().content_hash())"
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=60
     )

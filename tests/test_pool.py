@@ -11,11 +11,11 @@ import pytest
 import zenoh
 
 from evolver.pool import WorkerPool
-from models import genome
-from models.keys import WORKER_EVAL, WORKER_TOKEN
-from models.messages import EvalItem
-from models.scenario import Scenario
-from models.settings import default_settings
+from models.motion import genome
+from models.task.scenario import Scenario
+from models.task.settings import default_settings
+from models.wire.evaluation import EvalItem
+from models.wire.keys import WORKER_EVAL, WORKER_TOKEN
 
 SETTINGS = default_settings("mujoco").with_(episode_s=1.0)
 
@@ -160,7 +160,7 @@ def test_batches_stay_within_what_a_worker_accepts(zsession, workers):
     (0.05 s at 2 ms): batches of at most 8, whatever size was asked for; an item of more
     steps than that is refused before anything is sent."""
     from evolver.pool import PoolError
-    from models.messages import request_steps
+    from models.wire.evaluation import request_steps
 
     short = default_settings("mujoco").with_(episode_s=0.05)
     assert request_steps(short, 1) == 25

@@ -23,7 +23,7 @@ import pytest
 import zenoh
 from terminal import Terminal
 
-from models.keys import ROBOT_STATE, RUN_PROGRESS
+from models.wire.keys import ROBOT_STATE, RUN_PROGRESS
 from models.zenoh_cli import free_port
 from sims.mock_robot.harness import wait_for
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from models.motion import sample_kick
+from models.motion.keyframes import sample_kick
 
 BIN = Path(sys.executable).parent
 

@@ -1,4 +1,4 @@
-"""models.robot: the bridge's messages round-trip, and every bad one is refused by name.
+"""models.wire.bridge: the bridge's messages round-trip, and every bad one is refused by name.
 
 "Decoding never raises anything but MessageError" (models/wire.py) holds here too: a
 bridge turns any bad payload into one refusal and keeps serving, so the fuzz tests feed
@@ -15,8 +15,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from models.motion import sample_kick
-from models.robot import (
+from models.gate.tickets import sign
+from models.motion.keyframes import sample_kick
+from models.wire.bridge import (
     REFUSAL_CODES,
     Accepted,
     Estop,
@@ -29,8 +30,7 @@ from models.robot import (
     Summary,
     Trajectory,
 )
-from models.tickets import sign
-from models.wire import MessageError
+from models.wire.codec import MessageError
 
 FAST = settings(max_examples=60, deadline=None, database=None)
 KEY = bytes(range(32))
@@ -157,7 +157,7 @@ def test_binary_keys_inside_the_motion_or_ticket_are_refused_not_tripped_on():
     for field in ("motion", "ticket"):
         data = msgpack.unpackb(request().encode())
         data[field][b"format"] = 1
-        # models.wire may refuse them first, for every message; either way, by name.
+        # models.wire.codec may refuse them first, for every message; either way, by name.
         with pytest.raises(
             MessageError, match=f"'{field}' must have only text keys|key must be text"
         ):

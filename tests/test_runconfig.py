@@ -10,7 +10,7 @@ import textwrap
 import pytest
 
 from models.errors import InputError
-from models.genome import GenomeCoding
+from models.motion.genome import GenomeCoding
 from models.runconfig import GAConfig, PoolConfig, RunConfig
 
 

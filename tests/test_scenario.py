@@ -1,4 +1,4 @@
-"""models.scenario.Scenario: defaults, file parsing, validation, seeded mass factors."""
+"""models.task.scenario.Scenario: defaults, file parsing, validation, seeded mass factors."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from models.errors import InputError
-from models.scenario import Scenario
+from models.task.scenario import Scenario
 
 LINKS = [f"link{i}" for i in range(25)]
 

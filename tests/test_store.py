@@ -23,8 +23,8 @@ from evolver.store import (
     pack_population,
     unpack_population,
 )
-from models.episode import Episode
 from models.errors import InputError
+from models.task.episode import Episode
 
 N_BITS = 416
 FAST = settings(max_examples=40, deadline=None, database=None)

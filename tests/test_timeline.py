@@ -1,4 +1,4 @@
-"""models.timeline: StandInit -> 1 (d1) -> 2 (d2) -> 3 (d3) -> 4 (d4) -> 1 (d1) -> 2 ...
+"""models.motion.timeline: StandInit -> 1 (d1) -> 2 (d2) -> 3 (d3) -> 4 (d4) -> 1 (d1) -> 2 ...
 
 Each segment is a + (b - a)(3 s^2 - 2 s^3). Knot times below are hand-added sums of the
 durations (0.3, 0.5, 0.7, 1.1).
@@ -12,9 +12,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from models.errors import InputError
-from models.joints import JOINT_NAMES, LOWER, STAND_INIT, UPPER
-from models.motion import Motion, sample_kick
-from models.timeline import Timeline
+from models.motion.keyframes import Motion, sample_kick
+from models.motion.timeline import Timeline
+from models.robot.joints import JOINT_NAMES, LOWER, STAND_INIT, UPPER
 
 J = {name: i for i, name in enumerate(JOINT_NAMES)}
 D = (0.3, 0.5, 0.7, 1.1)

@@ -22,10 +22,10 @@ from rich.text import Text
 from textual.pilot import Pilot
 from textual.widgets import DataTable
 
-from models.gate import GateRequest, decode_gate_reply
-from models.keys import ROBOT_OUTCOME, RUN_GATE, RUN_STATUS
-from models.messages import Status
-from models.robot import Outcome
+from models.gate.rules import GateRequest, decode_gate_reply
+from models.wire.bridge import Outcome
+from models.wire.evaluation import Status
+from models.wire.keys import ROBOT_OUTCOME, RUN_GATE, RUN_STATUS
 from models.zenoh_cli import ZenohOptions
 from tui.app import DualsimApp, make_app
 from tui.demo import DemoSettings, DemoStack

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from models.errors import InputError
-from models.joints import JOINT_NAMES, STAND_INIT
-from models.messages import Progress, Status
-from models.robot import Outcome, RobotState, Summary
+from models.robot.joints import JOINT_NAMES, STAND_INIT
 from models.runconfig import RunConfig
+from models.wire.bridge import Outcome, RobotState, Summary
+from models.wire.evaluation import Progress, Status
 from tui import figure
 from tui.demo import DemoSettings
 from tui.model import EVOLVER_LOST_S, Candidates, Robots, RunPicture

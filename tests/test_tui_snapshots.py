@@ -8,9 +8,9 @@ import time
 import pytest
 from textual.pilot import Pilot
 
-from models.joints import JOINT_NAMES, STAND_INIT
-from models.messages import Progress, Status
-from models.robot import Outcome, RobotState, Summary
+from models.robot.joints import JOINT_NAMES, STAND_INIT
+from models.wire.bridge import Outcome, RobotState, Summary
+from models.wire.evaluation import Progress, Status
 from tui.app import DualsimApp, make_app
 from tui.messages import (
     CandidatesListed,

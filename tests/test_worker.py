@@ -6,12 +6,12 @@ import msgpack
 import pytest
 import zenoh
 
-from models import genome
-from models.keys import WORKER_EVAL
-from models.messages import EvalItem, EvalReply, EvalRequest, decode_error
-from models.motion import sample_kick
-from models.scenario import Scenario
-from models.settings import default_settings
+from models.motion import genome
+from models.motion.keyframes import sample_kick
+from models.task.scenario import Scenario
+from models.task.settings import default_settings
+from models.wire.evaluation import EvalItem, EvalReply, EvalRequest, decode_error
+from models.wire.keys import WORKER_EVAL
 from sims.evaluator import Evaluator
 
 

@@ -21,8 +21,8 @@ from textual.containers import Horizontal
 from textual.widgets import Footer, Static, TabbedContent, TabPane
 
 from models.errors import InputError
-from models.motion import Motion
-from models.tickets import Ticket
+from models.gate.tickets import Ticket
+from models.motion.keyframes import Motion
 from models.zenoh_cli import ZenohOptions
 from tui import status
 from tui.demo import DemoStack

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO
 
-from models.tickets import load_or_create_key
+from models.gate.tickets import load_or_create_key
 from models.zenoh_cli import ZenohOptions, free_port
 
 PR_SET_PDEATHSIG = 1

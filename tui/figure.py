@@ -1,7 +1,7 @@
 """The robot's current pose as a stick figure in braille dots, seen from the front and
 from its right side.
 
-The pose is the kernel's forward kinematics (:func:`models.kinematics.link_frames`)
+The pose is the kernel's forward kinematics (:func:`models.robot.kinematics.link_frames`)
 of the measured joint angles, turned by the torso's IMU angles and set down so its
 lowest point touches the floor: a robot that leans, kicks or lies on the floor looks it.
 """
@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from models.kinematics import Frame, axis_angle, link_frames
+from models.robot.kinematics import Frame, axis_angle, link_frames
 
 #: Extra points on the links, in the link's frame (m, from the NAO's link lengths).
 _TIPS = {

@@ -19,8 +19,19 @@ import zenoh
 from textual.message import Message
 
 from models.errors import InputError
-from models.gate import GateRequest, decode_candidate, decode_gate_reply
-from models.keys import (
+from models.gate.rules import GateRequest, decode_candidate, decode_gate_reply
+from models.wire.bridge import (
+    Accepted,
+    Estop,
+    EstopAck,
+    ExecuteRequest,
+    Heartbeat,
+    Outcome,
+    Refused,
+    RobotState,
+)
+from models.wire.evaluation import Progress, Status, decode_error
+from models.wire.keys import (
     ROBOT_ESTOP,
     ROBOT_EXECUTE,
     ROBOT_HEARTBEAT,
@@ -32,17 +43,6 @@ from models.keys import (
     RUN_PROGRESS,
     RUN_STATUS,
     WORKER_TOKEN,
-)
-from models.messages import Progress, Status, decode_error
-from models.robot import (
-    Accepted,
-    Estop,
-    EstopAck,
-    ExecuteRequest,
-    Heartbeat,
-    Outcome,
-    Refused,
-    RobotState,
 )
 from tui.messages import (
     CandidateChanged,

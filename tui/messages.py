@@ -10,8 +10,8 @@ from typing import Any
 
 from textual.message import Message
 
-from models.messages import Progress, Status
-from models.robot import Accepted, EstopAck, Outcome, RobotState
+from models.wire.bridge import Accepted, EstopAck, Outcome, RobotState
+from models.wire.evaluation import Progress, Status
 
 
 class StatusReply(Message):

@@ -11,8 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from models.messages import Progress, Status
-from models.robot import Outcome, RobotState
+from models.wire.bridge import Outcome, RobotState
+from models.wire.evaluation import Progress, Status
 
 #: A robot whose state is older than this is shown as silent.
 STALE_S = 1.0
@@ -80,7 +80,7 @@ def _last_generation(history: tuple[Progress, ...] | list[Progress]) -> int:
 
 @dataclass
 class Candidates:
-    """The gate's candidates, each as its latest view (``models.gate.decode_candidate``)."""
+    """The gate's candidates, each as its latest view (``models.gate.rules.decode_candidate``)."""
 
     views: dict[str, dict[str, Any]] = field(default_factory=dict)
 

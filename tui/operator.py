@@ -8,10 +8,10 @@ import time
 
 from textual import work
 
-from models.gate import GateRequest
-from models.motion import Motion
-from models.robot import ExecuteRequest
-from models.tickets import Ticket
+from models.gate.rules import GateRequest
+from models.gate.tickets import Ticket
+from models.motion.keyframes import Motion
+from models.wire.bridge import ExecuteRequest
 from tui.dialogs import ConfirmNao, RejectReason
 from tui.link import HEARTBEAT_WAIT_S
 from tui.messages import LinkNote

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from models.errors import InputError
-from models.keys import ROBOT_TOKEN, RUN_STATUS
+from models.wire.keys import ROBOT_TOKEN, RUN_STATUS
 from models.zenoh_cli import ZenohOptions, add_zenoh_arguments, zenoh_options
 
 DEFAULT_SPEED = 0.25

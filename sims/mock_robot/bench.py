@@ -21,8 +21,8 @@ import numpy as np
 import qi
 import qi.logging
 
-from models.motion import sample_kick
-from models.robot import Accepted
+from models.motion.keyframes import sample_kick
+from models.wire.bridge import Accepted
 from sims.mock_robot.cli import exit_now
 from sims.mock_robot.harness import STANDSTILL, RobotStack, arm_swing, stop_timing, wait_for
 

@@ -1,6 +1,6 @@
 """``dualsim-mock-robot``: a NAOqi-protocol mock NAO on a physics "reality".
 
-The default reality is :func:`models.reality.reality` on MuJoCo (``--engine bullet`` for
+The default reality is :func:`models.task.reality.reality` on MuJoCo (``--engine bullet`` for
 the PyBullet one): servos with latency, gear play and less torque, a soft floor,
 another friction cone and carpet friction, link masses off by a seeded few percent, a
 finer time step and noisy sensors. ``--scenario FILE`` replaces its perturbations
@@ -19,8 +19,8 @@ import qi.logging
 from models.errors import InputError
 from models.logs import exit_now, setup_logging
 from models.process import add_exit_with_parent, stop_event
-from models.reality import FAMILIES, reality
-from models.scenario import Scenario
+from models.task.reality import FAMILIES, reality
+from models.task.scenario import Scenario
 from sims.mock_robot.server import MockRobot
 
 log = logging.getLogger("mock-robot")

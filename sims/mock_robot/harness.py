@@ -21,8 +21,21 @@ import numpy as np
 import qi
 import zenoh
 
-from models.joints import JOINT_NAMES, STAND_INIT
-from models.keys import (
+from models.gate.tickets import Ticket, load_or_create_key, sign
+from models.motion.keyframes import Motion
+from models.robot.joints import JOINT_NAMES, STAND_INIT
+from models.task.reality import reality
+from models.wire.bridge import (
+    Accepted,
+    Estop,
+    ExecuteRequest,
+    Heartbeat,
+    Outcome,
+    Refused,
+    RobotState,
+)
+from models.wire.codec import MessageError
+from models.wire.keys import (
     ROBOT_ESTOP,
     ROBOT_EXECUTE,
     ROBOT_HEARTBEAT,
@@ -30,11 +43,6 @@ from models.keys import (
     ROBOT_STATE,
     ROBOT_TOKEN,
 )
-from models.motion import Motion
-from models.reality import reality
-from models.robot import Accepted, Estop, ExecuteRequest, Heartbeat, Outcome, Refused, RobotState
-from models.tickets import Ticket, load_or_create_key, sign
-from models.wire import MessageError
 from models.zenoh_cli import free_port
 from sims.mock_robot.server import MockRobot
 from sims.mock_robot.world import RealWorld

@@ -23,8 +23,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from models.joints import L_HIP_YAW_PITCH, LOWER, MAX_VELOCITY, N_JOINTS, R_HIP_YAW_PITCH, UPPER
-from models.timeline import PEAK_SPEED_FACTOR
+from models.motion.timeline import PEAK_SPEED_FACTOR
+from models.robot.joints import (
+    L_HIP_YAW_PITCH,
+    LOWER,
+    MAX_VELOCITY,
+    N_JOINTS,
+    R_HIP_YAW_PITCH,
+    UPPER,
+)
 
 #: The shortest move angleInterpolationWithSpeed makes (s), as a floor for tiny moves.
 MIN_MOVE_S = 0.02

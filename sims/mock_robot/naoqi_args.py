@@ -15,7 +15,7 @@ import numpy as np
 
 from models.errors import InputError
 from models.files import is_number
-from models.joints import JOINT_NAMES
+from models.robot.joints import JOINT_NAMES
 
 _INDEX = {n: i for i, n in enumerate(JOINT_NAMES)}
 CHAINS: dict[str, tuple[str, ...]] = {

@@ -7,7 +7,7 @@ import logging
 
 import qi
 
-from models.reality import Reality
+from models.task.reality import Reality
 from sims.mock_robot.services import ALMemory, ALMotion, ALRobotPosture
 from sims.mock_robot.world import RealWorld
 from sims.quiet import stdout_to_stderr

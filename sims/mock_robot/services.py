@@ -21,7 +21,7 @@ import numpy as np
 import qi
 
 from models.errors import InputError
-from models.joints import JOINT_NAMES, posture
+from models.robot.joints import JOINT_NAMES, posture
 from sims.mock_robot import naoqi_args as args
 from sims.mock_robot.world import RealWorld
 

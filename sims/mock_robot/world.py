@@ -26,8 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models.joints import MAX_VELOCITY, N_JOINTS, STAND_INIT
-from models.reality import Reality
+from models.robot.joints import MAX_VELOCITY, N_JOINTS, STAND_INIT
+from models.task.reality import Reality
 from sims.actuation import backlash, rate_limit
 from sims.evaluator import make_engine
 from sims.kick import fall_cause

@@ -16,8 +16,8 @@ from textual.strip import Strip
 from textual.widget import Widget
 from textual.widgets import Static
 
-from models.joints import JOINT_NAMES
-from models.robot import Outcome, RobotState
+from models.robot.joints import JOINT_NAMES
+from models.wire.bridge import Outcome, RobotState
 from tui import figure, fmt
 from tui.model import RobotPicture
 from tui.views import put

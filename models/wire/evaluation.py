@@ -21,13 +21,13 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-from models import genome
-from models.episode import Episode
 from models.errors import InputError
-from models.motion import Motion
-from models.scenario import Scenario
-from models.settings import ENGINES, SimSettings
-from models.wire import Fields, MessageError, brief, pack, unpack
+from models.motion import genome
+from models.motion.keyframes import Motion
+from models.task.episode import Episode
+from models.task.scenario import Scenario
+from models.task.settings import ENGINES, SimSettings
+from models.wire.codec import Fields, MessageError, brief, pack, unpack
 
 MAX_BATCH = 1000
 #: Physics steps a worker accepts in one request by default: 1000 paper-length episodes at

@@ -6,9 +6,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from models.body import World
-from models.mjcf import mjcf
-from models.urdf import world_urdfs
+from models.robot.body import World
+from models.robot.mjcf import mjcf
+from models.robot.urdf import world_urdfs
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -24,7 +24,14 @@ import numpy as np
 
 from models.errors import InputError
 from models.files import is_number, read_json
-from models.joints import JOINT_NAMES, L_HIP_YAW_PITCH, LOWER, N_JOINTS, R_HIP_YAW_PITCH, UPPER
+from models.robot.joints import (
+    JOINT_NAMES,
+    L_HIP_YAW_PITCH,
+    LOWER,
+    N_JOINTS,
+    R_HIP_YAW_PITCH,
+    UPPER,
+)
 
 FORMAT = "dualsim.motion/1"
 N_KEYFRAMES = 4
@@ -173,8 +180,8 @@ class Motion:
 
 
 def sample_kick() -> Motion:
-    """The shipped, hand-made kick (``models/motions/sample_kick.json``)."""
+    """The shipped, hand-made kick (``models/data/motions/sample_kick.json``)."""
     from importlib import resources
 
-    text = resources.files("models").joinpath("motions/sample_kick.json").read_text("utf-8")
+    text = resources.files("models").joinpath("data/motions/sample_kick.json").read_text("utf-8")
     return Motion.from_dict(json.loads(text))

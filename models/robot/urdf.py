@@ -3,15 +3,15 @@
 URDF holds one articulated body per file, so the world comes in three parts.
 PyBullet multiplies the two surfaces' friction: the ground carries 1.0 (and no
 rolling or spinning friction), so the value on the robot or the ball is the
-value in effect (see :class:`models.body.Contacts`).
+value in effect (see :class:`models.robot.body.Contacts`).
 """
 
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 
-from models.body import Ball, Body, Contacts, Geom, Link, World
-from models.xmlgen import fmt, to_text
+from models.robot.body import Ball, Body, Contacts, Geom, Link, World
+from models.robot.xmlgen import fmt, to_text
 
 GROUND_SIZE = (40.0, 40.0, 0.1)
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models.joints import JOINT_NAMES, JOINTS, couple
+from models.robot.joints import JOINT_NAMES, JOINTS, couple
 
 
 def axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:

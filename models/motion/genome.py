@@ -7,7 +7,7 @@ gene is exactly one hex digit of the 104-digit hex form):
 bits                  gene
 ====================  =====================================================
 0 .. 383              level of joint j at keyframe k, at bit 4 (24 k + j);
-                      joints in :data:`models.joints.JOINT_NAMES` order
+                      joints in :data:`models.robot.joints.JOINT_NAMES` order
 384 .. 399            restriction r_k of keyframe k, at bit 384 + 4 k
 400 .. 415            duration value v_k of keyframe k, at bit 400 + 4 k
 ====================  =====================================================
@@ -27,8 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from models.errors import InputError
-from models.joints import L_HIP_YAW_PITCH, LOWER, N_JOINTS, R_HIP_YAW_PITCH, STAND_INIT, UPPER
-from models.motion import N_KEYFRAMES, Motion
+from models.motion.keyframes import N_KEYFRAMES, Motion
+from models.robot.joints import L_HIP_YAW_PITCH, LOWER, N_JOINTS, R_HIP_YAW_PITCH, STAND_INIT, UPPER
 
 GENE_BITS = 4
 LEVELS = 2**GENE_BITS

@@ -13,10 +13,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from models.body import Contacts
 from models.errors import InputError
-from models.scenario import Scenario
-from models.settings import Servo, SimSettings, default_settings
+from models.robot.body import Contacts
+from models.task.scenario import Scenario
+from models.task.settings import Servo, SimSettings, default_settings
 
 FAMILIES = ("mujoco", "bullet")
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models.facts import nao_facts
+from models.robot.facts import nao_facts
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,7 @@
 """The robot-side messages: what the bridge and its clients say on ``dualsim/robot/<name>/*``.
 
-MessagePack maps with ``"v": 1`` and a ``"kind"`` (:mod:`models.wire`). Joint lists
-are the 24 modelled joints in genome order (:data:`models.joints.JOINT_NAMES`), in rad.
+MessagePack maps with ``"v": 1`` and a ``"kind"`` (:mod:`models.wire.codec`). Joint lists
+are the 24 modelled joints in genome order (:data:`models.robot.joints.JOINT_NAMES`), in rad.
 
 ``state`` — the bridge publishes it on ``.../state`` (100 Hz by default)::
 
@@ -55,10 +55,10 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from models.errors import InputError
-from models.joints import N_JOINTS
-from models.motion import Motion
-from models.tickets import TARGETS, Ticket
-from models.wire import Fields, MessageError, pack, unpack
+from models.gate.tickets import TARGETS, Ticket
+from models.motion.keyframes import Motion
+from models.robot.joints import N_JOINTS
+from models.wire.codec import Fields, MessageError, pack, unpack
 
 OUTCOME_STATES = ("running", "transferred", "fell", "aborted")
 FINAL_STATES = OUTCOME_STATES[1:]

@@ -8,9 +8,9 @@ import json
 from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any
 
-from models.body import Contacts
 from models.checks import integer, number
 from models.errors import InputError
+from models.robot.body import Contacts
 
 ENGINES = ("bullet", "mujoco")
 FRICTION_CONES = ("default", "pyramidal", "elliptic")

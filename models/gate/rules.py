@@ -20,12 +20,12 @@ from typing import Any
 import numpy as np
 
 from models.checks import integer, number
-from models.episode import Episode
 from models.errors import InputError
-from models.scenario import Scenario
-from models.settings import ENGINES
-from models.tickets import TARGETS
-from models.wire import MessageError, brief, pack, unpack
+from models.gate.tickets import TARGETS
+from models.task.episode import Episode
+from models.task.scenario import Scenario
+from models.task.settings import ENGINES
+from models.wire.codec import MessageError, brief, pack, unpack
 
 VERDICTS = ("unstable", "marginal", "validated")
 

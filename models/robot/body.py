@@ -12,9 +12,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from models.facts import nao_facts
-from models.joints import JOINTS, STAND_INIT, Joint
-from models.kinematics import Frame, link_frames, rotation_to_quat_wxyz
+from models.robot.facts import nao_facts
+from models.robot.joints import JOINTS, STAND_INIT, Joint
+from models.robot.kinematics import Frame, link_frames, rotation_to_quat_wxyz
 
 #: Ankle to sole (doc value for V3.3+, also B-Human V6); the URDFs use 45.11 mm.
 FOOT_HEIGHT = nao_facts()["link_lengths_mm"]["doc_values"]["FootHeight"] / 1000.0

@@ -1,7 +1,7 @@
 """MJCF for MuJoCo: the NAO, the ball and the ground in one file.
 
 Angles are radians (``<compiler angle="radian"/>``). Friction is set so that
-each contact has the value of :class:`models.body.Contacts` in effect: the
+each contact has the value of :class:`models.robot.body.Contacts` in effect: the
 ground has priority over the robot (its friction wins), and every ball
 contact is an explicit pair (the first with the ground, then one per robot
 geom) carrying the product rule PyBullet applies.
@@ -15,10 +15,10 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from models.body import Body, Contacts, Geom, Link, StartPose, World
-from models.kinematics import rotation_to_quat_wxyz, rpy_to_rotation
-from models.settings import SimSettings, default_settings
-from models.xmlgen import fmt, to_text
+from models.robot.body import Body, Contacts, Geom, Link, StartPose, World
+from models.robot.kinematics import rotation_to_quat_wxyz, rpy_to_rotation
+from models.robot.xmlgen import fmt, to_text
+from models.task.settings import SimSettings, default_settings
 
 #: Contact softness (time constant, damping ratio) and impedance of every contact.
 SOLREF = (0.005, 1.0)

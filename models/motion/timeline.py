@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from models.errors import InputError
-from models.joints import STAND_INIT
-from models.motion import N_KEYFRAMES, Motion
+from models.motion.keyframes import N_KEYFRAMES, Motion
+from models.robot.joints import STAND_INIT
 
 #: Peak of d/ds (3s^2 - 2s^3) on [0, 1].
 PEAK_SPEED_FACTOR = 1.5
