@@ -14,10 +14,10 @@ import sys
 import zenoh
 
 from models.errors import InputError
-from models.logs import setup_logging
-from models.process import stop_event
 from models.wire.keys import ROOT
-from models.zenoh_cli import add_zenoh_arguments, zenoh_options
+from runtime.logs import setup_logging
+from runtime.process import stop_event
+from runtime.zenoh_cli import add_zenoh_arguments, zenoh_options
 
 PROG = "dualsim-router"
 log = logging.getLogger("router")

@@ -13,20 +13,20 @@ from pathlib import Path
 
 import zenoh
 
-from evolver.console import ConsoleProgress
 from evolver.daemon import Daemon
-from evolver.evolution import Evolution
-from evolver.pool import PoolError
+from evolver.pool.scheduler import PoolError
+from evolver.progress_bar import ConsoleProgress
+from evolver.search.evolution import Evolution
 from evolver.store import RunStore, exclusive
 from models.errors import InputError
 from models.gate.tickets import load_or_create_key
-from models.logs import setup_logging
-from models.process import stop_event
 from models.runconfig import RunConfig
 from models.task.settings import ENGINES
 from models.wire.evaluation import Progress
 from models.wire.keys import RUN_PROGRESS
-from models.zenoh_cli import DEFAULT_ENDPOINT, add_zenoh_arguments, zenoh_options
+from runtime.logs import setup_logging
+from runtime.process import stop_event
+from runtime.zenoh_cli import DEFAULT_ENDPOINT, add_zenoh_arguments, zenoh_options
 
 PROG = "dualsim-evolver"
 log = logging.getLogger("evolver")

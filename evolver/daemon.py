@@ -9,11 +9,11 @@ from pathlib import Path
 
 import zenoh
 
-from evolver.gate import Gate
-from evolver.gate_api import GateAPI
-from evolver.local import LocalWorkers
-from evolver.outcomes import OutcomeListener
-from evolver.pool import WorkerPool
+from evolver.gate.api import GateAPI
+from evolver.gate.outcome_listener import OutcomeListener
+from evolver.gate.service import Gate
+from evolver.pool.local import LocalWorkers
+from evolver.pool.scheduler import WorkerPool
 from evolver.store import RunStore
 from evolver.telemetry import Telemetry
 from models.gate.rules import encode_candidate

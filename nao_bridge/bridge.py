@@ -8,7 +8,7 @@
   :meth:`Bridge.handle_execute` moves the robot, and its ticket is then used up.
 - ``estop`` (put or query) and a lost operator heartbeat finish the execution at once
   and hand the ``killAll`` to a stopper thread, so a stop never waits behind anything.
-- ``outcome/<execution>``: see :mod:`nao_bridge.outcomes`; an execution a killed bridge
+- ``outcome/<execution>``: see :mod:`nao_bridge.outcome_board`; an execution a killed bridge
   left running is reported as aborted when it restarts (:mod:`nao_bridge.journal`).
 """
 
@@ -49,7 +49,7 @@ from models.wire.keys import (
 from nao_bridge.execution import Execution
 from nao_bridge.journal import Journal
 from nao_bridge.naoqi import LinkDown, NaoqiError, NaoqiLink
-from nao_bridge.outcomes import OutcomeBoard
+from nao_bridge.outcome_board import OutcomeBoard
 from nao_bridge.player import PlayConfig, Player
 from nao_bridge.reader import Reader, Reading
 from nao_bridge.safety import Refusal, check_speed, check_velocity

@@ -21,13 +21,13 @@ import zenoh
 
 from models.errors import InputError
 from models.gate.tickets import TARGETS, load_key
-from models.logs import exit_now, setup_logging
-from models.process import add_exit_with_parent, stop_event
 from models.wire.keys import ROBOT_TOKEN
-from models.zenoh_cli import add_zenoh_arguments, zenoh_options
 from nao_bridge.bridge import Bridge, BridgeConfig
 from nao_bridge.naoqi import Credentials, NaoqiLink
 from nao_bridge.player import PlayConfig
+from runtime.logs import exit_now, setup_logging
+from runtime.process import add_exit_with_parent, stop_event
+from runtime.zenoh_cli import add_zenoh_arguments, zenoh_options
 
 log = logging.getLogger("bridge")
 

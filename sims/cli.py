@@ -13,7 +13,7 @@ from models.motion.keyframes import Motion
 from models.task.episode import Episode
 from models.task.scenario import Scenario
 from models.task.settings import ENGINES, default_settings
-from sims.evaluator import Evaluator
+from sims.task.evaluator import Evaluator
 
 PROG = "dualsim-eval"
 

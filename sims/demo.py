@@ -9,7 +9,7 @@ import sys
 from models.motion.keyframes import sample_kick
 from models.task.episode import Episode
 from models.task.settings import ENGINES
-from sims.evaluator import Evaluator
+from sims.task.evaluator import Evaluator
 
 
 def side_by_side(episodes: list[Episode]) -> str:

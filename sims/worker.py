@@ -23,8 +23,6 @@ import time
 import zenoh
 
 from models.errors import InputError
-from models.logs import setup_logging
-from models.process import add_exit_with_parent, stop_event
 from models.task.settings import ENGINES, SimSettings, default_settings
 from models.wire.codec import MessageError
 from models.wire.evaluation import (
@@ -36,8 +34,10 @@ from models.wire.evaluation import (
     request_steps,
 )
 from models.wire.keys import WORKER_EVAL, WORKER_TOKEN
-from models.zenoh_cli import add_zenoh_arguments, zenoh_options
-from sims.evaluator import Evaluator
+from runtime.logs import setup_logging
+from runtime.process import add_exit_with_parent, stop_event
+from runtime.zenoh_cli import add_zenoh_arguments, zenoh_options
+from sims.task.evaluator import Evaluator
 
 log = logging.getLogger("worker")
 

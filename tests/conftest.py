@@ -7,8 +7,8 @@ import json
 import pytest
 
 from models.task.settings import ENGINES
-from sims.engine import Engine
-from sims.evaluator import make_engine
+from sims.engines.base import Engine
+from sims.task.evaluator import make_engine
 
 _cache: dict[str, Engine] = {}
 
@@ -39,7 +39,7 @@ from collections.abc import Iterator  # noqa: E402
 import zenoh  # noqa: E402
 
 from models.wire.keys import WORKER_TOKEN  # noqa: E402
-from models.zenoh_cli import free_endpoint  # noqa: E402
+from runtime.zenoh_cli import free_endpoint  # noqa: E402
 
 
 def session_config(listen: list[str] = (), connect: list[str] = ()) -> zenoh.Config:

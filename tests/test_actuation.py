@@ -13,7 +13,7 @@ from models.motion.timeline import Timeline
 from models.robot.joints import L_HIP_YAW_PITCH, MAX_VELOCITY, R_HIP_YAW_PITCH, STAND_INIT
 from models.task.scenario import Scenario
 from models.task.settings import default_settings
-from sims.actuation import rate_limit, reference
+from sims.task.actuation import rate_limit, reference
 
 
 def test_a_slow_motion_is_passed_through_unchanged():

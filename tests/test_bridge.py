@@ -34,7 +34,7 @@ from models.wire.keys import ROBOT_ESTOP, ROBOT_EXECUTE, ROBOT_HEARTBEAT, ROBOT_
 from nao_bridge.execution import Execution
 from nao_bridge.naoqi import Credentials, LinkDown, NaoqiLink
 from nao_bridge.safety import Refusal, check_speed, check_velocity, chunk, clamp, tilt_deg
-from sims.mock_robot.harness import RobotStack, arm_swing, stop_timing, wait_for
+from tools.doubles.robot_stack import RobotStack, arm_swing, stop_timing, wait_for
 
 J = {n: i for i, n in enumerate(JOINT_NAMES)}
 #: The bridge plays 1 s of motion time (so 2 s at speed 0.5) and watches 0.2 s after.
@@ -463,7 +463,7 @@ def test_the_mock_killed_mid_execution_aborts_and_the_bridge_recovers(killable):
 @pytest.mark.slow
 def test_the_robot_benchmark_reports_every_number():
     done = subprocess.run(
-        [sys.executable, "-m", "sims.mock_robot.bench", "--trials", "1", "--seconds", "1"],
+        [sys.executable, "-m", "tools.bench.robot", "--trials", "1", "--seconds", "1"],
         capture_output=True,
         text=True,
         timeout=300,

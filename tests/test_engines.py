@@ -20,11 +20,11 @@ from models.robot.joints import (
 )
 from models.task.scenario import Scenario
 from models.task.settings import ENGINES, default_settings
-from sims.actuation import reference
-from sims.bullet import BulletEngine
-from sims.evaluator import make_engine
-from sims.kick import run_episode
-from sims.mujoco_engine import MujocoEngine
+from sims.engines.bullet_engine import BulletEngine
+from sims.engines.mujoco_engine import MujocoEngine
+from sims.task.actuation import reference
+from sims.task.evaluator import make_engine
+from sims.task.kick import run_episode
 
 #: The published link masses (nao-facts.json, total of the 25 links).
 NAO_MASS = 5.30535

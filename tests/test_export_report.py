@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import qi
 
-from evolver.gate_store import GateStore
+from evolver.gate.tables import GateStore
 from evolver.store import RunStore
 from models.motion import genome
 from models.motion.keyframes import Motion, sample_kick
@@ -20,7 +20,7 @@ from models.motion.timeline import Timeline
 from models.robot.joints import JOINT_NAMES, STAND_INIT
 from models.runconfig import RunConfig
 from models.task.episode import Episode
-from models.zenoh_cli import free_port
+from runtime.zenoh_cli import free_port
 
 BIN = Path(sys.executable).parent
 

@@ -26,7 +26,7 @@ from evolver.store import unpack_population
 from models.motion import genome
 from models.motion.keyframes import sample_kick
 from models.wire.bridge import Accepted, Refused
-from sims.mock_robot.harness import RobotStack, wait_for
+from tools.doubles.robot_stack import RobotStack, wait_for
 
 pytestmark = [pytest.mark.slow, pytest.mark.faults]
 

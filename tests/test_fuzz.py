@@ -32,8 +32,7 @@ import zenoh
 from hypothesis import HealthCheck, assume, event, example, given, settings
 from hypothesis import strategies as st
 
-from evolver.pool import PoolError, WorkerPool
-from evolver.zero_workers import synthetic_episode
+from evolver.pool.scheduler import PoolError, WorkerPool
 from models.errors import InputError
 from models.gate.rules import GATE_VERBS, GateRequest, decode_gate_reply
 from models.gate.tickets import sign
@@ -66,8 +65,9 @@ from models.wire.keys import (
     WORKER_EVAL,
     WORKER_TOKEN,
 )
-from models.zenoh_cli import free_port
-from sims.mock_robot.harness import RobotStack, wait_for
+from runtime.zenoh_cli import free_port
+from tools.doubles.robot_stack import RobotStack, wait_for
+from tools.doubles.zero_workers import synthetic_episode
 
 pytestmark = pytest.mark.slow
 BIN = Path(sys.executable).parent
@@ -522,7 +522,7 @@ def test_a_gate_verb_answers_every_payload_and_the_evolver_keeps_serving(evolver
     @given(payload=payloads(gate_requests(verb, ids) | gate_requests(other, ids)))
     def check(payload: bytes | None) -> None:
         local = Decoded(lambda: GateRequest.decode(payload, verb))
-        ok, reply = evolver.gate(verb, payload)
+        ok, reply = evolver.gate.service(verb, payload)
         event("done" if ok else "refused")
         if ok:
             assert local.valid

@@ -7,8 +7,7 @@ import threading
 import msgpack
 import pytest
 
-from evolver.pool import WorkerPool
-from evolver.zero_workers import ZeroCostWorker, client_config, synthetic_episode
+from evolver.pool.scheduler import WorkerPool
 from models.gate.tickets import sign
 from models.motion import genome
 from models.motion.keyframes import sample_kick
@@ -24,6 +23,7 @@ from models.wire.evaluation import (
     decode_error,
     encode_error,
 )
+from tools.doubles.zero_workers import ZeroCostWorker, client_config, synthetic_episode
 
 SETTINGS = default_settings("mujoco").with_(episode_s=0.05)
 MIXED = {b"binary": 1, "text": 2}  # unknown keys of both kinds: sorting them raised TypeError
@@ -91,7 +91,7 @@ def test_a_bug_decoding_a_reply_costs_the_pool_an_attempt_not_the_batch(
                 raise RuntimeError("a bug in a decoder")
             return EvalReply.decode(payload)
 
-    monkeypatch.setattr("evolver.pool.EvalReply", Buggy)
+    monkeypatch.setattr("evolver.pool.scheduler.EvalReply", Buggy)
     worker = ZeroCostWorker(client_config(endpoint), "mujoco", "zero")
     pool = WorkerPool(zsession, "mujoco", timeout_s=5, rest_s=0.01)
     stop = threading.Event()

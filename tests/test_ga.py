@@ -1,4 +1,4 @@
-"""evolver.ga: tournament selection, one-point crossover, bit-flip mutation, one generation.
+"""evolver.search.ga: tournament selection, one-point crossover, bit-flip mutation, one generation.
 
 Expected values come from the module docstring's operator definitions, written out
 independently here. Statistical tests use fixed seeds; their bounds are 6+ standard
@@ -16,7 +16,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from evolver.ga import crossover, initial_population, mutate, next_generation, tournament
+from evolver.search.ga import crossover, initial_population, mutate, next_generation, tournament
 from models.runconfig import GAConfig
 
 N_BITS = 416

@@ -9,16 +9,20 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-OURS = {"models", "sims", "evolver", "nao_bridge", "tui", "deploy"}
+OURS = {"models", "runtime", "sims", "evolver", "nao_bridge", "tui", "deploy", "tools"}
 SIMULATORS = {"pybullet", "pybullet_utils", "mujoco"}
+#: No role imports another role, nor the offline tools.
+ROLES = {"sims", "evolver", "nao_bridge", "tui", "deploy"}
 #: What each package may never import.
 FORBIDDEN = {
     "models": (OURS - {"models"}) | SIMULATORS | {"zenoh", "textual", "qi"},
-    "sims": {"textual", "evolver", "nao_bridge", "tui", "deploy"},
-    "evolver": {"textual", "sims", "nao_bridge", "tui", "deploy"},
-    "nao_bridge": SIMULATORS | {"textual", "sims", "evolver", "tui", "deploy"},
-    "tui": SIMULATORS | {"sims", "evolver", "nao_bridge", "deploy"},
-    "deploy": SIMULATORS | {"textual", "sims", "evolver", "nao_bridge", "tui"},
+    "runtime": (OURS - {"models", "runtime"}) | SIMULATORS | {"textual", "qi"},
+    "sims": (ROLES - {"sims"}) | {"textual", "tools"},
+    "evolver": (ROLES - {"evolver"}) | {"textual", "tools"},
+    "nao_bridge": (ROLES - {"nao_bridge"}) | SIMULATORS | {"textual", "tools"},
+    "tui": (ROLES - {"tui"}) | SIMULATORS | {"tools"},
+    "deploy": (ROLES - {"deploy"}) | SIMULATORS | {"textual", "tools"},
+    "tools": {"textual"},
 }
 
 
@@ -36,7 +40,7 @@ def imported_roots(path: Path) -> set[str]:
 @pytest.mark.parametrize("package", sorted(FORBIDDEN))
 def test_package_never_imports_what_it_must_not(package):
     files = sorted((ROOT / package).rglob("*.py"))
-    if package in {"models", "sims"}:
+    if package in {"models", "runtime", "sims"}:
         assert files, f"{package} has no modules"
     offences = [
         f"{f.relative_to(ROOT)} imports {sorted(imported_roots(f) & FORBIDDEN[package])}"

@@ -20,12 +20,12 @@ from hypothesis import strategies as st
 from models.errors import InputError
 from models.robot.joints import JOINT_NAMES, LOWER, STAND_INIT, UPPER, posture
 from models.task.reality import reality
-from models.zenoh_cli import free_port
+from runtime.zenoh_cli import free_port
 from sims.mock_robot import naoqi_args
-from sims.mock_robot.harness import wait_for
 from sims.mock_robot.motion import MotionGenerator, pchip_curve
 from sims.mock_robot.server import MockRobot
 from sims.mock_robot.world import MAX_LAG_S
+from tools.doubles.robot_stack import wait_for
 
 FAST = settings(max_examples=50, deadline=None, database=None)
 J = {n: i for i, n in enumerate(JOINT_NAMES)}

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import zenoh
 
-from evolver.pool import WorkerPool
+from evolver.pool.scheduler import WorkerPool
 from models.motion import genome
 from models.task.scenario import Scenario
 from models.task.settings import default_settings
@@ -159,7 +159,7 @@ def test_batches_stay_within_what_a_worker_accepts(zsession, workers):
     """A pool told that workers take 200 physics steps a request, for items of 25 steps
     (0.05 s at 2 ms): batches of at most 8, whatever size was asked for; an item of more
     steps than that is refused before anything is sent."""
-    from evolver.pool import PoolError
+    from evolver.pool.scheduler import PoolError
     from models.wire.evaluation import request_steps
 
     short = default_settings("mujoco").with_(episode_s=0.05)

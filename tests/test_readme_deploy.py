@@ -24,8 +24,8 @@ import zenoh
 from terminal import Terminal
 
 from models.wire.keys import ROBOT_STATE, RUN_PROGRESS
-from models.zenoh_cli import free_port
-from sims.mock_robot.harness import wait_for
+from runtime.zenoh_cli import free_port
+from tools.doubles.robot_stack import wait_for
 
 pytestmark = [
     pytest.mark.slow,

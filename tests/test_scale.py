@@ -8,8 +8,8 @@ import time
 
 import pytest
 
-from evolver.bench_scale import ENGINE, genome_items, run_pass, zero_cost_workers
-from evolver.pool import WorkerPool
+from evolver.pool.scheduler import WorkerPool
+from tools.bench.scale import ENGINE, genome_items, run_pass, zero_cost_workers
 
 pytestmark = pytest.mark.slow
 WORKERS, EVALUATIONS = 64, 10_000

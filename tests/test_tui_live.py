@@ -26,8 +26,8 @@ from models.gate.rules import GateRequest, decode_gate_reply
 from models.wire.bridge import Outcome
 from models.wire.evaluation import Status
 from models.wire.keys import ROBOT_OUTCOME, RUN_GATE, RUN_STATUS
-from models.zenoh_cli import ZenohOptions
-from tui.app import DualsimApp, make_app
+from runtime.zenoh_cli import ZenohOptions
+from tui.cli import DualsimApp, make_app
 from tui.demo import DemoSettings, DemoStack
 from tui.dialogs import ConfirmNao
 from tui.options import ConsoleOptions

@@ -11,7 +11,7 @@ from textual.pilot import Pilot
 from models.robot.joints import JOINT_NAMES, STAND_INIT
 from models.wire.bridge import Outcome, RobotState, Summary
 from models.wire.evaluation import Progress, Status
-from tui.app import DualsimApp, make_app
+from tui.cli import DualsimApp, make_app
 from tui.messages import (
     CandidatesListed,
     OutcomeSeen,

@@ -12,7 +12,7 @@ from models.task.scenario import Scenario
 from models.task.settings import default_settings
 from models.wire.evaluation import EvalItem, EvalReply, EvalRequest, decode_error
 from models.wire.keys import WORKER_EVAL
-from sims.evaluator import Evaluator
+from sims.task.evaluator import Evaluator
 
 
 def ask(session: zenoh.Session, key: str, payload: bytes) -> tuple[bool, bytes]:

@@ -1,56 +1,360 @@
-"""``dualsim-tui``: the operator console's command line, and the app factory the CLI and
-the tests share (:mod:`tui.console` is the app)."""
+"""The operator console (Textual): the views, and what comes in from the link.
+
+The app holds only pictures of what the evolver and the bridges say (:mod:`tui.model`);
+all Zenoh work happens in the link's thread workers (:mod:`tui.link`), which post
+messages here. The e-stop (space) is a priority binding, so it works from every view
+and dialog; it goes out at once from a thread that waits for nothing else. The keys'
+actions are in :mod:`tui.operator`.
+"""
 
 from __future__ import annotations
 
-import sys
-import tempfile
-from dataclasses import replace
-from pathlib import Path
+import asyncio
+import concurrent.futures
+from typing import ClassVar
+
+import zenoh
+from textual import work
+from textual.app import App, ComposeResult
+from textual.binding import Binding, BindingType
+from textual.containers import Horizontal
+from textual.widgets import Footer, Static, TabbedContent, TabPane
 
 from models.errors import InputError
-from tui.console import DualsimApp
+from models.gate.tickets import Ticket
+from models.motion.keyframes import Motion
+from runtime.zenoh_cli import ZenohOptions
+from tui import status
 from tui.demo import DemoStack
-from tui.options import ConsoleOptions, parse
+from tui.link import Link
+from tui.messages import (
+    CandidateChanged,
+    CandidatesListed,
+    EstopAnswered,
+    ExecutionAnswered,
+    GateAnswered,
+    LinkNote,
+    NoEvolver,
+    OutcomeSeen,
+    ProgressMade,
+    RobotPresence,
+    RobotStateSeen,
+    StatusReply,
+    WorkerPresence,
+)
+from tui.model import Candidates, RobotPicture, Robots, RunPicture
+from tui.operator import OperatorActions
+from tui.options import ConsoleOptions
+from tui.views import put
+from tui.views.gate import GateView
+from tui.views.log import EventLog
+from tui.views.robot import Controls, RobotView
+from tui.views.run import RunView
+
+VIEWS = ("run", "gate", "robot", "log")
+#: Threads for the link's loops and requests (the asyncio default is cores + 4).
+THREADS = 16
 
 
-def make_app(options: ConsoleOptions, demo: DemoStack | None = None) -> DualsimApp:
-    """The one factory of the console, for the command line and the tests."""
-    return DualsimApp(options, demo)
+class DualsimApp(OperatorActions, App[None]):
+    CSS_PATH = "app.tcss"
+    TITLE = "dualsim"
+    ENABLE_COMMAND_PALETTE = False
+    BINDINGS: ClassVar[list[BindingType]] = [
+        Binding("space", "estop", "E-STOP", priority=True),
+        Binding("1", "view('run')", "Run", show=False),
+        Binding("2", "view('gate')", "Gate", show=False),
+        Binding("3", "view('robot')", "Robot", show=False),
+        Binding("4", "view('log')", "Log", show=False),
+        Binding("a", "approve", "Approve"),
+        Binding("x", "reject", "Reject"),
+        Binding("v", "revalidate", "Revalidate"),
+        Binding("e", "execute", "Execute"),
+        Binding("t", "target", "Target"),
+        Binding("minus", "speed(-1)", "Slower"),
+        Binding("plus,equals_sign", "speed(1)", "Faster"),
+        Binding("q", "quit", "Quit"),
+    ]
 
+    def __init__(self, options: ConsoleOptions, demo: DemoStack | None = None) -> None:
+        super().__init__()
+        self.options, self.demo, self.clock = options, demo, options.clock
+        self.run_picture = RunPicture(run=options.run)
+        self.candidates = Candidates()
+        self.robots = Robots()
+        self.engines: dict[str, str] = {}
+        self.target, self.speed, self.note = options.robot, options.speed, ""
+        self.tickets: dict[str, tuple[Ticket, Motion]] = {}
+        #: Executions this console started, in order (their heartbeat is ours to send).
+        self.ours: list[str] = []
+        self.link: Link | None = None
+        if not options.live:
+            self.animation_level = "none"
 
-def run_demo(options: ConsoleOptions) -> int:
-    folder = options.demo_dir or Path(tempfile.mkdtemp(prefix="dualsim-demo-"))
-    if (folder / "demo.db").exists():
-        raise InputError(f"{folder} already holds a demo run; give a new --demo-dir")
-    print(f"dualsim-tui: starting the demo stack in {folder}", file=sys.stderr)
-    with DemoStack(folder) as stack:
-        app = make_app(
-            replace(
-                options,
-                zenoh=stack.zenoh_options(),
-                run=stack.run_id,
-                robot=stack.settings.robot,
-            ),
-            demo=stack,
+    # --- layout and start ------------------------------------------------------------
+
+    def compose(self) -> ComposeResult:
+        # Kept as attributes: a dialog on top hides them from queries, not from updates.
+        note = self.demo.settings.note(self.demo.folder) if self.demo is not None else ""
+        self.topbar = Static("", id="topbar")
+        self.tabs = TabbedContent(initial="run", id="views")
+        self.run_view = RunView(note, id="run-view")
+        self.gate_view = GateView(id="gate-view")
+        self.robot_view = RobotView(id="robot-view")
+        self.event_log = EventLog(id="log-view", wrap=True, markup=False)
+        with Horizontal(id="top"):
+            yield self.topbar
+            yield Static(" SPACE = E-STOP ", id="estop")
+        with self.tabs:
+            with TabPane("1 Run", id="run"):
+                yield self.run_view
+            with TabPane("2 Gate", id="gate"):
+                yield self.gate_view
+            with TabPane("3 Robot", id="robot"):
+                yield self.robot_view
+            with TabPane("4 Log", id="log"):
+                yield self.event_log
+        yield Footer()
+
+    def on_mount(self) -> None:
+        pool = concurrent.futures.ThreadPoolExecutor(THREADS, thread_name_prefix="console")
+        asyncio.get_running_loop().set_default_executor(pool)
+        self.log_line(f"console started for operator {self.options.operator}")
+        if self.options.zenoh is not None:
+            self.connect(self.options.zenoh)
+        else:
+            self.log_line("no Zenoh session (test mode)", "warning")
+        if self.options.live:
+            self.set_interval(0.1, self._pet)
+            self.set_interval(1.0, self.refresh_views)
+        self.refresh_views()
+
+    @work(thread=True, exit_on_error=False)
+    def connect(self, options: ZenohOptions) -> None:
+        """Open the session off the UI thread (it can take a while), then start the loops."""
+        try:
+            link = Link(
+                options.apply(zenoh.Config),
+                self.post_message,
+                self.options.run,
+                self.options.operator,
+            )
+            link.open()
+        except (zenoh.ZError, InputError) as exc:
+            self.post_message(LinkNote(f"cannot open the Zenoh session: {exc}", "error"))
+            return
+        self.call_from_thread(self._start_loops, link)
+
+    def _start_loops(self, link: Link) -> None:
+        self.link = link
+        for loop in (link.stopper, link.pump, link.beat, link.poll):
+            self.run_worker(loop, thread=True, name=loop.__name__, exit_on_error=False)
+        self.log_line("Zenoh session open", "good")
+
+    async def on_unmount(self) -> None:
+        if self.link is not None:
+            await asyncio.to_thread(self.link.close)
+
+    def _pet(self) -> None:
+        if self.link is not None:
+            self.link.pet()
+        if self.demo is not None:
+            for line in self.demo.problems():
+                self.log_line(line, "error")
+                self.notify(line, severity="error", timeout=10)
+
+    # --- what comes in ----------------------------------------------------------------
+
+    def on_status_reply(self, m: StatusReply) -> None:
+        was = self.run_picture.answered_at is None or self.run_picture.evolver_lost(self.clock())
+        self.run_picture.on_status(m.status, self.clock())
+        if was:
+            self.log_line(f"evolver answers: run {m.status.run} is {m.status.state}", "good")
+        self.refresh_views("run")
+
+    def on_no_evolver(self, _: NoEvolver) -> None:
+        known = self.run_picture.answered_at is not None
+        lost_before = self.run_picture.evolver_lost(self.clock())
+        self.run_picture.on_silence(self.clock())
+        if known and not lost_before and self.run_picture.evolver_lost(self.clock()):
+            self.log_line("the evolver stopped answering", "error")
+        self.refresh_views("run")
+
+    def on_progress_made(self, m: ProgressMade) -> None:
+        self.run_picture.on_progress(m.progress)
+        self.refresh_views("run")
+
+    def on_candidate_changed(self, m: CandidateChanged) -> None:
+        line = self.candidates.update(m.view)
+        if line:
+            self.log_line(line, status.severity(m.view["state"]))
+        self.refresh_views("gate")
+
+    def on_candidates_listed(self, m: CandidatesListed) -> None:
+        for at, line, state in self.candidates.catch_up(list(m.views)):
+            self.event_log.add(line, status.severity(state), at)
+        self.log_line(f"gate lists {len(m.views)} candidates")
+        self.refresh_views("gate")
+
+    def on_worker_presence(self, m: WorkerPresence) -> None:
+        if m.alive:
+            self.engines[m.worker] = m.engine
+        self.log_line(
+            f"{m.engine} worker {m.worker} {'joined' if m.alive else 'left'}",
+            "info" if m.alive else "warning",
         )
-        app.run()
-        print("dualsim-tui: stopping the demo stack ...", file=sys.stderr)
-    print(f"dualsim-tui: demo stopped; its files are in {folder}", file=sys.stderr)
-    return 0
+        if self.link is not None and not m.alive:
+            self.refresh_status()
 
+    def on_robot_presence(self, m: RobotPresence) -> None:
+        self.robots.on_presence(m.robot, m.present)
+        self.target = self.target or m.robot
+        self.log_line(
+            f"bridge for robot {m.robot} {'is up' if m.present else 'is gone'}",
+            "good" if m.present else "error",
+        )
+        if not m.present and self.link is not None and self.link.holding == m.robot:
+            self.link.release()  # nobody left to hear it
+            self.note = f"The bridge for {m.robot} went away during the execution"
+        self.refresh_views("robot")
 
-def main(argv: list[str] | None = None) -> int:
-    try:
-        options = parse(argv)
-        if options.demo:
-            return run_demo(options)
-    except InputError as exc:
-        print(f"dualsim-tui: error: {exc}", file=sys.stderr)
-        return 2
-    make_app(options).run()
-    return 0
+    def on_robot_state_seen(self, m: RobotStateSeen) -> None:
+        line = self.robots.on_state(m.state, self.clock())
+        self.target = self.target or m.state.robot
+        if line:
+            self.log_line(line, "error" if m.state.fallen else "good")
+        self.refresh_views("robot")
 
+    def on_outcome_seen(self, m: OutcomeSeen) -> None:
+        o = m.outcome
+        if not self.robots.on_outcome(o):
+            return
+        if o.final:
+            why = f": {o.reason}" if o.reason else ""
+            self.log_line(
+                f"execution {o.execution} of {o.candidate} on {o.robot}: {o.state}{why}",
+                status.severity(o.state),
+            )
+            if o.execution in self.ours:
+                self.note = f"Execution {o.execution}: {o.state}{why}"
+                if self.link is not None and not self.running_ours():
+                    self.link.release()
+        self.refresh_views("controls")
 
-if __name__ == "__main__":
-    sys.exit(main())
+    def on_gate_answered(self, m: GateAnswered) -> None:
+        if not m.ok:
+            self.note = f"The gate refused {m.verb} of {m.candidate}: {m.reason}"
+            self.log_line(f"gate refused {m.verb} of {m.candidate}: {m.reason}", "error")
+            self.refresh_views("controls")
+            self.notify(m.reason, title=f"{m.verb} refused", severity="error")
+            return
+        if m.verb == "approve":
+            ticket = Ticket.from_dict(m.body["ticket"])
+            self.tickets[m.candidate] = (ticket, Motion.from_dict(m.body["motion"]))
+            self.log_line(f"{m.candidate} approved for {ticket.target} at {ticket.speed:g}")
+        if "candidate" in m.body:
+            self.on_candidate_changed(CandidateChanged(m.body["candidate"]))
+
+    def on_execution_answered(self, m: ExecutionAnswered) -> None:
+        if m.accepted is not None:
+            a = m.accepted
+            self.ours.append(a.execution)
+            self.note = f"{m.robot} accepted execution {a.execution}: about {a.duration_s:.0f} s"
+            self.log_line(
+                f"{m.robot} runs {a.candidate} at speed {a.speed:g} as {a.execution}", "good"
+            )
+            self.tabs.active = "robot"
+        else:
+            self.note = f"Refused by {m.robot} ({m.code}): {m.reason}"
+            self.log_line(f"{m.robot} refused {m.candidate} ({m.code}): {m.reason}", "error")
+            self.notify(m.reason, title=f"{m.robot} refused ({m.code})", severity="error")
+        self.refresh_views("controls")
+
+    def on_estop_answered(self, m: EstopAnswered) -> None:
+        if m.acks:
+            names = ", ".join(
+                f"{a.robot} (execution {a.execution})" if a.execution else a.robot for a in m.acks
+            )
+            self.note = f"E-STOP acknowledged by {names} in {1000 * m.latency_s:.0f} ms"
+            self.log_line(self.note, "warning")
+        else:
+            self.note = "E-STOP: no bridge acknowledged it!"
+            self.log_line(self.note, "error")
+            self.notify(self.note, severity="error")
+        self.refresh_views("controls")
+
+    def on_link_note(self, m: LinkNote) -> None:
+        self.log_line(m.text, m.severity)
+        if m.severity == "error":
+            self.notify(m.text, severity="error")
+
+    def on_gate_view_highlighted(self, _: GateView.Highlighted) -> None:
+        self.refresh_views("gate", "robot")
+
+    def on_tabbed_content_tab_activated(self, m: TabbedContent.TabActivated) -> None:
+        if m.pane.id == "gate":
+            self.gate_view.focus_table()
+        self.refresh_views()
+
+    # --- rendering ----------------------------------------------------------------------
+
+    def refresh_views(self, *which: str) -> None:
+        """Re-render the top bar and the named views (all if none) that are on screen;
+        ``controls`` is the Robot view without its figure, for a quick key."""
+        now = self.clock()
+        active = self.tabs.active
+        heartbeat = self.link is not None and bool(self.link.holding)
+        put(self.topbar, status.topbar(self.run_picture, self._robot(), heartbeat, now))
+        shown = which or VIEWS
+        if "run" in shown and active == "run":
+            self.run_view.show(self.run_picture, self.engines, now)
+        if "gate" in shown:
+            self.gate_view.show(self.candidates, self._ticket_notes(now))
+        if ("robot" in shown or "controls" in shown) and active == "robot":
+            robot = self._robot()
+            running = self.robots.running(robot.name) if robot is not None else None
+            pose = "robot" in shown
+            self.robot_view.show(robot, running, self._controls(), now, pose)
+
+    def running_ours(self) -> list[str]:
+        """This console's executions that have not ended (as far as outcomes tell)."""
+        outcomes = self.robots.outcomes
+        return [e for e in self.ours if e not in outcomes or not outcomes[e].final]
+
+    def _robot(self) -> RobotPicture | None:
+        return self.robots.robots.get(self.target) if self.target else None
+
+    def _top_speed(self) -> float:
+        """The highest speed on offer: the gate's maximum, and the target bridge's."""
+        robot = self._robot()
+        bridge = robot.state.max_speed if robot is not None and robot.state is not None else 1.0
+        return min(self.run_picture.max_speed, bridge)
+
+    def _controls(self) -> Controls:
+        cid = self.gate_view.selected
+        return Controls(
+            target=self.target,
+            speed=self.speed,
+            max_speed=self._top_speed(),
+            candidate=self.candidates.views.get(cid),
+            heartbeat=self.link is not None and bool(self.link.holding),
+            note=self.note,
+        )
+
+    def _ticket_notes(self, now: float) -> dict[str, str]:
+        for cid, (ticket, _) in list(self.tickets.items()):
+            if ticket.expires <= now:
+                del self.tickets[cid]
+        return {
+            cid: f"{t.target} at speed {t.speed:g}, expires in {t.expires - now:.0f} s"
+            for cid, (t, _) in self.tickets.items()
+        }
+
+    def log_line(self, text: str, severity: str = "info") -> None:
+        self.event_log.add(text, severity, self.clock())
+
+    @work(thread=True, group="status", exclusive=True, exit_on_error=False)
+    def refresh_status(self) -> None:
+        if self.link is not None:
+            for s in self.link.status():
+                self.post_message(StatusReply(s))

@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import IO
 
 from models.gate.tickets import load_or_create_key
-from models.zenoh_cli import ZenohOptions, free_port
+from runtime.zenoh_cli import ZenohOptions, free_port
 
 PR_SET_PDEATHSIG = 1
 STOP_TIMEOUT_S = 20.0

@@ -19,7 +19,7 @@ from tui.options import MIN_SPEED, SPEED_STEP
 
 
 class OperatorActions:
-    """Mixed into :class:`tui.console.DualsimApp`, whose state and views it uses."""
+    """Mixed into :class:`tui.app.DualsimApp`, whose state and views it uses."""
 
     def action_estop(self) -> None:
         if self.link is None:

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from models.errors import InputError
 from models.wire.keys import ROBOT_TOKEN, RUN_STATUS
-from models.zenoh_cli import ZenohOptions, add_zenoh_arguments, zenoh_options
+from runtime.zenoh_cli import ZenohOptions, add_zenoh_arguments, zenoh_options
 
 DEFAULT_SPEED = 0.25
 SPEED_STEP = 0.05

@@ -19,7 +19,7 @@ FRICTION_CONES = ("default", "pyramidal", "elliptic")
 @dataclass(frozen=True)
 class Servo:
     """Position servo on every joint, capped at the NAO's torque; the reference it tracks
-    is rate-limited to the NAO's joint velocity (shared code, :mod:`sims.actuation`).
+    is rate-limited to the NAO's joint velocity (shared code, :mod:`sims.task.actuation`).
 
     MuJoCo: ``position`` actuator with ``kp`` (N m/rad) and ``kv`` (N m s/rad).
     PyBullet: its built-in position motor with unitless ``position_gain`` and

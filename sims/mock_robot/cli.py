@@ -17,10 +17,10 @@ import sys
 import qi.logging
 
 from models.errors import InputError
-from models.logs import exit_now, setup_logging
-from models.process import add_exit_with_parent, stop_event
 from models.task.reality import FAMILIES, reality
 from models.task.scenario import Scenario
+from runtime.logs import exit_now, setup_logging
+from runtime.process import add_exit_with_parent, stop_event
 from sims.mock_robot.server import MockRobot
 
 log = logging.getLogger("mock-robot")

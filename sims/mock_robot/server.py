@@ -8,9 +8,9 @@ import logging
 import qi
 
 from models.task.reality import Reality
+from sims.engines.quiet import stdout_to_stderr
 from sims.mock_robot.services import ALMemory, ALMotion, ALRobotPosture
 from sims.mock_robot.world import RealWorld
-from sims.quiet import stdout_to_stderr
 
 log = logging.getLogger("mock-robot")
 

@@ -2,11 +2,11 @@
 
 Every 10 ms (the NAO's DCM cycle) the control thread takes the motion generator's
 commands and passes them through the servo model the evaluators use
-(:mod:`sims.actuation`: the profile's latency, the NAO's joint speed limits, the gear
+(:mod:`sims.task.actuation`: the profile's latency, the NAO's joint speed limits, the gear
 play), scales the servo's pull by each joint's stiffness (stiffness 0: the servo only
 follows the measured angle, so the joint is limp but damped), advances the engine one
 control period and reads the sensors, with the profile's noise. It then applies the
-fall rule of the evaluators (:func:`sims.kick.fall_cause`); with the fall manager on,
+fall rule of the evaluators (:func:`sims.task.kick.fall_cause`); with the fall manager on,
 as on a NAO, a fall ends every motion task.
 
 Only the control thread touches the engine; NAOqi calls read the latest
@@ -28,10 +28,10 @@ import numpy as np
 
 from models.robot.joints import MAX_VELOCITY, N_JOINTS, STAND_INIT
 from models.task.reality import Reality
-from sims.actuation import backlash, rate_limit
-from sims.evaluator import make_engine
-from sims.kick import fall_cause
 from sims.mock_robot.motion import MotionGenerator
+from sims.task.actuation import backlash, rate_limit
+from sims.task.evaluator import make_engine
+from sims.task.kick import fall_cause
 
 log = logging.getLogger("mock-robot")
 MAX_LAG_S = 0.1

@@ -10,8 +10,8 @@ import threading
 from collections.abc import Callable
 from typing import Any
 
-from evolver.gate_store import Candidate, GateStore
-from evolver.pool import PoolStopped, WorkerPool
+from evolver.gate.tables import Candidate, GateStore
+from evolver.pool.scheduler import PoolStopped, WorkerPool
 from evolver.store import RunStore
 from models.gate.lifecycle import GateError
 from models.gate.rules import ApproveRequest, classify
@@ -24,7 +24,7 @@ from models.task.scenario import Scenario
 from models.task.settings import default_settings
 from models.wire.evaluation import EvalItem, Progress
 
-log = logging.getLogger("evolver.gate")
+log = logging.getLogger("evolver.gate.service")
 
 
 class Gate:

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from evolver.gate_store import GateStore
+from evolver.gate.tables import GateStore
 from evolver.store import RunStore
 from models.errors import InputError
 from models.motion import genome

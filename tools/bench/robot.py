@@ -1,5 +1,5 @@
 """The robot side's numbers: a NAOqi call through qi, the state rate, an execute round trip,
-and e-stop to standstill, on the whole stack of :mod:`sims.mock_robot.harness`.
+and e-stop to standstill, on the whole stack of :mod:`tools.doubles.robot_stack`.
 
 The e-stop latency runs from the moment the stop message is sent (an express put at top
 priority, as the console sends it) to the first control tick at which every joint of the
@@ -24,7 +24,7 @@ import qi.logging
 from models.motion.keyframes import sample_kick
 from models.wire.bridge import Accepted
 from sims.mock_robot.cli import exit_now
-from sims.mock_robot.harness import STANDSTILL, RobotStack, arm_swing, stop_timing, wait_for
+from tools.doubles.robot_stack import STANDSTILL, RobotStack, arm_swing, stop_timing, wait_for
 
 MOVING = 0.5
 

@@ -24,7 +24,7 @@ from models.motion import genome
 from models.motion.keyframes import Motion, sample_kick
 from models.robot.joints import STAND_INIT
 from models.task.settings import ENGINES
-from sims.evaluator import Evaluator
+from sims.task.evaluator import Evaluator
 
 PAPER_EVALUATIONS = 120 * 500
 

@@ -43,7 +43,7 @@ from models.wire.keys import (
     ROBOT_STATE,
     ROBOT_TOKEN,
 )
-from models.zenoh_cli import free_port
+from runtime.zenoh_cli import free_port
 from sims.mock_robot.server import MockRobot
 from sims.mock_robot.world import RealWorld
 

@@ -18,8 +18,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from evolver.ga import initial_population, next_generation
-from evolver.pool import Batch, PoolStopped, WorkerPool
+from evolver.pool.scheduler import Batch, PoolStopped, WorkerPool
+from evolver.search.ga import initial_population, next_generation
 from evolver.store import EvalKey, RunStore
 from models.motion import genome
 from models.runconfig import RunConfig

@@ -7,8 +7,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from evolver.gate import Gate
-from evolver.pool import WorkerPool
+from evolver.gate.service import Gate
+from evolver.pool.scheduler import WorkerPool
 from models.task.episode import Episode
 from models.task.reality import reality
 from models.wire.evaluation import EvalItem

@@ -12,7 +12,7 @@ from models.robot.joints import JOINT_NAMES
 from models.robot.mjcf import ball_ground_friction, ball_robot_friction, ground_friction, mjcf
 from models.task.scenario import Scenario
 from models.task.settings import SimSettings
-from sims.engine import CAMERA, setup
+from sims.engines.base import CAMERA, setup
 
 
 class MujocoEngine:

@@ -8,9 +8,9 @@ from models.motion.keyframes import Motion
 from models.task.episode import Episode
 from models.task.scenario import Scenario
 from models.task.settings import ENGINES, SimSettings, default_settings
-from sims.engine import Engine
-from sims.kick import run_episode
-from sims.quiet import stdout_to_stderr
+from sims.engines.base import Engine
+from sims.engines.quiet import stdout_to_stderr
+from sims.task.kick import run_episode
 
 
 def make_engine(name: str, settings: SimSettings | None = None) -> Engine:
@@ -20,11 +20,11 @@ def make_engine(name: str, settings: SimSettings | None = None) -> Engine:
         raise InputError(f"settings are for {settings.engine!r}, not {name!r}")
     if name == "bullet":
         with stdout_to_stderr():
-            from sims.bullet import BulletEngine
+            from sims.engines.bullet_engine import BulletEngine
 
             return BulletEngine(settings)
     if name == "mujoco":
-        from sims.mujoco_engine import MujocoEngine
+        from sims.engines.mujoco_engine import MujocoEngine
 
         return MujocoEngine(settings)
     raise InputError(f"engine must be one of {', '.join(ENGINES)}, got {name!r}")

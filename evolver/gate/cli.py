@@ -18,20 +18,20 @@ from typing import Any
 
 import zenoh
 
-from evolver.gate import Gate
-from evolver.gate_api import GateAPI
-from evolver.local import WorkerStartError, local_pools
+from evolver.gate.api import GateAPI
+from evolver.gate.service import Gate
+from evolver.gate.study import format_table, run_study, study_table
+from evolver.pool.local import WorkerStartError, local_pools
 from evolver.store import RunStore
-from evolver.study import format_table, run_study, study_table
 from models.errors import InputError
 from models.gate.rules import GateRequest, decode_gate_reply
 from models.gate.tickets import TARGETS, load_or_create_key
-from models.logs import setup_logging
 from models.runconfig import RunConfig
 from models.task.reality import FAMILIES
 from models.wire.evaluation import decode_error
 from models.wire.keys import RUN_GATE
-from models.zenoh_cli import DEFAULT_ENDPOINT, add_zenoh_arguments, zenoh_options
+from runtime.logs import setup_logging
+from runtime.zenoh_cli import DEFAULT_ENDPOINT, add_zenoh_arguments, zenoh_options
 
 PROG = "dualsim-gate"
 #: Where this command listens for the local workers it starts (study, offline revalidate).

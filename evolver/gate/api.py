@@ -13,13 +13,13 @@ import threading
 
 import zenoh
 
-from evolver.gate import Gate
+from evolver.gate.service import Gate
 from models.errors import InputError
 from models.gate.rules import GATE_VERBS, ApproveRequest, GateRequest, encode_gate_reply
 from models.wire.evaluation import encode_error
 from models.wire.keys import RUN_GATE
 
-log = logging.getLogger("evolver.gate")
+log = logging.getLogger("evolver.gate.service")
 
 
 class GateAPI:

@@ -9,12 +9,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from evolver.figures import fitness_figure, restriction_figure
-from evolver.gate_report import candidate_sheet, gate_table
-from evolver.gate_store import GateStore
+from evolver.gate.tables import GateStore
 from evolver.store import RunStore
 from models.errors import InputError
 from models.runconfig import RunConfig
+from tools.report.figures import fitness_figure, restriction_figure
+from tools.report.gate_tables import candidate_sheet, gate_table
 
 PROG = "dualsim-report"
 

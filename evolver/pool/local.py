@@ -17,9 +17,9 @@ from typing import IO
 
 import zenoh
 
-from evolver.pool import WorkerPool
+from evolver.pool.scheduler import WorkerPool
 
-log = logging.getLogger("evolver.local")
+log = logging.getLogger("evolver.pool.local")
 
 
 class WorkerStartError(RuntimeError):

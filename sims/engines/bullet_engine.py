@@ -21,7 +21,7 @@ from models.robot.joints import JOINT_NAMES, MAX_EFFORT
 from models.robot.urdf import world_urdfs
 from models.task.scenario import Scenario
 from models.task.settings import SimSettings
-from sims.engine import CAMERA, setup
+from sims.engines.base import CAMERA, setup
 
 
 class BulletEngine:

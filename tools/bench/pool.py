@@ -25,10 +25,10 @@ from tempfile import TemporaryDirectory
 import numpy as np
 import zenoh
 
-from evolver.evolution import NOMINAL, Evolution
-from evolver.gate import Gate
-from evolver.local import LocalWorkers
-from evolver.pool import WorkerPool
+from evolver.gate.service import Gate
+from evolver.pool.local import LocalWorkers
+from evolver.pool.scheduler import WorkerPool
+from evolver.search.evolution import NOMINAL, Evolution
 from evolver.store import RunStore
 from models.motion import genome
 from models.runconfig import RunConfig

@@ -15,12 +15,12 @@ import threading
 
 import zenoh
 
-from evolver.gate import Gate
+from evolver.gate.service import Gate
 from models.errors import InputError
 from models.wire.bridge import Outcome
 from models.wire.keys import ROBOT_OUTCOME, ROBOT_TOKEN
 
-log = logging.getLogger("evolver.outcomes")
+log = logging.getLogger("evolver.gate.outcome_listener")
 CATCH_UP_TIMEOUT_S = 5.0
 
 

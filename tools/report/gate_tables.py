@@ -6,8 +6,8 @@ from __future__ import annotations
 from collections import Counter
 from typing import Any
 
-from evolver.gate_store import Candidate, GateStore
-from evolver.study import OUTCOMES, outcome
+from evolver.gate.study import OUTCOMES, outcome
+from evolver.gate.tables import Candidate, GateStore
 
 VERDICTS = ("validated", "marginal", "unstable")
 ROBOT_OUTCOMES = ("transferred", "fell", "aborted")

@@ -27,8 +27,8 @@ from models.motion.genome import GenomeCoding
 from models.motion.keyframes import Motion
 from models.task.scenario import Scenario
 from models.task.settings import ENGINES
-from sims.evaluator import make_engine
-from sims.kick import run_episode
+from sims.task.evaluator import make_engine
+from sims.task.kick import run_episode
 
 PROG = "dualsim-render"
 

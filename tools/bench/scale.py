@@ -1,7 +1,7 @@
 """``dualsim-bench-scale``: the pool's own cost per evaluation, with many workers.
 
-Zero-cost workers (:mod:`evolver.zero_workers`: the real protocol, nothing
-simulated) join a :class:`~evolver.pool.WorkerPool` over real Zenoh sessions and
+Zero-cost workers (:mod:`tools.doubles.zero_workers`: the real protocol, nothing
+simulated) join a :class:`~evolver.pool.scheduler.WorkerPool` over real Zenoh sessions and
 real TCP on loopback, a few helper processes holding them all, and the pool
 evaluates a fixed set of genomes at each batch size. Everything the wall time
 holds is overhead: Zenoh, the messages, the pool's scheduling. Every run is
@@ -26,13 +26,13 @@ from dataclasses import dataclass
 import numpy as np
 import zenoh
 
-from evolver.pool import Batch, WorkerPool, auto_batch_size
-from evolver.zero_workers import synthetic_episode
+from evolver.pool.scheduler import Batch, WorkerPool, auto_batch_size
 from models.motion import genome
 from models.task.scenario import Scenario
 from models.task.settings import default_settings
 from models.wire.evaluation import EvalItem, EvalReply, EvalRequest
-from models.zenoh_cli import free_endpoint
+from runtime.zenoh_cli import free_endpoint
+from tools.doubles.zero_workers import synthetic_episode
 
 ENGINE = "mujoco"  # what the zero-cost workers claim; the protocol needs a real engine's name
 SETTINGS = default_settings(ENGINE)
@@ -71,7 +71,7 @@ def zero_cost_workers(
     try:
         for h in range(hosts):
             n = workers // hosts + (h < workers % hosts)
-            cmd = [sys.executable, "-m", "evolver.zero_workers", "-n", str(n), "-e", endpoint]
+            cmd = [sys.executable, "-m", "tools.doubles.zero_workers", "-n", str(n), "-e", endpoint]
             procs.append(
                 subprocess.Popen(
                     [*cmd, "--prefix", f"{prefix}{h}"],

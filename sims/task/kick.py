@@ -18,8 +18,8 @@ from models.robot.body import FOOT_LINKS
 from models.task.episode import Episode
 from models.task.fitness import kick_fitness
 from models.task.scenario import Scenario
-from sims.actuation import reference
-from sims.engine import Engine
+from sims.engines.base import Engine
+from sims.task.actuation import reference
 
 _FEET = frozenset(FOOT_LINKS)
 

@@ -6,7 +6,7 @@ request as ``dualsim-worker`` does (:class:`~models.wire.evaluation.EvalRequest`
 checked) and replies at once with an :class:`~models.wire.evaluation.EvalReply` holding one
 synthetic episode per item, nothing simulated. The episode's ``fitness`` is the
 item's id, so a reply mapped to the wrong item shows. Many of them share one
-process (``python -m evolver.zero_workers``), so the pool's own cost can be measured
+process (``python -m tools.doubles.zero_workers``), so the pool's own cost can be measured
 with dozens of workers on a small machine.
 """
 
@@ -87,7 +87,7 @@ def client_config(endpoint: str) -> zenoh.Config:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m evolver.zero_workers", description=__doc__.split("\n\n")[0]
+        prog="python -m tools.doubles.zero_workers", description=__doc__.split("\n\n")[0]
     )
     parser.add_argument("-n", "--workers", type=int, required=True, help="workers to start")
     parser.add_argument("-e", "--connect", required=True, metavar="ENDPOINT", help="the pool's")

@@ -1,0 +1,56 @@
+"""``dualsim-tui``: the operator console's command line, and the app factory the CLI and
+the tests share (:mod:`tui.app` is the app)."""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+
+from models.errors import InputError
+from tui.app import DualsimApp
+from tui.demo import DemoStack
+from tui.options import ConsoleOptions, parse
+
+
+def make_app(options: ConsoleOptions, demo: DemoStack | None = None) -> DualsimApp:
+    """The one factory of the console, for the command line and the tests."""
+    return DualsimApp(options, demo)
+
+
+def run_demo(options: ConsoleOptions) -> int:
+    folder = options.demo_dir or Path(tempfile.mkdtemp(prefix="dualsim-demo-"))
+    if (folder / "demo.db").exists():
+        raise InputError(f"{folder} already holds a demo run; give a new --demo-dir")
+    print(f"dualsim-tui: starting the demo stack in {folder}", file=sys.stderr)
+    with DemoStack(folder) as stack:
+        app = make_app(
+            replace(
+                options,
+                zenoh=stack.zenoh_options(),
+                run=stack.run_id,
+                robot=stack.settings.robot,
+            ),
+            demo=stack,
+        )
+        app.run()
+        print("dualsim-tui: stopping the demo stack ...", file=sys.stderr)
+    print(f"dualsim-tui: demo stopped; its files are in {folder}", file=sys.stderr)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        options = parse(argv)
+        if options.demo:
+            return run_demo(options)
+    except InputError as exc:
+        print(f"dualsim-tui: error: {exc}", file=sys.stderr)
+        return 2
+    make_app(options).run()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
