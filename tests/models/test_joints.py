@@ -30,7 +30,7 @@ from models.robot.joints import (
 )
 from models.robot.kinematics import axis_angle, link_frames, rotation_to_quat_wxyz, rpy_to_rotation
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+README = Path(__file__).resolve().parents[2] / "README.md"
 
 #: README "The motion": NAOqi's "Body" order without the hands.
 DOCUMENTED_ORDER = [

@@ -32,7 +32,7 @@ pytestmark = [
     pytest.mark.skipif(shutil.which("tmux") is None, reason="needs tmux"),
 ]
 BIN = Path(sys.executable).parent
-README = Path(__file__).parents[1] / "README.md"
+README = Path(__file__).parents[2] / "README.md"
 MACHINES = {
     "router machine": "router",
     "every worker machine": "worker",

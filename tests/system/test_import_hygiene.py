@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 OURS = {"models", "runtime", "sims", "evolver", "nao_bridge", "tui", "deploy", "tools"}
 SIMULATORS = {"pybullet", "pybullet_utils", "mujoco"}
 #: No role imports another role, nor the offline tools.
