@@ -21,7 +21,7 @@ from evolver.store import RunStore, exclusive
 from models.errors import InputError
 from models.gate.tickets import load_or_create_key
 from models.runconfig import RunConfig
-from models.task.settings import ENGINES
+from models.vocab import ENGINES
 from models.wire.evaluation import Progress
 from models.wire.keys import RUN_PROGRESS
 from runtime.logs import setup_logging

@@ -53,8 +53,6 @@ dotted name.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 import tomllib
 from dataclasses import asdict, dataclass, field, fields, replace
@@ -64,8 +62,10 @@ from typing import Any
 from models.errors import InputError
 from models.files import read_text
 from models.gate.rules import GateConfig, Perturbation, Stage, Thresholds
+from models.ids import content_id
 from models.motion.genome import GenomeCoding
-from models.task.settings import ENGINES, SimSettings, default_settings
+from models.task.settings import SimSettings, default_settings
+from models.vocab import ENGINES
 from models.wire.evaluation import MAX_REQUEST_STEPS, request_steps
 
 
@@ -151,8 +151,7 @@ class RunConfig:
         }
 
     def config_id(self) -> str:
-        blob = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":")).encode()
-        return hashlib.sha256(blob).hexdigest()[:16]
+        return content_id(self.to_dict())
 
     def with_overrides(self, **changes: Any) -> RunConfig:
         """Command-line flags over the file; ``None`` means not given."""

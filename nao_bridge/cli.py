@@ -20,7 +20,8 @@ import qi.logging
 import zenoh
 
 from models.errors import InputError
-from models.gate.tickets import TARGETS, load_key
+from models.gate.tickets import load_key
+from models.vocab import TARGETS
 from models.wire.keys import ROBOT_TOKEN
 from nao_bridge.bridge import Bridge, BridgeConfig
 from nao_bridge.naoqi import Credentials, NaoqiLink

@@ -12,7 +12,8 @@ from models.motion import genome
 from models.motion.keyframes import Motion
 from models.task.episode import Episode
 from models.task.scenario import Scenario
-from models.task.settings import ENGINES, default_settings
+from models.task.settings import default_settings
+from models.vocab import ENGINES
 from sims.task.evaluator import Evaluator
 
 PROG = "dualsim-eval"

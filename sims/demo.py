@@ -8,7 +8,7 @@ import sys
 
 from models.motion.keyframes import sample_kick
 from models.task.episode import Episode
-from models.task.settings import ENGINES
+from models.vocab import ENGINES
 from sims.task.evaluator import Evaluator
 
 

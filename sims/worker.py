@@ -23,7 +23,8 @@ import time
 import zenoh
 
 from models.errors import InputError
-from models.task.settings import ENGINES, SimSettings, default_settings
+from models.task.settings import SimSettings, default_settings
+from models.vocab import ENGINES
 from models.wire.codec import MessageError
 from models.wire.evaluation import (
     MAX_REQUEST_STEPS,

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from models.task.settings import ENGINES
+from models.vocab import ENGINES
 from sims.engines.base import Engine
 from sims.task.evaluator import make_engine
 

@@ -26,7 +26,7 @@ from models.motion import genome
 from models.motion.genome import GenomeCoding
 from models.motion.keyframes import Motion
 from models.task.scenario import Scenario
-from models.task.settings import ENGINES
+from models.vocab import ENGINES
 from sims.task.evaluator import make_engine
 from sims.task.kick import run_episode
 

@@ -25,9 +25,10 @@ from evolver.pool.local import WorkerStartError, local_pools
 from evolver.store import RunStore
 from models.errors import InputError
 from models.gate.rules import GateRequest, decode_gate_reply
-from models.gate.tickets import TARGETS, load_or_create_key
+from models.gate.tickets import load_or_create_key
 from models.runconfig import RunConfig
 from models.task.reality import FAMILIES
+from models.vocab import TARGETS
 from models.wire.evaluation import decode_error
 from models.wire.keys import RUN_GATE
 from runtime.logs import setup_logging

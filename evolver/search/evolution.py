@@ -9,8 +9,6 @@ costs only its unfinished batches on resume.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import logging
 import threading
 import time
@@ -33,11 +31,6 @@ log = logging.getLogger("evolver")
 NOMINAL = Scenario()
 
 
-def scenario_id(scenario: Scenario) -> str:
-    blob = json.dumps(scenario.to_dict(), sort_keys=True, separators=(",", ":")).encode()
-    return hashlib.sha256(blob).hexdigest()[:16]
-
-
 class Evolution:
     def __init__(
         self,
@@ -52,7 +45,7 @@ class Evolution:
         self.hooks, self.stop = hooks, stop
         self.settings = config.sim_settings()
         self._sid = self.settings.settings_id()
-        self._scenario_id = scenario_id(NOMINAL)
+        self._scenario_id = NOMINAL.scenario_id()
         self._walls: list[float] = []
 
     def run(self) -> str:

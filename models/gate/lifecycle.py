@@ -14,33 +14,27 @@ path reaches ``approved`` without passing validation again.
 from __future__ import annotations
 
 from models.errors import InputError
+from models.vocab import CandidateState as S
 
-OUTCOMES = ("transferred", "fell", "aborted")
-STATES = (
-    "evolved",
-    "validating",
-    "unstable",
-    "marginal",
-    "validated",
-    "approved",
-    "executing",
-    *OUTCOMES,
-    "rejected",
-)
-_SETTLED = {"unstable", "marginal", "validated", "approved", *OUTCOMES, "rejected"}
+#: The states an execution ends a candidate in.
+OUTCOMES = (S.TRANSFERRED, S.FELL, S.ABORTED)
+STATES = tuple(S)
+#: States in which a candidate is waiting for (or under) validation.
+PENDING = frozenset({S.EVOLVED, S.VALIDATING})
+_SETTLED = frozenset(S) - PENDING - {S.EXECUTING}
 
 TRANSITIONS: dict[str, set[str]] = {
-    "evolved": {"validating", "rejected"},
-    "validating": {"unstable", "marginal", "validated", "rejected"},
-    "unstable": {"validating", "rejected"},
-    "marginal": {"validating", "rejected"},
-    "validated": {"approved", "validating", "rejected"},
-    "approved": {"approved", "executing", "validating", "rejected"},
-    "executing": set(OUTCOMES),
-    "transferred": {"approved", "validating", "rejected"},
-    "fell": {"approved", "validating", "rejected"},
-    "aborted": {"approved", "validating", "rejected"},
-    "rejected": {"validating"},
+    S.EVOLVED: {S.VALIDATING, S.REJECTED},
+    S.VALIDATING: {S.UNSTABLE, S.MARGINAL, S.VALIDATED, S.REJECTED},
+    S.UNSTABLE: {S.VALIDATING, S.REJECTED},
+    S.MARGINAL: {S.VALIDATING, S.REJECTED},
+    S.VALIDATED: {S.APPROVED, S.VALIDATING, S.REJECTED},
+    S.APPROVED: {S.APPROVED, S.EXECUTING, S.VALIDATING, S.REJECTED},
+    S.EXECUTING: set(OUTCOMES),
+    S.TRANSFERRED: {S.APPROVED, S.VALIDATING, S.REJECTED},
+    S.FELL: {S.APPROVED, S.VALIDATING, S.REJECTED},
+    S.ABORTED: {S.APPROVED, S.VALIDATING, S.REJECTED},
+    S.REJECTED: {S.VALIDATING},
 }
 
 
@@ -55,7 +49,7 @@ def check(state: str, to: str, verdict: str | None) -> None:
     if to not in TRANSITIONS[state]:
         allowed = ", ".join(sorted(TRANSITIONS[state])) or "nothing"
         raise GateError(f"a candidate in state {state!r} cannot become {to!r} (allowed: {allowed})")
-    if to == "approved" and verdict != "validated":
+    if to == S.APPROVED and verdict != S.VALIDATED:
         raise GateError(
             f"only a validated candidate can be approved (verdict: {verdict or 'none'})"
         )

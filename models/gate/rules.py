@@ -21,13 +21,10 @@ import numpy as np
 
 from models.checks import integer, number
 from models.errors import InputError
-from models.gate.tickets import TARGETS
 from models.task.episode import Episode
 from models.task.scenario import Scenario
-from models.task.settings import ENGINES
+from models.vocab import ENGINES, TARGETS, Verdict
 from models.wire.codec import MessageError, brief, pack, unpack
-
-VERDICTS = ("unstable", "marginal", "validated")
 
 
 @dataclass(frozen=True)
@@ -121,41 +118,45 @@ class GateConfig:
 
 
 @dataclass(frozen=True)
-class Verdict:
-    verdict: str
+class StageVerdict:
+    """One stage's verdict over its trials, with the reason an operator reads."""
+
+    verdict: Verdict
     reason: str
     falls: int
     trials: int
 
 
-def classify(primary_fitness: float, trials: list[Episode], t: Thresholds) -> Verdict:
+def classify(primary_fitness: float, trials: list[Episode], t: Thresholds) -> StageVerdict:
     """The paper's three classes from one stage's trials (see the module docstring)."""
     n = len(trials)
     if n == 0:
         raise InputError("no trials to classify")
     falls = sum(e.fell for e in trials)
     if falls > t.unstable_fraction * n:
-        return Verdict("unstable", f"{falls} of {n} trials fell", falls, n)
+        return StageVerdict(Verdict.UNSTABLE, f"{falls} of {n} trials fell", falls, n)
     if falls:
-        return Verdict("marginal", f"{falls} of {n} trials fell", falls, n)
+        return StageVerdict(Verdict.MARGINAL, f"{falls} of {n} trials fell", falls, n)
     worst_tilt = max(e.max_tilt for e in trials)
     if worst_tilt > t.instability_tilt_deg:
-        return Verdict(
-            "marginal",
+        return StageVerdict(
+            Verdict.MARGINAL,
             f"torso tilted {worst_tilt:.0f} deg (limit {t.instability_tilt_deg:.0f})",
             falls,
             n,
         )
     median = statistics.median(e.fitness for e in trials)
     if median < t.hold_ratio * primary_fitness:
-        return Verdict(
-            "marginal",
+        return StageVerdict(
+            Verdict.MARGINAL,
             f"median fitness {median:.0f} is below {t.hold_ratio:.0%} of the "
             f"primary {primary_fitness:.0f}",
             falls,
             n,
         )
-    return Verdict("validated", f"no falls in {n} trials, median fitness {median:.0f}", falls, n)
+    return StageVerdict(
+        Verdict.VALIDATED, f"no falls in {n} trials, median fitness {median:.0f}", falls, n
+    )
 
 
 @dataclass(frozen=True)

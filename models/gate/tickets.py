@@ -21,8 +21,8 @@ from typing import Any
 from models.checks import number, text
 from models.errors import InputError
 from models.files import write_atomic
+from models.vocab import TARGETS
 
-TARGETS = ("mock", "nao")
 PREFIX = "dualsim.ticket/1"
 KEY_BYTES = 32
 DEFAULT_TTL_S = 600.0

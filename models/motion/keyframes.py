@@ -13,7 +13,6 @@ The content hash covers the joint order, angles and durations (rounded to
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 from dataclasses import dataclass
@@ -24,6 +23,7 @@ import numpy as np
 
 from models.errors import InputError
 from models.files import is_number, read_json
+from models.ids import content_id
 from models.robot.joints import (
     JOINT_NAMES,
     L_HIP_YAW_PITCH,
@@ -100,8 +100,7 @@ class Motion:
             "keyframes": [[round(float(a), 9) for a in row] for row in self.keyframes],
             "durations": [round(float(d), 9) for d in self.durations],
         }
-        blob = json.dumps(canon, separators=(",", ":"), sort_keys=True).encode()
-        return hashlib.sha256(blob).hexdigest()
+        return content_id(canon, length=64)
 
     def to_dict(self) -> dict[str, Any]:
         return {

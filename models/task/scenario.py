@@ -16,6 +16,7 @@ import numpy as np
 
 from models.errors import InputError
 from models.files import is_number, read_json
+from models.ids import content_id
 
 
 @dataclass(frozen=True)
@@ -65,6 +66,10 @@ class Scenario:
             else np.zeros(len(names))
         )
         return {n: self.mass_scale * max(0.1, 1.0 + j) for n, j in zip(names, jitter, strict=True)}
+
+    def scenario_id(self) -> str:
+        """Part of every cached evaluation's key."""
+        return content_id(self.to_dict())
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)

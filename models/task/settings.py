@@ -3,16 +3,15 @@
 
 from __future__ import annotations
 
-import hashlib
-import json
 from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any
 
 from models.checks import integer, number
 from models.errors import InputError
+from models.ids import content_id
 from models.robot.body import Contacts
+from models.vocab import ENGINES
 
-ENGINES = ("bullet", "mujoco")
 FRICTION_CONES = ("default", "pyramidal", "elliptic")
 
 
@@ -111,8 +110,7 @@ class SimSettings:
 
     def settings_id(self) -> str:
         """Short stable hash of every setting that changes a fitness."""
-        blob = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":")).encode()
-        return hashlib.sha256(blob).hexdigest()[:16]
+        return content_id(self.to_dict())
 
     def with_(self, **changes: Any) -> SimSettings:
         return replace(self, **changes)

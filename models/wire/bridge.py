@@ -55,13 +55,12 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from models.errors import InputError
-from models.gate.tickets import TARGETS, Ticket
+from models.gate.tickets import Ticket
 from models.motion.keyframes import Motion
 from models.robot.joints import N_JOINTS
+from models.vocab import EXECUTION_STATES, FINAL_EXECUTION_STATES, TARGETS
 from models.wire.codec import Fields, MessageError, pack, unpack
 
-OUTCOME_STATES = ("running", "transferred", "fell", "aborted")
-FINAL_STATES = OUTCOME_STATES[1:]
 REFUSAL_CODES = (
     "malformed",  # the request does not decode; the reason names the field
     "target",  # the request is for another kind of robot than this bridge drives
@@ -314,7 +313,7 @@ class Outcome:
 
     @property
     def final(self) -> bool:
-        return self.state in FINAL_STATES
+        return self.state in FINAL_EXECUTION_STATES
 
     def encode(self) -> bytes:
         body = asdict(self)
@@ -331,7 +330,7 @@ class Outcome:
             motion_hash=f.str("motion_hash", 64),
             target=_choice(f, "target", TARGETS),
             speed=f.float("speed", 0.0, 1.0),
-            state=_choice(f, "state", OUTCOME_STATES),
+            state=_choice(f, "state", EXECUTION_STATES),
             progress=f.float("progress", 0.0, 1.0),
             reason=f.str("reason"),
             time=f.float("time", 0.0),

@@ -26,7 +26,8 @@ from models.motion import genome
 from models.motion.keyframes import Motion
 from models.task.episode import Episode
 from models.task.scenario import Scenario
-from models.task.settings import ENGINES, SimSettings
+from models.task.settings import SimSettings
+from models.vocab import ENGINES
 from models.wire.codec import Fields, MessageError, brief, pack, unpack
 
 MAX_BATCH = 1000

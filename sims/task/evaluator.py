@@ -7,7 +7,8 @@ from models.errors import InputError
 from models.motion.keyframes import Motion
 from models.task.episode import Episode
 from models.task.scenario import Scenario
-from models.task.settings import ENGINES, SimSettings, default_settings
+from models.task.settings import SimSettings, default_settings
+from models.vocab import ENGINES
 from sims.engines.base import Engine
 from sims.engines.quiet import stdout_to_stderr
 from sims.task.kick import run_episode

@@ -19,7 +19,8 @@ from models.robot.joints import (
     posture,
 )
 from models.task.scenario import Scenario
-from models.task.settings import ENGINES, default_settings
+from models.task.settings import default_settings
+from models.vocab import ENGINES
 from sims.engines.bullet_engine import BulletEngine
 from sims.engines.mujoco_engine import MujocoEngine
 from sims.task.actuation import reference

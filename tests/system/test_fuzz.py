@@ -41,8 +41,8 @@ from models.motion.keyframes import sample_kick
 from models.robot.joints import N_JOINTS
 from models.task.scenario import Scenario
 from models.task.settings import default_settings
+from models.vocab import EXECUTION_STATES
 from models.wire.bridge import (
-    OUTCOME_STATES,
     EstopAck,
     ExecuteRequest,
     Heartbeat,
@@ -566,7 +566,7 @@ def outcomes(candidates: list[str]) -> st.SearchStrategy[dict[str, Any]]:
             ).encode()
         ),
         st.sampled_from(candidates) | st.text(max_size=20),
-        st.sampled_from(OUTCOME_STATES),
+        st.sampled_from(EXECUTION_STATES),
         st.floats(0.0, 1.0),
     )
 

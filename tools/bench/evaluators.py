@@ -23,7 +23,7 @@ import numpy as np
 from models.motion import genome
 from models.motion.keyframes import Motion, sample_kick
 from models.robot.joints import STAND_INIT
-from models.task.settings import ENGINES
+from models.vocab import ENGINES
 from sims.task.evaluator import Evaluator
 
 PAPER_EVALUATIONS = 120 * 500

@@ -21,7 +21,7 @@ import zenoh
 
 from models.errors import InputError
 from models.task.episode import Episode
-from models.task.settings import ENGINES
+from models.vocab import ENGINES
 from models.wire.evaluation import EvalReply, EvalRequest, encode_error
 from models.wire.keys import WORKER_EVAL, WORKER_TOKEN
 
