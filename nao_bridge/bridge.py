@@ -58,6 +58,8 @@ from nao_bridge.stopper import Stopper
 log = logging.getLogger("bridge")
 #: At most one log line per this many seconds for repeated garbage on a key.
 LOG_EVERY_S = 5.0
+#: How long an execute request waits for an ended execution's final outcome to go out.
+REPORT_WAIT_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -188,6 +190,10 @@ class Bridge:
             raise Refusal("ticket", str(exc)) from None
         timeline = Timeline(request.motion, request.speed)
         check_velocity(timeline, cfg.joint_speed_fraction)
+        last = self._current
+        if last is not None and last.finished:
+            # Its final outcome is going out (a client may have seen it already): let it.
+            last.reported.wait(REPORT_WAIT_S)
         with self._lock:
             self._check_ready()
             try:
