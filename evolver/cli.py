@@ -22,8 +22,8 @@ from models.errors import InputError
 from models.gate.tickets import load_or_create_key
 from models.runconfig import RunConfig
 from models.vocab import ENGINES
-from models.wire.evaluation import Progress
 from models.wire.keys import RUN_PROGRESS
+from models.wire.telemetry import Progress
 from runtime.logs import setup_logging
 from runtime.process import stop_event
 from runtime.zenoh_cli import DEFAULT_ENDPOINT, add_zenoh_arguments, zenoh_options
@@ -155,24 +155,7 @@ def _open_run(args: argparse.Namespace, store: RunStore) -> tuple[str, RunConfig
 
 
 def _history(store: RunStore, run_id: str, generations: int) -> list[Progress]:
-    return [
-        Progress(
-            run_id,
-            g["generation"],
-            generations,
-            g["best"],
-            g["mean"],
-            g["worst"],
-            g["best_genome"],
-            g["evaluations"],
-            g["cached"],
-            g["evaluations"] / g["wall_s"] if g["wall_s"] else 0.0,
-            g["workers"],
-            0.0,
-            g["finished"],
-        )
-        for g in store.generations()
-    ]
+    return [Progress.of(run_id, generations, g) for g in store.generations()]
 
 
 def run(args: argparse.Namespace) -> int:

@@ -16,10 +16,10 @@ from evolver.pool.local import LocalWorkers
 from evolver.pool.scheduler import WorkerPool
 from evolver.store import RunStore
 from evolver.telemetry import Telemetry
-from models.gate.rules import encode_candidate
 from models.runconfig import RunConfig
-from models.wire.evaluation import Progress
+from models.wire.candidates import CandidateView
 from models.wire.keys import RUN_CANDIDATE
+from models.wire.telemetry import Progress
 
 log = logging.getLogger("evolver")
 
@@ -94,8 +94,6 @@ class Daemon(contextlib.ExitStack):
             rows += [dict(w, role=f"validation ({engine})") for w in pool.workers()]
         return rows
 
-    def _publish_candidate(self, view: dict) -> None:
-        key = RUN_CANDIDATE.build(run=self.run_id, candidate=view["id"])
-        self.session.put(
-            key, encode_candidate(view), congestion_control=zenoh.CongestionControl.BLOCK
-        )
+    def _publish_candidate(self, view: CandidateView) -> None:
+        key = RUN_CANDIDATE.build(run=self.run_id, candidate=view.id)
+        self.session.put(key, view.encode(), congestion_control=zenoh.CongestionControl.BLOCK)

@@ -7,7 +7,7 @@ import logging
 import sys
 from typing import TextIO
 
-from models.wire.evaluation import Progress
+from models.wire.telemetry import Progress
 
 log = logging.getLogger("evolver")
 

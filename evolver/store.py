@@ -18,7 +18,7 @@ import sqlite3
 import threading
 import time
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass
+from dataclasses import astuple, dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +27,7 @@ import numpy as np
 from models.errors import InputError
 from models.motion.genome import N_BITS
 from models.task.episode import Episode
+from models.wire.telemetry import GenerationStats
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -50,6 +51,7 @@ CREATE TABLE IF NOT EXISTS audit (
     event TEXT NOT NULL, detail TEXT NOT NULL);
 """
 SCHEMA_VERSION = "1"
+_GENERATION_COLUMNS = ", ".join(f.name for f in fields(GenerationStats))
 
 
 @dataclass(frozen=True)
@@ -189,28 +191,19 @@ class RunStore:
 
     def finish_generation(
         self,
-        stats: dict[str, Any],
+        stats: GenerationStats,
         fitness: np.ndarray,
         next_population: np.ndarray | None,
         rng_state: dict,
-    ) -> None:
-        """The generation's statistics, its fitness and the next checkpoint: all or nothing."""
-        g = stats["generation"]
+    ) -> GenerationStats:
+        """The generation's statistics, its fitness and the next checkpoint: all or nothing.
+        Returns the statistics as stored (with the time they were)."""
+        g = stats.generation
+        stats = replace(stats, finished=time.time())
         with self._tx() as db:
             db.execute(
-                "INSERT INTO generations VALUES (?,?,?,?,?,?,?,?,?,?)",
-                (
-                    g,
-                    stats["best"],
-                    stats["mean"],
-                    stats["worst"],
-                    stats["best_genome"],
-                    stats["evaluations"],
-                    stats["cached"],
-                    stats["wall_s"],
-                    stats["workers"],
-                    time.time(),
-                ),
+                f"INSERT INTO generations ({_GENERATION_COLUMNS}) VALUES (?,?,?,?,?,?,?,?,?,?)",
+                astuple(stats),
             )
             db.execute(
                 "UPDATE checkpoints SET fitness = ? WHERE generation = ?",
@@ -218,6 +211,7 @@ class RunStore:
             )
             if next_population is not None:
                 _put_checkpoint(db, g + 1, next_population, rng_state)
+        return stats
 
     def latest_checkpoint(self) -> Checkpoint | None:
         with self._tx() as db:
@@ -239,11 +233,12 @@ class RunStore:
         fitness = None if row[1] is None else np.frombuffer(row[1], dtype="<f8")
         return unpack_population(row[0]), fitness
 
-    def generations(self) -> list[dict[str, Any]]:
+    def generations(self) -> list[GenerationStats]:
         with self._tx() as db:
-            cur = db.execute("SELECT * FROM generations ORDER BY generation")
-            names = [c[0] for c in cur.description]
-            return [dict(zip(names, row, strict=True)) for row in cur.fetchall()]
+            rows = db.execute(
+                f"SELECT {_GENERATION_COLUMNS} FROM generations ORDER BY generation"
+            ).fetchall()
+        return [GenerationStats(*row) for row in rows]
 
     # --- evaluations (and the cache) ---------------------------------------------
 

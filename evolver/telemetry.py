@@ -9,8 +9,8 @@ from typing import Any
 
 import zenoh
 
-from models.wire.evaluation import Progress, Status
 from models.wire.keys import RUN_PROGRESS, RUN_STATUS
+from models.wire.telemetry import Progress, Status
 
 log = logging.getLogger("evolver.telemetry")
 

@@ -187,7 +187,7 @@ class DualsimApp(OperatorActions, App[None]):
     def on_candidate_changed(self, m: CandidateChanged) -> None:
         line = self.candidates.update(m.view)
         if line:
-            self.log_line(line, status.severity(m.view["state"]))
+            self.log_line(line, status.severity(m.view.state))
         self.refresh_views("gate")
 
     def on_candidates_listed(self, m: CandidatesListed) -> None:
@@ -248,12 +248,14 @@ class DualsimApp(OperatorActions, App[None]):
             self.refresh_views("controls")
             self.notify(m.reason, title=f"{m.verb} refused", severity="error")
             return
-        if m.verb == "approve":
-            ticket = Ticket.from_dict(m.body["ticket"])
-            self.tickets[m.candidate] = (ticket, Motion.from_dict(m.body["motion"]))
-            self.log_line(f"{m.candidate} approved for {ticket.target} at {ticket.speed:g}")
-        if "candidate" in m.body:
-            self.on_candidate_changed(CandidateChanged(m.body["candidate"]))
+        reply = m.reply
+        if m.verb == "approve" and reply.ticket is not None and reply.motion is not None:
+            self.tickets[m.candidate] = (reply.ticket, reply.motion)
+            self.log_line(
+                f"{m.candidate} approved for {reply.ticket.target} at {reply.ticket.speed:g}"
+            )
+        if reply.candidate is not None:
+            self.on_candidate_changed(CandidateChanged(reply.candidate))
 
     def on_execution_answered(self, m: ExecutionAnswered) -> None:
         if m.accepted is not None:

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 from rich.markup import escape
+
+from models.wire.candidates import CandidateView
 
 ENGINE_NAMES = {"bullet": "PyBullet", "mujoco": "MuJoCo"}
 STATE_STYLES = {
@@ -41,19 +41,16 @@ def engine(name: str) -> str:
     return ENGINE_NAMES.get(name, name)
 
 
-def trials(view: dict[str, Any]) -> str:
+def trials(view: CandidateView) -> str:
     """``5, 0 fell`` for the trials a candidate has, or ``-``."""
-    done = view.get("trials") or []
-    if not done:
+    if not view.trials:
         return "-"
-    fell = sum(1 for t in done if t["episode"].get("fell"))
-    return f"{len(done)}, {fell} fell"
+    return f"{len(view.trials)}, {view.falls} fell"
 
 
-def outcome(view: dict[str, Any]) -> str:
+def outcome(view: CandidateView) -> str:
     """The latest execution's result on a robot, or ``-``."""
-    executions = view.get("executions") or []
-    if not executions:
+    if not view.executions:
         return "-"
-    last = executions[-1]
-    return f"{last['state']} ({last['target']} {last['speed']:g})"
+    last = view.executions[-1]
+    return f"{last.state} ({last.target} {last.speed:g})"

@@ -19,7 +19,6 @@ import zenoh
 from textual.message import Message
 
 from models.errors import InputError
-from models.gate.rules import GateRequest, decode_candidate, decode_gate_reply
 from models.wire.bridge import (
     Accepted,
     Estop,
@@ -30,7 +29,8 @@ from models.wire.bridge import (
     Refused,
     RobotState,
 )
-from models.wire.evaluation import Progress, Status, decode_error
+from models.wire.candidates import CandidateView, GateReply, GateRequest
+from models.wire.evaluation import decode_error
 from models.wire.keys import (
     ROBOT_ESTOP,
     ROBOT_EXECUTE,
@@ -44,6 +44,7 @@ from models.wire.keys import (
     RUN_STATUS,
     WORKER_TOKEN,
 )
+from models.wire.telemetry import Progress, Status
 from tui.messages import (
     CandidateChanged,
     CandidatesListed,
@@ -176,7 +177,7 @@ class Link:
         if kind == "candidate":
             if RUN_CANDIDATE.parse(key)["run"] != self.run:
                 return None
-            return CandidateChanged(decode_candidate(payload))
+            return CandidateChanged(CandidateView.decode(payload))
         if kind == "state":
             state = RobotState.decode(payload)
             if 0.0 <= state.heartbeat_age < FRESH_BEAT_S:
@@ -231,7 +232,7 @@ class Link:
     def _post_listing(self) -> None:
         answer = self.gate(GateRequest("list"))
         if answer.ok:
-            self._post(CandidatesListed(list(answer.body.get("candidates", []))))
+            self._post(CandidatesListed(list(answer.reply.candidates or ())))
         else:
             self._post(LinkNote(f"gate list refused: {answer.reason}"))
         for body in self._ask(ROBOT_OUTCOME.wildcard(), None):
@@ -259,26 +260,27 @@ class Link:
     # --- requests (thread workers) -------------------------------------------------------
 
     def gate(self, request: GateRequest) -> GateAnswered:
+        def refused(reason: str) -> GateAnswered:
+            return GateAnswered(request.verb, request.candidate, False, GateReply(), reason)
+
         if not self.run or self._session is None:
-            return GateAnswered(request.verb, request.candidate, False, {}, "no evolver found")
+            return refused("no evolver found")
         key = RUN_GATE.build(run=self.run, verb=request.verb)
         try:
             replies = list(
                 self._session.get(key, payload=request.encode(), timeout=REQUEST_TIMEOUT_S)
             )
         except zenoh.ZError as exc:
-            return GateAnswered(request.verb, request.candidate, False, {}, f"query failed: {exc}")
+            return refused(f"query failed: {exc}")
         for reply in replies:
             if reply.ok is not None:
                 try:
-                    body = decode_gate_reply(reply.ok.payload.to_bytes())
+                    body = GateReply.decode(reply.ok.payload.to_bytes())
                 except InputError as exc:
-                    return GateAnswered(request.verb, request.candidate, False, {}, str(exc))
+                    return refused(str(exc))
                 return GateAnswered(request.verb, request.candidate, True, body, "")
-            reason = decode_error(reply.err.payload.to_bytes())
-            return GateAnswered(request.verb, request.candidate, False, {}, reason)
-        why = f"no evolver answered on {key} in {REQUEST_TIMEOUT_S:g} s"
-        return GateAnswered(request.verb, request.candidate, False, {}, why)
+            return refused(decode_error(reply.err.payload.to_bytes()))
+        return refused(f"no evolver answered on {key} in {REQUEST_TIMEOUT_S:g} s")
 
     def execute(self, robot: str, request: ExecuteRequest) -> ExecutionAnswered:
         candidate = request.ticket.candidate

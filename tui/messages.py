@@ -6,12 +6,11 @@ and handled on the UI thread; each carries decoded, validated data only.
 
 from __future__ import annotations
 
-from typing import Any
-
 from textual.message import Message
 
 from models.wire.bridge import Accepted, EstopAck, Outcome, RobotState
-from models.wire.evaluation import Progress, Status
+from models.wire.candidates import CandidateView, GateReply
+from models.wire.telemetry import Progress, Status
 
 
 class StatusReply(Message):
@@ -33,7 +32,7 @@ class ProgressMade(Message):
 
 
 class CandidateChanged(Message):
-    def __init__(self, view: dict[str, Any]) -> None:
+    def __init__(self, view: CandidateView) -> None:
         super().__init__()
         self.view = view
 
@@ -41,7 +40,7 @@ class CandidateChanged(Message):
 class CandidatesListed(Message):
     """The gate's whole list (catching up)."""
 
-    def __init__(self, views: list[dict[str, Any]]) -> None:
+    def __init__(self, views: list[CandidateView]) -> None:
         super().__init__()
         self.views = views
 
@@ -73,12 +72,12 @@ class OutcomeSeen(Message):
 
 
 class GateAnswered(Message):
-    """A gate verb's reply: ``ok`` with its body, or refused with the evolver's reason."""
+    """A gate verb's reply: ``ok`` with the reply, or refused with the evolver's reason."""
 
-    def __init__(self, verb: str, candidate: str, ok: bool, body: dict[str, Any], reason: str):
+    def __init__(self, verb: str, candidate: str, ok: bool, reply: GateReply, reason: str):
         super().__init__()
         self.verb, self.candidate, self.ok = verb, candidate, ok
-        self.body, self.reason = body, reason
+        self.reply, self.reason = reply, reason
 
 
 class ExecutionAnswered(Message):

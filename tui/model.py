@@ -12,7 +12,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from models.wire.bridge import Outcome, RobotState
-from models.wire.evaluation import Progress, Status
+from models.wire.candidates import CandidateView
+from models.wire.telemetry import Progress, Status
 
 #: A robot whose state is older than this is shown as silent.
 STALE_S = 1.0
@@ -80,37 +81,36 @@ def _last_generation(history: tuple[Progress, ...] | list[Progress]) -> int:
 
 @dataclass
 class Candidates:
-    """The gate's candidates, each as its latest view (``models.gate.rules.decode_candidate``)."""
+    """The gate's candidates, each as its latest view."""
 
-    views: dict[str, dict[str, Any]] = field(default_factory=dict)
+    views: dict[str, CandidateView] = field(default_factory=dict)
 
-    def update(self, view: dict[str, Any]) -> str | None:
+    def update(self, view: CandidateView) -> str | None:
         """Take a view; return a log line if its state changed from the one we knew."""
-        old = self.views.get(view["id"])
-        self.views[view["id"]] = view
-        if old is not None and old["state"] == view["state"]:
+        old = self.views.get(view.id)
+        self.views[view.id] = view
+        if old is not None and old.state == view.state:
             return None
-        before = f"{old['state']} -> " if old else ""
-        verdict = view.get("verdict")
-        why = f": {view['reason']}" if view.get("reason") and view["state"] == verdict else ""
-        return f"{view['id']} {before}{view['state']}{why}"
+        before = f"{old.state} -> " if old else ""
+        why = f": {view.reason}" if view.reason and view.state == view.verdict else ""
+        return f"{view.id} {before}{view.state}{why}"
 
-    def catch_up(self, views: list[dict[str, Any]]) -> list[tuple[float, str, str]]:
+    def catch_up(self, views: list[CandidateView]) -> list[tuple[float, str, str]]:
         """Take a listing; return (time, log line, state) for every stored transition of
         the candidates not seen before, oldest first: a console started late gets the
         gate's past in its log."""
         past = []
         for view in views:
-            if view["id"] not in self.views:
-                for h in view.get("history", []):
-                    step = f"{h['from']} -> {h['to']}" if h["from"] else h["to"]
-                    line = f"{view['id']} {step}: {h['cause']} ({h['actor']})"
-                    past.append((float(h["time"]), line, str(h["to"])))
-            self.views[view["id"]] = view
+            if view.id not in self.views:
+                for h in view.history:
+                    step = f"{h.source} -> {h.to}" if h.source else str(h.to)
+                    line = f"{view.id} {step}: {h.cause} ({h.actor})"
+                    past.append((h.time, line, str(h.to)))
+            self.views[view.id] = view
         return sorted(past)
 
-    def ordered(self) -> list[dict[str, Any]]:
-        return sorted(self.views.values(), key=lambda v: (v["generation"], v["id"]))
+    def ordered(self) -> list[CandidateView]:
+        return sorted(self.views.values(), key=lambda v: (v.generation, v.id))
 
 
 @dataclass

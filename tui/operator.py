@@ -8,10 +8,10 @@ import time
 
 from textual import work
 
-from models.gate.rules import GateRequest
 from models.gate.tickets import Ticket
 from models.motion.keyframes import Motion
 from models.wire.bridge import ExecuteRequest
+from models.wire.candidates import GateRequest
 from tui.dialogs import ConfirmNao, RejectReason
 from tui.link import HEARTBEAT_WAIT_S
 from tui.messages import LinkNote
@@ -136,7 +136,11 @@ class OperatorActions:
             if not answer.ok:
                 self.post_message(answer)
                 return
-            held = Ticket.from_dict(answer.body["ticket"]), Motion.from_dict(answer.body["motion"])
+            ticket, motion = answer.reply.ticket, answer.reply.motion
+            if ticket is None or motion is None:
+                self.post_message(LinkNote(f"the gate approved {cid} without a ticket", "error"))
+                return
+            held = ticket, motion
             self.post_message(LinkNote(f"{cid} approved for {kind} at {speed:g}", "info"))
         ticket, motion = held
         holding = time.monotonic()

@@ -15,11 +15,11 @@ import zenoh
 
 from evolver.gate.service import Gate
 from models.errors import InputError
-from models.gate.rules import GATE_VERBS, ApproveRequest, GateRequest, encode_gate_reply
+from models.wire.candidates import GATE_VERBS, ApproveRequest, GateReply, GateRequest
 from models.wire.evaluation import encode_error
 from models.wire.keys import RUN_GATE
 
-log = logging.getLogger("evolver.gate.service")
+log = logging.getLogger("evolver.gate")
 
 
 class GateAPI:
@@ -70,8 +70,8 @@ class GateAPI:
             if r.verb == "list":
                 views = gate.listing()
                 if r.candidate:
-                    views = [v for v in views if v["id"] == r.candidate]
-                return True, encode_gate_reply(candidates=views)
+                    views = [v for v in views if v.id == r.candidate]
+                return True, GateReply(candidates=tuple(views)).encode()
             if r.verb == "approve":
                 ticket, motion, view = gate.approve(
                     ApproveRequest(r.candidate, r.target, r.speed, r.operator)
@@ -79,14 +79,12 @@ class GateAPI:
                 log.info(
                     "%s approved for %s at %.2f by %s", r.candidate, r.target, r.speed, r.operator
                 )
-                return True, encode_gate_reply(
-                    candidate=view, ticket=ticket.to_dict(), motion=motion.to_dict()
-                )
+                return True, GateReply(candidate=view, ticket=ticket, motion=motion).encode()
             if r.verb == "reject":
                 c = gate.reject(r.candidate, r.reason, r.operator)
             else:
                 c = gate.revalidate(r.candidate, r.operator)
-            return True, encode_gate_reply(candidate=gate.view(c))
+            return True, GateReply(candidate=gate.view(c)).encode()
         except InputError as exc:
             log.warning("gate %s refused: %s", r.verb, exc)
             return False, encode_error(str(exc))

@@ -24,11 +24,11 @@ from evolver.gate.study import format_table, run_study, study_table
 from evolver.pool.local import WorkerStartError, local_pools
 from evolver.store import RunStore
 from models.errors import InputError
-from models.gate.rules import GateRequest, decode_gate_reply
 from models.gate.tickets import load_or_create_key
 from models.runconfig import RunConfig
 from models.task.reality import FAMILIES
 from models.vocab import TARGETS
+from models.wire.candidates import CandidateView, GateReply, GateRequest
 from models.wire.evaluation import decode_error
 from models.wire.keys import RUN_GATE
 from runtime.logs import setup_logging
@@ -86,25 +86,24 @@ def _ask_evolver(
     key = RUN_GATE.build(run=run_id, verb=request.verb)
     for reply in session.get(key, payload=request.encode(), timeout=3.0):
         if reply.ok is not None:
-            return True, decode_gate_reply(reply.ok.payload.to_bytes())
+            return True, GateReply.decode(reply.ok.payload.to_bytes())
         return False, decode_error(reply.err.payload.to_bytes())
     return None
 
 
-def _print_list(views: list[dict[str, Any]], as_json: bool) -> None:
+def _print_list(views: list[CandidateView], as_json: bool) -> None:
     if as_json:
-        print(json.dumps(views))
+        print(json.dumps([v.to_dict() for v in views]))
         return
     head = f"{'candidate':<16} {'gen':>4} {'primary':>8} {'state':<11} {'verdict':<10}"
     print(f"{head} trials (fitness; F = fell)")
     for v in views:
         trials = " ".join(
-            f"{t['episode']['fitness']:.0f}{'F' if t['episode']['fell'] else ''}"
-            for t in v["trials"]
+            f"{t.episode.fitness:.0f}{'F' if t.episode.fell else ''}" for t in v.trials
         )
         print(
-            f"{v['id']:<16} {v['generation']:>4} {v['fitness']:8.0f} {v['state']:<11} "
-            f"{v['verdict'] or '-':<10} {trials}"
+            f"{v.id:<16} {v.generation:>4} {v.fitness:8.0f} {v.state:<11} "
+            f"{v.verdict or '-':<10} {trials}"
         )
 
 
@@ -114,11 +113,12 @@ def _offline(
     """Act on the store directly: no evolver is running to do it."""
     if request.verb != "revalidate":
         ok, payload = GateAPI.handle_with(gate, request)
-        return ok, decode_gate_reply(payload) if ok else decode_error(payload)
+        return ok, GateReply.decode(payload) if ok else decode_error(payload)
     with pools_at([s.engine for s in gate.config.gate.stages], 1, ".gate.log") as pools:
         gate = _offline_gate(store, args, pools)
         gate.revalidate(request.candidate, request.operator)
-        return True, {"candidate": gate.view(gate.validate(request.candidate, request.operator))}
+        validated = gate.validate(request.candidate, request.operator)
+        return True, GateReply(candidate=gate.view(validated))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -161,7 +161,7 @@ def run(args: argparse.Namespace) -> int:
     if not ok:
         print(f"{PROG}: refused: {body}", file=sys.stderr)
         return 1
-    print(json.dumps(body))
+    print(json.dumps(body.to_dict()))
     return 0
 
 

@@ -20,7 +20,7 @@ from models.errors import InputError
 from models.wire.bridge import Outcome
 from models.wire.keys import ROBOT_OUTCOME, ROBOT_TOKEN
 
-log = logging.getLogger("evolver.gate.outcome_listener")
+log = logging.getLogger("evolver.outcomes")
 CATCH_UP_TIMEOUT_S = 5.0
 
 

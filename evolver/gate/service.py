@@ -14,7 +14,7 @@ from evolver.gate.tables import Candidate, GateStore
 from evolver.pool.scheduler import PoolStopped, WorkerPool
 from evolver.store import RunStore
 from models.gate.lifecycle import GateError
-from models.gate.rules import ApproveRequest, classify
+from models.gate.rules import classify
 from models.gate.tickets import Ticket, sign
 from models.motion import genome
 from models.motion.keyframes import Motion
@@ -22,9 +22,12 @@ from models.runconfig import RunConfig
 from models.task.episode import Episode
 from models.task.scenario import Scenario
 from models.task.settings import default_settings
-from models.wire.evaluation import EvalItem, Progress
+from models.vocab import CandidateState, Verdict
+from models.wire.candidates import ApproveRequest, CandidateView
+from models.wire.evaluation import EvalItem
+from models.wire.telemetry import Progress
 
-log = logging.getLogger("evolver.gate.service")
+log = logging.getLogger("evolver.gate")
 
 
 class Gate:
@@ -35,7 +38,7 @@ class Gate:
         run_id: str,
         key: bytes,
         pools: dict[str, WorkerPool],
-        publish: Callable[[dict[str, Any]], None] | None = None,
+        publish: Callable[[CandidateView], None] | None = None,
     ) -> None:
         self.candidates = GateStore(store)
         self.config, self.run_id, self._key, self._pools = config, run_id, key, pools
@@ -62,22 +65,22 @@ class Gate:
     def motion_of(self, genome_hex: str) -> Motion:
         return genome.decode(genome.from_hex(genome_hex), self.config.genome)
 
-    def view(self, c: Candidate) -> dict[str, Any]:
-        return {
-            "id": c.id,
-            "state": c.state,
-            "verdict": c.verdict,
-            "reason": c.reason,
-            "generation": c.generation,
-            "fitness": c.fitness,
-            "genome": c.genome,
-            "motion_hash": c.motion_hash,
-            "trials": self.candidates.trials(c.id),
-            "executions": self.candidates.executions(c.id),
-            "history": self.candidates.history(c.id),
-        }
+    def view(self, c: Candidate) -> CandidateView:
+        return CandidateView(
+            id=c.id,
+            state=CandidateState(c.state),
+            verdict=None if c.verdict is None else Verdict(c.verdict),
+            reason=c.reason or "",
+            generation=c.generation,
+            fitness=c.fitness,
+            genome=c.genome,
+            motion_hash=c.motion_hash,
+            trials=self.candidates.trials(c.id),
+            executions=self.candidates.executions(c.id),
+            history=self.candidates.history(c.id),
+        )
 
-    def listing(self) -> list[dict[str, Any]]:
+    def listing(self) -> list[CandidateView]:
         return [self.view(c) for c in self.candidates.all()]
 
     def _changed(self, cid: str) -> None:
@@ -173,7 +176,7 @@ class Gate:
 
     # --- operator decisions --------------------------------------------------------
 
-    def approve(self, request: ApproveRequest) -> tuple[Ticket, Motion, dict[str, Any]]:
+    def approve(self, request: ApproveRequest) -> tuple[Ticket, Motion, CandidateView]:
         if request.speed > self.config.gate.max_speed:
             raise GateError(
                 f"speed {request.speed} is above the gate's maximum {self.config.gate.max_speed}"

@@ -11,6 +11,11 @@ from typing import Any
 from evolver.store import RunStore
 from models.gate.lifecycle import GateError, check
 from models.task.episode import Episode
+from models.task.scenario import Scenario
+from models.vocab import CandidateState, Engine, ExecutionState, Target
+from models.wire.bridge import Summary
+from models.wire.candidates import ExecutionRecord, Transition, Trial
+from models.wire.codec import Fields
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS candidates (
@@ -140,32 +145,32 @@ class GateStore:
         with self.store._tx() as db:
             db.execute("DELETE FROM trials WHERE candidate = ?", (cid,))
 
-    def trials(self, cid: str) -> list[dict[str, Any]]:
+    def trials(self, cid: str) -> tuple[Trial, ...]:
         with self.store._tx() as db:
             rows = db.execute(
                 "SELECT stage, trial, engine, scenario, episode FROM trials"
                 " WHERE candidate = ? ORDER BY stage, trial",
                 (cid,),
             ).fetchall()
-        return [
-            {
-                "stage": s,
-                "trial": t,
-                "engine": e,
-                "scenario": json.loads(sc),
-                "episode": json.loads(ep),
-            }
+        return tuple(
+            Trial(
+                s,
+                t,
+                Engine(e),
+                Scenario.from_dict(json.loads(sc)),
+                Episode.from_dict(json.loads(ep)),
+            )
             for s, t, e, sc, ep in rows
-        ]
+        )
 
-    def history(self, cid: str) -> list[dict[str, Any]]:
+    def history(self, cid: str) -> tuple[Transition, ...]:
         with self.store._tx() as db:
             rows = db.execute(
                 "SELECT time, from_state, to_state, cause, actor FROM transitions"
                 " WHERE candidate = ? ORDER BY id",
                 (cid,),
             ).fetchall()
-        return [{"time": t, "from": f, "to": to, "cause": c, "actor": a} for t, f, to, c, a in rows]
+        return tuple(Transition(t, f, CandidateState(to), c, a) for t, f, to, c, a in rows)
 
     def put_ticket(
         self, cid: str, nonce: str, target: str, speed: float, expires: float, operator: str
@@ -215,25 +220,33 @@ class GateStore:
                 )
             return True
 
-    def executions(self, cid: str) -> list[dict[str, Any]]:
+    def executions(self, cid: str) -> tuple[ExecutionRecord, ...]:
         with self.store._tx() as db:
             rows = db.execute(
                 "SELECT id, robot, target, speed, state, summary, started FROM executions"
                 " WHERE candidate = ? ORDER BY started",
                 (cid,),
             ).fetchall()
-        return [
-            {
-                "id": i,
-                "robot": r,
-                "target": t,
-                "speed": s,
-                "state": st,
-                "summary": json.loads(su),
-                "started": sa,
-            }
-            for i, r, t, s, st, su, sa in rows
-        ]
+        out = []
+        for i, r, t, s, st, su, sa in rows:
+            # Older or partial records lack some figures: they read as the defaults.
+            summary = Fields(Summary().to_dict() | json.loads(su), f"execution {i} summary")
+            reason = summary.data.get("reason", "")
+            progress = summary.data.get("progress", 0.0)
+            out.append(
+                ExecutionRecord(
+                    i,
+                    r,
+                    Target(t),
+                    s,
+                    ExecutionState(st),
+                    sa,
+                    reason,
+                    progress,
+                    Summary.from_fields(summary),
+                )
+            )
+        return tuple(out)
 
     def put_study(self, cid: str, reality: str, episode: Episode) -> None:
         with self.store._tx() as db:

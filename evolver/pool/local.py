@@ -19,7 +19,7 @@ import zenoh
 
 from evolver.pool.scheduler import WorkerPool
 
-log = logging.getLogger("evolver.pool.local")
+log = logging.getLogger("evolver.local")
 
 
 class WorkerStartError(RuntimeError):

@@ -33,7 +33,7 @@ from models.wire.evaluation import (
 )
 from models.wire.keys import WORKER_EVAL, WORKER_TOKEN
 
-log = logging.getLogger("evolver.pool.scheduler")
+log = logging.getLogger("evolver.pool")
 
 #: A batch that failed this often (on any workers) stops the run with an error.
 MAX_ATTEMPTS = 8

@@ -23,7 +23,8 @@ from models.motion import genome
 from models.runconfig import RunConfig
 from models.task.episode import Episode
 from models.task.scenario import Scenario
-from models.wire.evaluation import EvalItem, Progress
+from models.wire.evaluation import EvalItem
+from models.wire.telemetry import GenerationStats, Progress
 
 log = logging.getLogger("evolver")
 
@@ -70,18 +71,18 @@ class Evolution:
             nxt = None if last else next_generation(population, fitness, self.config.ga, rng)
             wall = time.monotonic() - t0
             best = int(np.argmax(fitness))
-            stats = {
-                "generation": g,
-                "best": float(fitness[best]),
-                "mean": float(fitness.mean()),
-                "worst": float(fitness.min()),
-                "best_genome": genome.to_hex(population[best]),
-                "evaluations": simulated,
-                "cached": cached,
-                "wall_s": wall,
-                "workers": self.pool.alive(),
-            }
-            self.store.finish_generation(stats, fitness, nxt, rng.bit_generator.state)
+            stats = GenerationStats(
+                generation=g,
+                best=float(fitness[best]),
+                mean=float(fitness.mean()),
+                worst=float(fitness.min()),
+                best_genome=genome.to_hex(population[best]),
+                evaluations=simulated,
+                cached=cached,
+                wall_s=wall,
+                workers=self.pool.alive(),
+            )
+            stats = self.store.finish_generation(stats, fitness, nxt, rng.bit_generator.state)
             self._walls.append(wall)
             progress = self._progress(stats)
             for hook in self.hooks:
@@ -90,24 +91,11 @@ class Evolution:
                 population = nxt
         return "finished"
 
-    def _progress(self, stats: dict) -> Progress:
+    def _progress(self, stats: GenerationStats) -> Progress:
         recent = self._walls[-5:]
-        left = self.config.generations - stats["generation"] - 1
-        return Progress(
-            run=self.run_id,
-            generation=stats["generation"],
-            generations=self.config.generations,
-            best=stats["best"],
-            mean=stats["mean"],
-            worst=stats["worst"],
-            best_genome=stats["best_genome"],
-            evaluations=stats["evaluations"],
-            cached=stats["cached"],
-            evals_per_s=stats["evaluations"] / stats["wall_s"] if stats["wall_s"] > 0 else 0.0,
-            workers=stats["workers"],
-            eta_s=left * sum(recent) / len(recent),
-            time=time.time(),
-        )
+        left = self.config.generations - stats.generation - 1
+        eta = left * sum(recent) / len(recent)
+        return Progress.of(self.run_id, self.config.generations, stats, eta)
 
     def _key(self, motion_hash: str) -> EvalKey:
         return EvalKey(motion_hash, self.config.engine, self._sid, self._scenario_id)

@@ -1,5 +1,4 @@
-"""The gate's pure parts: its configuration, trial perturbations, the verdict rule, and the
-messages of the gate verbs and candidate updates.
+"""The gate's rules: its configuration, trial perturbations and the verdict rule.
 
 Verdicts (the paper's three classes), over a stage's K trials:
 
@@ -14,7 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import statistics
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -23,8 +22,7 @@ from models.checks import integer, number
 from models.errors import InputError
 from models.task.episode import Episode
 from models.task.scenario import Scenario
-from models.vocab import ENGINES, TARGETS, Verdict
-from models.wire.codec import MessageError, brief, pack, unpack
+from models.vocab import ENGINES, Verdict
 
 
 @dataclass(frozen=True)
@@ -157,80 +155,3 @@ def classify(primary_fitness: float, trials: list[Episode], t: Thresholds) -> St
     return StageVerdict(
         Verdict.VALIDATED, f"no falls in {n} trials, median fitness {median:.0f}", falls, n
     )
-
-
-@dataclass(frozen=True)
-class ApproveRequest:
-    candidate: str
-    target: str
-    speed: float
-    operator: str = "operator"
-
-    def __post_init__(self) -> None:
-        if self.target not in TARGETS:
-            raise InputError(
-                f"approve: target must be one of {', '.join(TARGETS)}, got {brief(self.target)}"
-            )
-        number("approve speed", self.speed, 1e-3, 1.0)
-
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
-
-
-GATE_VERBS = ("list", "approve", "reject", "revalidate")
-
-
-@dataclass(frozen=True)
-class GateRequest:
-    """A gate verb's query payload: ``{"v": 1, "kind": "gate", "verb": ..., ...}``;
-    ``candidate`` for all but list, ``target``/``speed`` for approve, ``reason`` for reject."""
-
-    verb: str
-    candidate: str = ""
-    target: str = ""
-    speed: float = 0.0
-    reason: str = ""
-    operator: str = "operator"
-
-    def encode(self) -> bytes:
-        return pack("gate", asdict(self))
-
-    @classmethod
-    def decode(cls, payload: bytes | None, verb: str) -> GateRequest:
-        if verb not in GATE_VERBS:
-            raise MessageError(f"gate: unknown verb {verb!r}")
-        if verb == "list" and not payload:
-            return cls("list")
-        f = unpack(payload, "gate")
-        if f.str("verb", 20) != verb:
-            raise MessageError(f"gate: payload is for {f.data['verb']!r}, sent to {verb!r}")
-        get = lambda name, kind: getattr(f, kind)(name) if f.optional(name) else None  # noqa: E731
-        request = cls(
-            verb=verb,
-            candidate=get("candidate", "str") or "",
-            target=get("target", "str") or "",
-            speed=get("speed", "float") or 0.0,
-            reason=get("reason", "str") or "",
-            operator=get("operator", "str") or "operator",
-        )
-        if verb != "list" and not request.candidate:
-            raise MessageError(f"gate {verb}: missing field 'candidate'")
-        if verb == "approve":
-            ApproveRequest(request.candidate, request.target, request.speed, request.operator)
-        return request
-
-
-def encode_gate_reply(**body: Any) -> bytes:
-    return pack("gate-reply", body)
-
-
-def decode_gate_reply(payload: bytes | None) -> dict[str, Any]:
-    return unpack(payload, "gate-reply").data
-
-
-def encode_candidate(view: dict[str, Any]) -> bytes:
-    return pack("candidate", {"candidate": view})
-
-
-def decode_candidate(payload: bytes | None) -> dict[str, Any]:
-    return unpack(payload, "candidate").map("candidate").data

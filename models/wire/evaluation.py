@@ -1,4 +1,4 @@
-"""The messages of the evaluation protocol and the run telemetry (MessagePack maps).
+"""The messages of the evaluation protocol (MessagePack maps).
 
 ``eval`` (evolver -> worker, the query payload)::
 
@@ -13,12 +13,11 @@
      "episodes": [{"id": int, "episode": {Episode}}]}
 
 ``error`` (any reply_err): ``{"v": 1, "kind": "error", "error": str}``.
-``progress`` and ``status``: see :class:`Progress` and the evolver.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from models.errors import InputError
@@ -165,89 +164,3 @@ def decode_error(payload: bytes | None) -> str:
         return unpack(payload, "error").str("error")
     except MessageError as exc:
         return f"undecodable error reply ({exc})"
-
-
-@dataclass(frozen=True)
-class Progress:
-    """One generation done: published on the run's progress key, kept in the status."""
-
-    run: str
-    generation: int
-    generations: int
-    best: float
-    mean: float
-    worst: float
-    best_genome: str
-    evaluations: int
-    cached: int
-    evals_per_s: float
-    workers: int
-    eta_s: float
-    time: float
-    extra: dict[str, Any] = field(default_factory=dict)
-
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
-
-    def encode(self) -> bytes:
-        return pack("progress", self.to_dict())
-
-    @classmethod
-    def from_fields(cls, f: Fields) -> Progress:
-        return cls(
-            run=f.str("run", 200),
-            generation=f.int("generation", 0),
-            generations=f.int("generations", 0),
-            best=f.float("best"),
-            mean=f.float("mean"),
-            worst=f.float("worst"),
-            best_genome=f.str("best_genome", 200),
-            evaluations=f.int("evaluations", 0),
-            cached=f.int("cached", 0),
-            evals_per_s=f.float("evals_per_s", 0),
-            workers=f.int("workers", 0),
-            eta_s=f.float("eta_s", 0),
-            time=f.float("time"),
-            extra=f.map("extra").data if f.optional("extra") else {},
-        )
-
-    @classmethod
-    def decode(cls, payload: bytes | None) -> Progress:
-        return cls.from_fields(unpack(payload, "progress"))
-
-
-@dataclass(frozen=True)
-class Status:
-    """The run's state for late joiners (the reply of the run's status queryable)."""
-
-    run: str
-    state: str
-    config: dict[str, Any]
-    settings: dict[str, Any]
-    history: tuple[Progress, ...]
-    workers: tuple[dict[str, Any], ...]
-
-    def encode(self) -> bytes:
-        return pack(
-            "status",
-            {
-                "run": self.run,
-                "state": self.state,
-                "config": self.config,
-                "settings": self.settings,
-                "history": [p.to_dict() for p in self.history],
-                "workers": list(self.workers),
-            },
-        )
-
-    @classmethod
-    def decode(cls, payload: bytes | None) -> Status:
-        f = unpack(payload, "status")
-        return cls(
-            run=f.str("run", 200),
-            state=f.str("state", 50),
-            config=f.map("config").data,
-            settings=f.map("settings").data,
-            history=tuple(Progress.from_fields(p) for p in f.maps("history")),
-            workers=tuple(w.data for w in f.maps("workers")),
-        )

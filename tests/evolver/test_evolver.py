@@ -15,8 +15,8 @@ from pathlib import Path
 import pytest
 import zenoh
 
-from models.wire.evaluation import Progress, Status
 from models.wire.keys import RUN_PROGRESS, RUN_STATUS
+from models.wire.telemetry import Progress, Status
 
 BIN = Path(sys.executable).parent
 RUN_FILE = """

@@ -14,9 +14,9 @@ from pathlib import Path
 import pytest
 import zenoh
 
-from models.gate.rules import GateRequest, decode_candidate, decode_gate_reply
 from models.gate.tickets import Ticket, load_key, verify
 from models.motion.keyframes import Motion
+from models.wire.candidates import CandidateView, GateReply, GateRequest
 from models.wire.evaluation import decode_error
 from models.wire.keys import RUN_CANDIDATE, RUN_GATE
 
@@ -43,7 +43,7 @@ def ask(session: zenoh.Session, verb: str, **fields) -> tuple[bool, object]:
     assert len(replies) == 1
     r = replies[0]
     if r.ok is not None:
-        return True, decode_gate_reply(r.ok.payload.to_bytes())
+        return True, GateReply.decode(r.ok.payload.to_bytes()).to_dict()
     return False, decode_error(r.err.payload.to_bytes())
 
 
@@ -56,7 +56,7 @@ def served_run(tmp_path, endpoint, endpoint2, zsession):
 
     def on_candidate(sample: zenoh.Sample) -> None:
         with judged:
-            updates.append(decode_candidate(sample.payload.to_bytes()))
+            updates.append(CandidateView.decode(sample.payload.to_bytes()).to_dict())
             judged.notify_all()
 
     sub = zsession.declare_subscriber(RUN_CANDIDATE.wildcard(run="grun"), on_candidate)
@@ -227,7 +227,10 @@ def test_outcomes_from_a_bridge_are_stored_with_the_candidate(served_run):
     arrived = threading.Event()
     sub = session.declare_subscriber(
         RUN_CANDIDATE.build(run="grun", candidate=cid),
-        lambda s: decode_candidate(s.payload.to_bytes())["state"] == "fell" and arrived.set(),
+        lambda s: (
+            CandidateView.decode(s.payload.to_bytes()).to_dict()["state"] == "fell"
+            and arrived.set()
+        ),
     )
     key = ROBOT_OUTCOME.build(robot="mocky", execution="x1")
     motion_hash = body["ticket"]["motion_hash"]

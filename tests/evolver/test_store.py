@@ -25,6 +25,7 @@ from evolver.store import (
 )
 from models.errors import InputError
 from models.task.episode import Episode
+from models.wire.telemetry import GenerationStats
 
 N_BITS = 416
 FAST = settings(max_examples=40, deadline=None, database=None)
@@ -56,7 +57,7 @@ def pop(n: int, seed: int) -> np.ndarray:
     return np.random.default_rng(seed).integers(0, 2, (n, N_BITS), dtype=np.uint8)
 
 
-def stats(g: int, **over) -> dict:
+def stats(g: int, **over) -> GenerationStats:
     s = {
         "generation": g,
         "best": 812.5 + g,
@@ -69,7 +70,7 @@ def stats(g: int, **over) -> dict:
         "workers": 2,
     }
     s.update(over)
-    return s
+    return GenerationStats(**s)
 
 
 @pytest.fixture
@@ -194,9 +195,10 @@ def test_finish_generation_writes_stats_fitness_and_next_checkpoint(store, tmp_p
     gens = store.generations()
     assert len(gens) == 1
     row = gens[0]
-    for name, value in stats(0).items():
-        assert row[name] == value, name
-    assert isinstance(row["finished"], float)
+    for name, value in stats(0).to_dict().items():
+        if name != "finished":
+            assert getattr(row, name) == value, name
+    assert isinstance(row.finished, float) and row.finished > 0
 
     pop0, fit0 = store.checkpoint_fitness(0)
     assert np.array_equal(pop0, p0)
@@ -214,7 +216,7 @@ def test_finish_generation_without_a_next_population_adds_no_checkpoint(store):
     store.save_checkpoint(4, pop(3, 4), {"s": 4})
     store.finish_generation(stats(4), np.array([1.0, 2.0, 3.0]), None, {"s": 5})
     assert store.latest_checkpoint().generation == 4
-    assert [g["generation"] for g in store.generations()] == [4]
+    assert [g.generation for g in store.generations()] == [4]
 
 
 def test_finish_generation_is_all_or_nothing(store):
@@ -236,8 +238,8 @@ def test_generations_come_in_order(store):
         store.save_checkpoint(g, pop(2, g), {})
         store.finish_generation(stats(g, best=float(10 * g)), np.array([0.0, 1.0]), None, {})
     gens = store.generations()
-    assert [g["generation"] for g in gens] == [0, 1, 2, 3, 4]
-    assert [g["best"] for g in gens] == [0.0, 10.0, 20.0, 30.0, 40.0]
+    assert [g.generation for g in gens] == [0, 1, 2, 3, 4]
+    assert [g.best for g in gens] == [0.0, 10.0, 20.0, 30.0, 40.0]
 
 
 # --- evaluations and the cache ---------------------------------------------------------------
@@ -376,7 +378,7 @@ def test_data_survives_close_and_reopen(tmp_path):
     with RunStore(path) as s:
         assert s.run().id == "run-x"
         assert s.run().config == CONFIG
-        assert [g["generation"] for g in s.generations()] == [0]
+        assert [g.generation for g in s.generations()] == [0]
         assert s.latest_checkpoint().generation == 1
         assert np.array_equal(s.latest_checkpoint().population, pop(5, 21))
         got_pop, got_fit = s.checkpoint_fitness(0)

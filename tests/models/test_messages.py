@@ -27,11 +27,10 @@ from models.wire.evaluation import (
     EvalItem,
     EvalReply,
     EvalRequest,
-    Progress,
-    Status,
     decode_error,
     encode_error,
 )
+from models.wire.telemetry import Progress, Status
 
 FAST = settings(max_examples=60, deadline=None, database=None)
 HEX = "0123456789abcdef"

@@ -34,7 +34,6 @@ from hypothesis import strategies as st
 
 from evolver.pool.scheduler import PoolError, WorkerPool
 from models.errors import InputError
-from models.gate.rules import GATE_VERBS, GateRequest, decode_gate_reply
 from models.gate.tickets import sign
 from models.motion import genome
 from models.motion.keyframes import sample_kick
@@ -52,8 +51,9 @@ from models.wire.bridge import (
     Summary,
     Trajectory,
 )
+from models.wire.candidates import GATE_VERBS, GateReply, GateRequest
 from models.wire.codec import MAX_PAYLOAD
-from models.wire.evaluation import EvalItem, EvalReply, EvalRequest, Status, decode_error
+from models.wire.evaluation import EvalItem, EvalReply, EvalRequest, decode_error
 from models.wire.keys import (
     ROBOT_ESTOP,
     ROBOT_EXECUTE,
@@ -65,6 +65,7 @@ from models.wire.keys import (
     WORKER_EVAL,
     WORKER_TOKEN,
 )
+from models.wire.telemetry import Status
 from runtime.zenoh_cli import free_port
 from tools.doubles.robot_stack import RobotStack, wait_for
 from tools.doubles.zero_workers import synthetic_episode
@@ -440,7 +441,7 @@ class Evolver:
     def candidates(self) -> list[dict[str, Any]]:
         ok, reply = self.gate("list", GateRequest("list").encode())
         assert ok, decode_error(reply)
-        return decode_gate_reply(reply)["candidates"]
+        return GateReply.decode(reply).to_dict()["candidates"]
 
     def status(self) -> Status:
         ok, reply = ask(self.session, RUN_STATUS.build(run="fz"), None)
@@ -497,7 +498,7 @@ def _settled(evolver: Evolver) -> bool:
     if status is None or Status.decode(status).state != "finished":
         return False
     listing = answer(RUN_GATE.build(run="fz", verb="list"))
-    candidates = [] if listing is None else decode_gate_reply(listing)["candidates"]
+    candidates = [] if listing is None else GateReply.decode(listing).to_dict()["candidates"]
     return bool(candidates) and all(c["verdict"] for c in candidates)
 
 
@@ -522,11 +523,11 @@ def test_a_gate_verb_answers_every_payload_and_the_evolver_keeps_serving(evolver
     @given(payload=payloads(gate_requests(verb, ids) | gate_requests(other, ids)))
     def check(payload: bytes | None) -> None:
         local = Decoded(lambda: GateRequest.decode(payload, verb))
-        ok, reply = evolver.gate.service(verb, payload)
+        ok, reply = evolver.gate(verb, payload)
         event("done" if ok else "refused")
         if ok:
             assert local.valid
-            assert isinstance(decode_gate_reply(reply), dict)
+            assert isinstance(GateReply.decode(reply), GateReply)
         else:
             assert not decode_error(reply).startswith("undecodable"), decode_error(reply)
         local.no_crash()

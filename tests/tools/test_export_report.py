@@ -20,6 +20,7 @@ from models.motion.timeline import Timeline
 from models.robot.joints import JOINT_NAMES, STAND_INIT
 from models.runconfig import RunConfig
 from models.task.episode import Episode
+from models.wire.telemetry import GenerationStats
 from runtime.zenoh_cli import free_port
 
 BIN = Path(sys.executable).parent
@@ -50,17 +51,17 @@ def store_with_candidates(tmp_path) -> Path:
         pop = np.zeros((4, genome.N_BITS), dtype=np.uint8)
         store.save_checkpoint(0, pop, {"state": 1})
         for g in range(3):
-            stats = {
-                "generation": g,
-                "best": 600.0 + 100 * g,
-                "mean": 400.0 + 50 * g,
-                "worst": 100.0,
-                "best_genome": kick,
-                "evaluations": 4,
-                "cached": 0,
-                "wall_s": 1.0,
-                "workers": 2,
-            }
+            stats = GenerationStats(
+                generation=g,
+                best=600.0 + 100 * g,
+                mean=400.0 + 50 * g,
+                worst=100.0,
+                best_genome=kick,
+                evaluations=4,
+                cached=0,
+                wall_s=1.0,
+                workers=2,
+            )
             store.finish_generation(stats, np.full(4, 500.0), pop, {"state": g + 2})
         gates = GateStore(store)
         motion = genome.decode(genome.from_hex(kick))

@@ -22,10 +22,10 @@ from rich.text import Text
 from textual.pilot import Pilot
 from textual.widgets import DataTable
 
-from models.gate.rules import GateRequest, decode_gate_reply
 from models.wire.bridge import Outcome
-from models.wire.evaluation import Status
+from models.wire.candidates import GateReply, GateRequest
 from models.wire.keys import ROBOT_OUTCOME, RUN_GATE, RUN_STATUS
+from models.wire.telemetry import Status
 from runtime.zenoh_cli import ZenohOptions
 from tui.cli import DualsimApp, make_app
 from tui.demo import DemoSettings, DemoStack
@@ -129,7 +129,7 @@ def log_text(app: DualsimApp) -> str:
 
 
 def validated(app: DualsimApp) -> str:
-    return next((c for c, v in app.candidates.views.items() if v.get("verdict") == "validated"), "")
+    return next((c for c, v in app.candidates.views.items() if v.verdict == "validated"), "")
 
 
 async def joint_travel(pilot: Pilot, robot: Any, seconds: float) -> float:
@@ -218,7 +218,7 @@ async def test_approve_execute_on_the_mock_robot_and_see_the_outcome(stack):
         assert not app.link.holding  # the heartbeat stopped with the execution
         await until(
             pilot,
-            lambda: any(x["id"] == execution for x in app.candidates.views[cid]["executions"]),
+            lambda: any(x.id == execution for x in app.candidates.views[cid].executions),
             "the evolver to record the outcome",
         )
         await pilot.press("2")
@@ -338,7 +338,7 @@ async def test_reject_and_revalidate_keys(stack):
                     (
                         c
                         for c, v in app.candidates.views.items()
-                        if v["state"] in ("marginal", "unstable")
+                        if v.state in ("marginal", "unstable")
                     ),
                     "",
                 )
@@ -353,10 +353,10 @@ async def test_reject_and_revalidate_keys(stack):
         await until(pilot, lambda: "E-STOP" in app.note, "the e-stop")
         await pilot.press("enter")
         views = app.candidates.views
-        await until(pilot, lambda: views[cid]["state"] == "rejected", "the rejection")
+        await until(pilot, lambda: views[cid].state == "rejected", "the rejection")
         await pilot.press("v")
-        await until(pilot, lambda: views[cid]["state"] == "validating", "re-validation")
-        await until(pilot, lambda: views[cid]["verdict"], "a new verdict", timeout=60)
+        await until(pilot, lambda: views[cid].state == "validating", "re-validation")
+        await until(pilot, lambda: views[cid].verdict, "a new verdict", timeout=60)
         assert f"{cid} rejected -> validating" in log_text(app)
 
 
@@ -379,7 +379,7 @@ async def test_a_console_started_late_catches_up(stack, peer_session):
                 RUN_GATE.build(run="demo", verb="list"), payload=GateRequest("list").encode()
             )
         )
-        listed = decode_gate_reply(reply.ok.payload.to_bytes())["candidates"]
+        listed = GateReply.decode(reply.ok.payload.to_bytes()).to_dict()["candidates"]
         assert set(app.candidates.views) == {c["id"] for c in listed}
         assert "evolved -> validating: " in log_text(app), "the gate's past is not in the log"
         outcomes = {

@@ -10,7 +10,9 @@ from models.errors import InputError
 from models.robot.joints import JOINT_NAMES, STAND_INIT
 from models.runconfig import RunConfig
 from models.wire.bridge import Outcome, RobotState, Summary
-from models.wire.evaluation import Progress, Status
+from models.wire.candidates import CandidateView
+from models.wire.codec import Fields
+from models.wire.telemetry import Progress, Status
 from tui import figure
 from tui.demo import DemoSettings
 from tui.model import EVOLVER_LOST_S, Candidates, Robots, RunPicture
@@ -52,8 +54,22 @@ def test_the_evolver_is_missing_at_once_but_lost_only_after_a_while():
     assert run.evolver_lost(2.0 + EVOLVER_LOST_S)
 
 
-def view(state: str, verdict: str | None = None, reason: str = "") -> dict:
-    return {"id": "c1", "state": state, "verdict": verdict, "reason": reason, "generation": 1}
+def view(state: str, verdict: str | None = None, reason: str = "", **more) -> CandidateView:
+    """A candidate view as the evolver sends it, decoded as the console decodes it."""
+    data = {
+        "id": "c1",
+        "state": state,
+        "verdict": verdict,
+        "reason": reason,
+        "generation": 1,
+        "fitness": 0.0,
+        "genome": "0" * 104,
+        "motion_hash": "0" * 64,
+        "trials": [],
+        "executions": [],
+        "history": [],
+    }
+    return CandidateView.from_fields(Fields(data | more, "candidate"))
 
 
 def test_candidates_log_each_state_change_once():
@@ -154,15 +170,15 @@ def test_the_demo_run_file_is_a_valid_run(tmp_path):
 
 def test_a_late_console_gets_the_stored_transitions_of_candidates_it_had_not_seen():
     c = Candidates()
-    c.update(view("validated", "validated", "no falls") | {"id": "known"})
+    c.update(view("validated", "validated", "no falls", id="known"))
 
-    def listed(cid: str, times: list[float]) -> dict:
+    def listed(cid: str, times: list[float]) -> CandidateView:
         steps = [("", "evolved"), ("evolved", "validating"), ("validating", "validated")]
         history = [
             {"time": t, "from": f, "to": to, "cause": "why", "actor": "evolver"}
             for t, (f, to) in zip(times, steps, strict=True)
         ]
-        return view("validated", "validated", "no falls") | {"id": cid, "history": history}
+        return view("validated", "validated", "no falls", id=cid, history=history)
 
     past = c.catch_up(
         [listed("known", [1, 2, 3]), listed("a", [10, 30, 50]), listed("b", [20, 40, 60])]
@@ -187,8 +203,6 @@ def test_the_detail_pane_lists_every_stored_transition():
             "actor": "evolver",
         },
     ]
-    pane = describe(
-        view("validating") | {"fitness": 900.0, "motion_hash": "ab" * 32, "history": history}, ""
-    )
+    pane = describe(view("validating", fitness=900.0, motion_hash="ab" * 32, history=history), "")
     assert "evolved (evolver): generation 3" in pane
     assert "evolved → validating (evolver): stage 1" in pane

@@ -10,7 +10,9 @@ from textual.pilot import Pilot
 
 from models.robot.joints import JOINT_NAMES, STAND_INIT
 from models.wire.bridge import Outcome, RobotState, Summary
-from models.wire.evaluation import Progress, Status
+from models.wire.candidates import CandidateView
+from models.wire.codec import Fields
+from models.wire.telemetry import Progress, Status
 from tui.cli import DualsimApp, make_app
 from tui.messages import (
     CandidatesListed,
@@ -94,6 +96,7 @@ def candidate(cid: str, g: int, state: str, verdict: str | None, reason: str, fa
         "motion_hash": cid[-8:] * 8,
         "trials": [trial(k, k < falls) for k in range(5)] if verdict else [],
         "executions": [],
+        "history": [],
     }
 
 
@@ -106,8 +109,10 @@ CANDIDATES = [
 CANDIDATES[0]["executions"] = [
     {"id": "9f3e2a1b0c4d", "robot": "mock", "target": "mock", "speed": 0.25,
      "state": "transferred", "started": T0,
-     "summary": {"rms_error": 0.021, "max_tilt_deg": 9.0, "reason": ""}},
+     "summary": {"duration_s": 20.0, "samples": 2000, "rms_error": 0.021, "max_error": 0.08,
+                 "joint_rms": [], "max_tilt_deg": 9.0, "trajectory": None, "reason": ""}},
 ]  # fmt: skip
+VIEWS = [CandidateView.from_fields(Fields(c, "candidate")) for c in CANDIDATES]
 
 
 def robot_state(joints=STAND_INIT, **changes) -> RobotState:
@@ -143,7 +148,7 @@ async def live_data(pilot: Pilot) -> None:
         StatusReply(STATUS),
         WorkerPresence("mujoco", "demo-local-0", True),
         WorkerPresence("bullet", "demo-validate-bullet-0", True),
-        CandidatesListed(CANDIDATES),
+        CandidatesListed(VIEWS),
         RobotPresence("mock", True),
         RobotStateSeen(robot_state()),
     )

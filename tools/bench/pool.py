@@ -111,7 +111,7 @@ def main(argv: list[str] | None = None) -> int:
             t0 = time.perf_counter()
             Evolution(config, store, pool, "bench", [], threading.Event()).run()
             run_s = time.perf_counter() - t0
-            simulated = sum(g["evaluations"] for g in store.generations())
+            simulated = sum(g.evaluations for g in store.generations())
         pool.close()
         print(
             f"short evolution: 120 x {args.generations} on 2 workers, {simulated} simulated in "
@@ -148,7 +148,7 @@ def validation_cost(
                     t0 = time.perf_counter()
                     Evolution(config, store, pool, "cost", [gate.consider], threading.Event()).run()
                     wall = time.perf_counter() - t0
-                    rates[name].append(sum(g["evaluations"] for g in store.generations()) / wall)
+                    rates[name].append(sum(g.evaluations for g in store.generations()) / wall)
                     gate.drain(120)
                     gate.close()
         for p in (pool, *validators.values()):

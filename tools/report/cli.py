@@ -24,7 +24,7 @@ def summary(store: RunStore) -> dict[str, Any]:
     if record is None:
         raise InputError(f"{store.path} holds no run")
     generations = store.generations()
-    best = max(generations, key=lambda g: g["best"], default=None)
+    best = max(generations, key=lambda g: g.best, default=None)
     return {
         "run": record.id,
         "state": record.state,
@@ -32,29 +32,11 @@ def summary(store: RunStore) -> dict[str, Any]:
         "settings": record.settings,
         "settings_id": record.settings_id,
         "generations": [
-            {
-                k: g[k]
-                for k in (
-                    "generation",
-                    "best",
-                    "mean",
-                    "worst",
-                    "best_genome",
-                    "evaluations",
-                    "cached",
-                    "wall_s",
-                    "workers",
-                )
-            }
-            for g in generations
+            {k: v for k, v in g.to_dict().items() if k != "finished"} for g in generations
         ],
         "best": None
         if best is None
-        else {
-            "generation": best["generation"],
-            "fitness": best["best"],
-            "genome": best["best_genome"],
-        },
+        else {"generation": best.generation, "fitness": best.best, "genome": best.best_genome},
         "evaluations_stored": store.count_evaluations(),
     }
 

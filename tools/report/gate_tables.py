@@ -4,13 +4,13 @@ reality profile, the mock robot and the NAO, and one reality-gap sheet per candi
 from __future__ import annotations
 
 from collections import Counter
-from typing import Any
 
 from evolver.gate.study import OUTCOMES, outcome
 from evolver.gate.tables import Candidate, GateStore
+from models.vocab import FINAL_EXECUTION_STATES, VERDICTS
 
-VERDICTS = ("validated", "marginal", "unstable")
-ROBOT_OUTCOMES = ("transferred", "fell", "aborted")
+#: Best first, as the paper's table lists them.
+VERDICTS_BEST_FIRST = tuple(reversed(VERDICTS))
 
 
 def _rate(hits: int, total: int) -> str:
@@ -21,7 +21,7 @@ def gate_table(store: GateStore) -> str:
     candidates = store.all()
     verdicts = Counter(c.verdict or "not yet judged" for c in candidates)
     lines = ["| verdict | candidates |", "|---|---|"]
-    lines += [f"| {v} | {verdicts.get(v, 0)} |" for v in (*VERDICTS, "not yet judged")]
+    lines += [f"| {v} | {verdicts.get(v, 0)} |" for v in (*VERDICTS_BEST_FIRST, "not yet judged")]
     by_id = {c.id: c for c in candidates}
     studies: dict[str, list[tuple[Candidate, str]]] = {}
     for cid, reality, episode in store.studies():
@@ -37,26 +37,26 @@ def gate_table(store: GateStore) -> str:
         lines += _rows(rows, OUTCOMES, "transferred")
     for target, name in (("mock", "mock robot"), ("nao", "NAO")):
         rows = [
-            (by_id[cid], e["state"])
+            (by_id[cid], str(e.state))
             for cid in by_id
             for e in store.executions(cid)
-            if e["target"] == target and e["state"] in ROBOT_OUTCOMES
+            if e.target == target and e.state in FINAL_EXECUTION_STATES
         ]
         lines += ["", f"**{name}** (each execution)", ""]
         if not rows:
             lines.append("no executions yet")
             continue
         lines += [
-            "| verdict | " + " | ".join(ROBOT_OUTCOMES) + " | transfer rate |",
-            "|---|" + "---|" * (len(ROBOT_OUTCOMES) + 1),
+            "| verdict | " + " | ".join(FINAL_EXECUTION_STATES) + " | transfer rate |",
+            "|---|" + "---|" * (len(FINAL_EXECUTION_STATES) + 1),
         ]
-        lines += _rows(rows, ROBOT_OUTCOMES, "transferred")
+        lines += _rows(rows, FINAL_EXECUTION_STATES, "transferred")
     return "\n".join(lines) + "\n"
 
 
 def _rows(rows: list[tuple[Candidate, str]], outcomes: tuple[str, ...], good: str) -> list[str]:
     out = []
-    for v in VERDICTS:
+    for v in VERDICTS_BEST_FIRST:
         counts = Counter(o for c, o in rows if c.verdict == v)
         total = sum(counts.values())
         out.append(
@@ -81,11 +81,11 @@ def candidate_sheet(store: GateStore, c: Candidate, primary_engine: str) -> str:
         f"| {primary_engine} (primary) | - | {c.fitness:.0f} | | | | |",
     ]
     for t in store.trials(c.id):
-        e = t["episode"]
+        e = t.episode
         lines.append(
-            f"| {t['engine']} (stage {t['stage'] + 1}) | {t['trial'] + 1} | {e['fitness']:.0f} "
-            f"| {e['upright_time']:.2f} | {'yes' if e['fell'] else 'no'} | {e['ball_dx']:+.2f} "
-            f"| {e['max_tilt']:.0f} |"
+            f"| {t.engine} (stage {t.stage + 1}) | {t.trial + 1} | {e.fitness:.0f} "
+            f"| {e.upright_time:.2f} | {'yes' if e.fell else 'no'} | {e.ball_dx:+.2f} "
+            f"| {e.max_tilt:.0f} |"
         )
     for cid, reality, e in store.studies():
         if cid == c.id:
@@ -102,10 +102,9 @@ def candidate_sheet(store: GateStore, c: Candidate, primary_engine: str) -> str:
             "|---|---|---|---|---|---|---|",
         ]
         for x in executions:
-            s: dict[str, Any] = x["summary"]
+            s = x.summary
             lines.append(
-                f"| {x['id']} | {x['robot']} ({x['target']}) | {x['speed']:.2f} | {x['state']} "
-                f"| {s.get('rms_error', 0):.4f} | {s.get('max_error', 0):.4f} "
-                f"| {s.get('max_tilt_deg', 0):.0f} |"
+                f"| {x.id} | {x.robot} ({x.target}) | {x.speed:.2f} | {x.state} "
+                f"| {s.rms_error:.4f} | {s.max_error:.4f} | {s.max_tilt_deg:.0f} |"
             )
     return "\n".join(lines) + "\n"

@@ -13,6 +13,8 @@ from textual.containers import Vertical
 from textual.message import Message
 from textual.widgets import DataTable, Static
 
+from models.gate.lifecycle import PENDING
+from models.wire.candidates import CandidateView
 from tui import fmt
 from tui.model import Candidates
 from tui.views import put
@@ -62,11 +64,11 @@ class GateView(Vertical):
         table = self.table
         for view in candidates.ordered():
             cells = row(view)
-            if view["id"] in table.rows:
+            if view.id in table.rows:
                 for name, value in zip(COLUMNS, cells, strict=True):
-                    table.update_cell(view["id"], name, value, update_width=True)
+                    table.update_cell(view.id, name, value, update_width=True)
             else:
-                table.add_row(*cells, key=view["id"])
+                table.add_row(*cells, key=view.id)
         cid = self.selected
         if cid in candidates.views:
             put(self.detail, describe(candidates.views[cid], tickets.get(cid, "")))
@@ -77,61 +79,58 @@ class GateView(Vertical):
             self.post_message(self.Highlighted(str(event.row_key.value)))
 
 
-def row(view: dict[str, Any]) -> tuple[Text | str, ...]:
-    style = fmt.STATE_STYLES.get(view["state"], "")
-    verdict = view.get("verdict") or "-"
+def row(view: CandidateView) -> tuple[Text | str, ...]:
+    style = fmt.STATE_STYLES.get(view.state, "")
+    verdict = view.verdict or "-"
     return (
-        view["id"],
-        str(view["generation"]),
-        Text(view["state"], style=style),
-        f"{view['fitness']:.0f}",
+        view.id,
+        str(view.generation),
+        Text(view.state, style=style),
+        f"{view.fitness:.0f}",
         fmt.trials(view),
         Text(verdict, style=fmt.STATE_STYLES.get(verdict, "")),
         fmt.outcome(view),
     )
 
 
-def describe(view: dict[str, Any], ticket: str) -> str:
+def describe(view: CandidateView, ticket: str) -> str:
     """The detail pane: why the verdict, each trial, each execution, every transition."""
     lines = [
-        f"[b]{view['id']}[/] · generation {view['generation']} · primary fitness "
-        f"{view['fitness']:.0f} · {fmt.state(view['state'])}"
-        f" · motion {view['motion_hash'][:12]}",
+        f"[b]{view.id}[/] · generation {view.generation} · primary fitness "
+        f"{view.fitness:.0f} · {fmt.state(view.state)}"
+        f" · motion {view.motion_hash[:12]}",
     ]
-    if view.get("reason"):
-        lines.append(f"Verdict: {view.get('verdict') or '-'}: {escape(view['reason'])}")
+    if view.reason:
+        lines.append(f"Verdict: {view.verdict or '-'}: {escape(view.reason)}")
     if ticket:
         lines.append(f"[cyan]Ticket held: {escape(ticket)}[/]")
-    trials = view.get("trials") or []
-    if trials:
+    if view.trials:
         lines.append(TRIAL_HEADER)
-    for t in trials:
-        e, s = t["episode"], t["scenario"]
-        cause = escape(e.get("fall_cause") or "tilt")
-        result = f"[red]fell ({cause})[/]" if e.get("fell") else "stood"
+    for t in view.trials:
+        e, s = t.episode, t.scenario
+        cause = escape(e.fall_cause or "tilt")
+        result = f"[red]fell ({cause})[/]" if e.fell else "stood"
         lines.append(
-            f"{t['stage'] + 1:>5} {t['trial'] + 1:>5} {fmt.engine(t['engine']):<9} "
-            f"{s.get('friction', 1.0):>8.2f} {s.get('mass_scale', 1.0):>5.2f} "
-            f"{1000 * s.get('latency', 0.0):>5.0f} ms {e['fitness']:>8.0f} "
-            f"{e['upright_time']:>5.2f} s {e['ball_dx']:>6.2f} m {e['max_tilt']:>4.0f}°  {result}"
+            f"{t.stage + 1:>5} {t.trial + 1:>5} {fmt.engine(t.engine):<9} "
+            f"{s.friction:>8.2f} {s.mass_scale:>5.2f} "
+            f"{1000 * s.latency:>5.0f} ms {e.fitness:>8.0f} "
+            f"{e.upright_time:>5.2f} s {e.ball_dx:>6.2f} m {e.max_tilt:>4.0f}°  {result}"
         )
-    for x in view.get("executions") or []:
-        summary = x.get("summary") or {}
-        why = f": {escape(summary['reason'])}" if summary.get("reason") else ""
+    for x in view.executions:
+        why = f": {escape(x.reason)}" if x.reason else ""
+        tracking = (
+            f" · tracking RMS {x.summary.rms_error:.3f} rad, max tilt {x.summary.max_tilt_deg:.0f}°"
+            if x.summary.samples
+            else ""
+        )
         lines.append(
-            f"Execution {x['id']} on {x['robot']} ({x['target']}, speed {x['speed']:g}): "
-            f"{fmt.state(x['state'])}{why}"
-            + (
-                f" · tracking RMS {summary['rms_error']:.3f} rad, max tilt "
-                f"{summary.get('max_tilt_deg', 0.0):.0f}°"
-                if "rms_error" in summary
-                else ""
-            )
+            f"Execution {x.id} on {x.robot} ({x.target}, speed {x.speed:g}): "
+            f"{fmt.state(x.state)}{why}{tracking}"
         )
-    for h in view.get("history") or []:
-        at = time.strftime("%H:%M:%S", time.localtime(h["time"]))
-        step = f"{h['from']} → {h['to']}" if h["from"] else h["to"]
-        lines.append(f"[dim]{at}[/] {step} ({escape(h['actor'])}): {escape(h['cause'])}")
-    if not trials and view["state"] in ("evolved", "validating"):
+    for h in view.history:
+        at = time.strftime("%H:%M:%S", time.localtime(h.time))
+        step = f"{h.source} → {h.to}" if h.source else h.to
+        lines.append(f"[dim]{at}[/] {step} ({escape(h.actor)}): {escape(h.cause)}")
+    if not view.trials and view.state in PENDING:
         lines.append("Validation under way ...")
     return "\n".join(lines)

@@ -18,6 +18,7 @@ from textual.widgets import Static
 
 from models.robot.joints import JOINT_NAMES
 from models.wire.bridge import Outcome, RobotState
+from models.wire.candidates import CandidateView
 from tui import figure, fmt
 from tui.model import RobotPicture
 from tui.views import put
@@ -35,7 +36,7 @@ class Controls:
     target: str  # the robot an execute goes to ("" if none is known)
     speed: float
     max_speed: float
-    candidate: dict[str, Any] | None
+    candidate: CandidateView | None
     heartbeat: bool  # the console is sending the operator heartbeat
     note: str = ""  # the last refusal or stop, shown until the next execute
 
@@ -150,7 +151,7 @@ def controls(robot: RobotPicture | None, running: Outcome | None, c: Controls) -
         target += " [b red](REAL NAO: asks to confirm)[/]"
     cand = c.candidate
     picked = (
-        f"{cand['id']} {fmt.state(cand['state'])}"
+        f"{cand.id} {fmt.state(cand.state)}"
         if cand
         else "[dim]none (select one in the Gate view)[/]"
     )

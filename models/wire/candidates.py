@@ -1,0 +1,346 @@
+"""The gate's messages: the verbs an operator sends, and the candidate view the evolver
+publishes and replies with — the message the console is built around.
+
+``gate`` (query payload on ``dualsim/run/<run>/gate/<verb>``): :class:`GateRequest`.
+``gate-reply``: :class:`GateReply`, the listing (``candidates``) or one ``candidate``,
+with the ``ticket`` and ``motion`` after an approval. ``candidate`` (published on
+``dualsim/run/<run>/candidates/<id>`` at every change): ``{"candidate": CandidateView}``.
+
+A :class:`CandidateView` is::
+
+    {"id", "state", "verdict" (None before a verdict), "reason", "generation", "fitness",
+     "genome", "motion_hash",
+     "trials": [{"stage", "trial", "engine", "scenario": Scenario, "episode": Episode}],
+     "executions": [{"id", "robot", "target", "speed", "state", "started",
+                     "summary": Summary + {"reason", "progress"}}],
+     "history": [{"time", "from" ("" for the first), "to", "cause", "actor"}]}
+
+Decoding checks every field and names the one that is wrong.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from typing import Any, TypeVar
+
+from models.checks import number
+from models.errors import InputError
+from models.gate.tickets import Ticket
+from models.motion.keyframes import Motion
+from models.task.episode import Episode
+from models.task.scenario import Scenario
+from models.vocab import (
+    CANDIDATE_STATES,
+    ENGINES,
+    EXECUTION_STATES,
+    TARGETS,
+    VERDICTS,
+    CandidateState,
+    Engine,
+    ExecutionState,
+    Target,
+    Verdict,
+)
+from models.wire.bridge import Summary
+from models.wire.codec import Fields, MessageError, brief, pack, unpack
+
+GATE_VERBS = ("list", "approve", "reject", "revalidate")
+#: The most candidates, trials, executions or transitions one view or listing carries.
+MAX_ITEMS = 100_000
+
+T = TypeVar("T")
+
+
+@dataclass(frozen=True)
+class ApproveRequest:
+    candidate: str
+    target: str
+    speed: float
+    operator: str = "operator"
+
+    def __post_init__(self) -> None:
+        if self.target not in TARGETS:
+            raise InputError(
+                f"approve: target must be one of {', '.join(TARGETS)}, got {brief(self.target)}"
+            )
+        number("approve speed", self.speed, 1e-3, 1.0)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class GateRequest:
+    """A gate verb's query payload: ``{"v": 1, "kind": "gate", "verb": ..., ...}``;
+    ``candidate`` for all but list, ``target``/``speed`` for approve, ``reason`` for reject."""
+
+    verb: str
+    candidate: str = ""
+    target: str = ""
+    speed: float = 0.0
+    reason: str = ""
+    operator: str = "operator"
+
+    def encode(self) -> bytes:
+        return pack("gate", asdict(self))
+
+    @classmethod
+    def decode(cls, payload: bytes | None, verb: str) -> GateRequest:
+        if verb not in GATE_VERBS:
+            raise MessageError(f"gate: unknown verb {verb!r}")
+        if verb == "list" and not payload:
+            return cls("list")
+        f = unpack(payload, "gate")
+        if f.str("verb", 20) != verb:
+            raise MessageError(f"gate: payload is for {f.data['verb']!r}, sent to {verb!r}")
+        get = lambda name, kind: getattr(f, kind)(name) if f.optional(name) else None  # noqa: E731
+        request = cls(
+            verb=verb,
+            candidate=get("candidate", "str") or "",
+            target=get("target", "str") or "",
+            speed=get("speed", "float") or 0.0,
+            reason=get("reason", "str") or "",
+            operator=get("operator", "str") or "operator",
+        )
+        if verb != "list" and not request.candidate:
+            raise MessageError(f"gate {verb}: missing field 'candidate'")
+        if verb == "approve":
+            ApproveRequest(request.candidate, request.target, request.speed, request.operator)
+        return request
+
+
+def _choice(f: Fields, name: str, options: tuple[str, ...], kind: Callable[[str], T]) -> T:
+    value = f.str(name, 50)
+    if value not in options:
+        raise MessageError(f"{f.where}: field {name!r} = {brief(value)} is not one of {options}")
+    return kind(value)
+
+
+def _nested(f: Fields, name: str, build: Callable[[Any], T]) -> T:
+    """A map field turned into a kernel value whose own checks raise InputError."""
+    data = f.map(name).data
+    try:
+        return build(data)
+    except MessageError:
+        raise
+    except InputError as exc:
+        raise MessageError(f"{f.where}.{name}: {exc}") from None
+    except Exception as exc:  # whatever a foreign map makes a parser trip on
+        raise MessageError(f"{f.where}.{name}: unreadable ({type(exc).__name__})") from None
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One validation trial: the stage (0 = first after the primary), its perturbed
+    scenario and the episode the stage's engine played."""
+
+    stage: int
+    trial: int
+    engine: Engine
+    scenario: Scenario
+    episode: Episode
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "stage": self.stage,
+            "trial": self.trial,
+            "engine": self.engine,
+            "scenario": self.scenario.to_dict(),
+            "episode": self.episode.to_dict(),
+        }
+
+    @classmethod
+    def from_fields(cls, f: Fields) -> Trial:
+        return cls(
+            stage=f.int("stage", 0, 1000),
+            trial=f.int("trial", 0, 10_000),
+            engine=_choice(f, "engine", ENGINES, Engine),
+            scenario=_nested(f, "scenario", Scenario.from_dict),
+            episode=_nested(f, "episode", Episode.from_dict),
+        )
+
+
+@dataclass(frozen=True)
+class ExecutionRecord:
+    """One execution of the candidate on a robot, as the evolver stored its outcome."""
+
+    id: str
+    robot: str
+    target: Target
+    speed: float
+    state: ExecutionState
+    started: float
+    #: Why it fell or was aborted ("" otherwise), and how far it got (0..1).
+    reason: str = ""
+    progress: float = 0.0
+    summary: Summary = field(default_factory=Summary)
+
+    def to_dict(self) -> dict[str, Any]:
+        summary = self.summary.to_dict() | {"reason": self.reason, "progress": self.progress}
+        return {
+            "id": self.id,
+            "robot": self.robot,
+            "target": self.target,
+            "speed": self.speed,
+            "state": self.state,
+            "started": self.started,
+            "summary": summary,
+        }
+
+    @classmethod
+    def from_fields(cls, f: Fields) -> ExecutionRecord:
+        s = f.map("summary")
+        return cls(
+            id=f.str("id", 200),
+            robot=f.str("robot", 200),
+            target=_choice(f, "target", TARGETS, Target),
+            speed=f.float("speed", 0.0, 1.0),
+            state=_choice(f, "state", EXECUTION_STATES, ExecutionState),
+            started=f.float("started", 0.0),
+            reason=s.str("reason") if s.optional("reason") else "",
+            progress=s.float("progress", 0.0, 1.0) if s.optional("progress") else 0.0,
+            summary=Summary.from_fields(s),
+        )
+
+
+@dataclass(frozen=True)
+class Transition:
+    """One step of the candidate's life cycle, with its time, cause and actor."""
+
+    time: float
+    #: The state before ("" for the first, when the candidate was made).
+    source: str
+    to: CandidateState
+    cause: str
+    actor: str
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "time": self.time,
+            "from": self.source,
+            "to": self.to,
+            "cause": self.cause,
+            "actor": self.actor,
+        }
+
+    @classmethod
+    def from_fields(cls, f: Fields) -> Transition:
+        source = f.str("from", 50)
+        if source and source not in CANDIDATE_STATES:
+            raise MessageError(f"{f.where}: field 'from' = {brief(source)} is not a state")
+        return cls(
+            time=f.float("time", 0.0),
+            source=source,
+            to=_choice(f, "to", CANDIDATE_STATES, CandidateState),
+            cause=f.str("cause"),
+            actor=f.str("actor", 200),
+        )
+
+
+def _items(f: Fields, name: str, build: Callable[[Fields], T]) -> tuple[T, ...]:
+    return tuple(build(item) for item in f.maps(name, MAX_ITEMS))
+
+
+@dataclass(frozen=True)
+class CandidateView:
+    """Everything known of one candidate: what the console shows and ``dualsim-gate list
+    --json`` prints."""
+
+    id: str
+    state: CandidateState
+    verdict: Verdict | None
+    reason: str
+    generation: int
+    fitness: float
+    genome: str
+    motion_hash: str
+    trials: tuple[Trial, ...] = ()
+    executions: tuple[ExecutionRecord, ...] = ()
+    history: tuple[Transition, ...] = ()
+
+    @property
+    def falls(self) -> int:
+        return sum(t.episode.fell for t in self.trials)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "id": self.id,
+            "state": self.state,
+            "verdict": self.verdict,
+            "reason": self.reason,
+            "generation": self.generation,
+            "fitness": self.fitness,
+            "genome": self.genome,
+            "motion_hash": self.motion_hash,
+            "trials": [t.to_dict() for t in self.trials],
+            "executions": [x.to_dict() for x in self.executions],
+            "history": [h.to_dict() for h in self.history],
+        }
+
+    def encode(self) -> bytes:
+        """The ``candidate`` message published at each change."""
+        return pack("candidate", {"candidate": self.to_dict()})
+
+    @classmethod
+    def decode(cls, payload: bytes | None) -> CandidateView:
+        return cls.from_fields(unpack(payload, "candidate").map("candidate"))
+
+    @classmethod
+    def from_fields(cls, f: Fields) -> CandidateView:
+        verdict = f.data.get("verdict")
+        reason = f.data.get("reason")
+        return cls(
+            id=f.str("id", 200),
+            state=_choice(f, "state", CANDIDATE_STATES, CandidateState),
+            verdict=None if verdict is None else _choice(f, "verdict", VERDICTS, Verdict),
+            reason="" if reason is None else f.str("reason"),
+            generation=f.int("generation", 0),
+            fitness=f.float("fitness"),
+            genome=f.str("genome", 200),
+            motion_hash=f.str("motion_hash", 64),
+            trials=_items(f, "trials", Trial.from_fields),
+            executions=_items(f, "executions", ExecutionRecord.from_fields),
+            history=_items(f, "history", Transition.from_fields),
+        )
+
+
+@dataclass(frozen=True)
+class GateReply:
+    """A gate verb's answer: the listing for ``list``; the candidate as it now is for the
+    others, with the signed ticket and the motion it is for after ``approve``."""
+
+    candidates: tuple[CandidateView, ...] | None = None
+    candidate: CandidateView | None = None
+    ticket: Ticket | None = None
+    motion: Motion | None = None
+
+    def encode(self) -> bytes:
+        body: dict[str, Any] = {}
+        if self.candidates is not None:
+            body["candidates"] = [c.to_dict() for c in self.candidates]
+        if self.candidate is not None:
+            body["candidate"] = self.candidate.to_dict()
+        if self.ticket is not None:
+            body["ticket"] = self.ticket.to_dict()
+        if self.motion is not None:
+            body["motion"] = self.motion.to_dict()
+        return pack("gate-reply", body)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The reply as plain data (what ``dualsim-gate --json`` prints)."""
+        return unpack(self.encode(), "gate-reply").data
+
+    @classmethod
+    def decode(cls, payload: bytes | None) -> GateReply:
+        f = unpack(payload, "gate-reply")
+        return cls(
+            candidates=_items(f, "candidates", CandidateView.from_fields)
+            if f.optional("candidates")
+            else None,
+            candidate=CandidateView.from_fields(f.map("candidate"))
+            if f.optional("candidate")
+            else None,
+            ticket=_nested(f, "ticket", Ticket.from_dict) if f.optional("ticket") else None,
+            motion=_nested(f, "motion", Motion.from_dict) if f.optional("motion") else None,
+        )
