@@ -7,6 +7,9 @@ import sys
 from pathlib import Path
 
 from deploy.profiles import write_profile
+from runtime.cli import ExitCode, fail
+
+PROG = "dualsim-pki"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -40,11 +43,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     host = args.router.split("/", 1)[-1].rsplit(":", 1)[0]
     if (args.directory / "ca-key.pem").exists():
-        print(
-            f"dualsim-pki: error: {args.directory} already holds a CA; use another directory",
-            file=sys.stderr,
+        return fail(
+            PROG, f"{args.directory} already holds a CA; use another directory", ExitCode.BAD_INPUT
         )
-        return 2
     files = write_profile(args.directory, args.profile, args.router, [host, *args.host])
     print(
         f"wrote the CA, 5 certificates and {len(files)} files to {args.directory} "

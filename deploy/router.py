@@ -10,11 +10,13 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
+import threading
 
 import zenoh
 
 from models.errors import InputError
 from models.wire.keys import ROOT
+from runtime.cli import run_command
 from runtime.logs import setup_logging
 from runtime.process import stop_event
 from runtime.zenoh_cli import add_zenoh_arguments, zenoh_options
@@ -40,12 +42,15 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     setup_logging("router", args.verbose)
     stop = stop_event()
+    return run_command(PROG, lambda: route(args, stop))
+
+
+def route(args: argparse.Namespace, stop: threading.Event) -> int:
+    config = zenoh_options(args).apply(zenoh.Config)
     try:
-        config = zenoh_options(args).apply(zenoh.Config)
         session = zenoh.open(config)
-    except (InputError, zenoh.ZError) as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return 2
+    except zenoh.ZError as exc:
+        raise InputError(f"cannot open the router's session: {exc}") from None
     with session:
         tokens = session.liveliness().declare_subscriber(f"{ROOT}/**", _on_token, history=True)
         log.info("router %s up", session.zid())

@@ -24,6 +24,7 @@ from models.runconfig import RunConfig
 from models.vocab import ENGINES
 from models.wire.keys import RUN_PROGRESS
 from models.wire.telemetry import Progress
+from runtime.cli import run_command
 from runtime.logs import setup_logging
 from runtime.process import stop_event
 from runtime.zenoh_cli import DEFAULT_ENDPOINT, add_zenoh_arguments, zenoh_options
@@ -170,7 +171,7 @@ def run(args: argparse.Namespace) -> int:
         run_id, config = _open_run(args, store)
         finished = store.run().state == "finished"
         if finished and not args.serve:
-            print(f"{PROG}: run {run_id} in {args.db} is already finished", file=sys.stderr)
+            log.info("run %s in %s is already finished", run_id, args.db)
             return 0
         try:
             session = zenoh.open(options.apply(zenoh.Config))
@@ -207,11 +208,10 @@ def run(args: argparse.Namespace) -> int:
                 hooks = [daemon.telemetry.publish, daemon.gate.consider, ConsoleProgress()]
                 try:
                     state = Evolution(config, store, daemon.pool, run_id, hooks, stop).run()
-                except PoolError as exc:
+                except PoolError:
                     store.set_state("failed")
                     daemon.telemetry.set_state("failed")
-                    print(f"{PROG}: error: {exc}", file=sys.stderr)
-                    return 1
+                    raise
                 store.set_state(state)
                 daemon.telemetry.set_state(state)
                 log.info("run %s %s", run_id, state)
@@ -228,11 +228,7 @@ def run(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     setup_logging("evolver", args.verbose)
-    try:
-        return run(args)
-    except InputError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return 2
+    return run_command(PROG, lambda: run(args), failures=(PoolError,))
 
 
 if __name__ == "__main__":

@@ -41,45 +41,34 @@ class Daemon(contextlib.ExitStack):
     ) -> None:
         super().__init__()
         self.session, self.run_id = session, run_id
-        timeout, pipeline = config.pool.batch_timeout_s, config.pool.pipeline
-        self.pool = WorkerPool(
-            session,
-            config.engine,
-            timeout_s=timeout,
-            pipeline=pipeline,
-            label=f"{config.engine} primary",
-        )
-        self.callback(self.pool.close)
-        self.enter_context(
-            LocalWorkers(
-                local_workers, config.engine, endpoint, log_path, f"{run_id}-local", worker_config
+        settings = config.sim_settings().to_dict()
+
+        def pool(engine: str, local: int, use: str, suffix: str) -> WorkerPool:
+            """A pool of ``engine`` workers, wherever they are, with ``local`` of them
+            started here; closed with the daemon."""
+            made = WorkerPool(
+                session,
+                engine,
+                timeout_s=config.pool.batch_timeout_s,
+                pipeline=config.pool.pipeline,
+                label=f"{engine} {use}",
             )
-        )
-        validators: dict[str, WorkerPool] = {}
-        for engine in dict.fromkeys(s.engine for s in config.gate.stages):
-            validators[engine] = WorkerPool(
-                session, engine, timeout_s=timeout, pipeline=pipeline, label=f"{engine} validation"
-            )
-            self.callback(validators[engine].close)
+            self.callback(made.close)
             self.enter_context(
-                LocalWorkers(
-                    config.gate.validator_workers,
-                    engine,
-                    endpoint,
-                    log_path,
-                    f"{run_id}-validate-{engine}",
-                    worker_config,
-                )
+                LocalWorkers(local, engine, endpoint, log_path, f"{run_id}-{suffix}", worker_config)
             )
-        self._validators = validators
-        settings = config.sim_settings().to_dict()
-        self._validators = validators
-        settings = config.sim_settings().to_dict()
+            return made
+
+        self.pool = pool(config.engine, local_workers, "primary", "local")
+        self._validators = {
+            engine: pool(engine, config.gate.validator_workers, "validation", f"validate-{engine}")
+            for engine in dict.fromkeys(s.engine for s in config.gate.stages)
+        }
         self.telemetry = Telemetry(
             session, run_id, config.to_dict(), settings, self.workers, history
         )
         self.callback(self.telemetry.close)
-        self.gate = Gate(store, config, run_id, key, validators, self._publish_candidate)
+        self.gate = Gate(store, config, run_id, key, self._validators, self._publish_candidate)
         self.callback(self.gate.close)
         self.gate.start()
         self.api = GateAPI(session, run_id, self.gate)

@@ -11,6 +11,7 @@ import zenoh
 
 from models.wire.keys import RUN_PROGRESS, RUN_STATUS
 from models.wire.telemetry import Progress, Status
+from runtime.inbox import answer
 
 log = logging.getLogger("evolver.telemetry")
 
@@ -38,12 +39,7 @@ class Telemetry:
         self._queryable = session.declare_queryable(self._status_key, self._on_status)
 
     def _on_status(self, query: zenoh.Query) -> None:
-        try:
-            query.reply(self._status_key, self.status().encode())
-        except zenoh.ZError as exc:
-            log.warning("status reply failed: %s", exc)
-        finally:
-            query.drop()
+        answer(query, lambda _: (True, self.status().encode()), self._status_key)
 
     def status(self) -> Status:
         with self._lock:

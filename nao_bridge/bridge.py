@@ -15,7 +15,6 @@
 from __future__ import annotations
 
 import logging
-import queue
 import threading
 import time
 import uuid
@@ -54,6 +53,7 @@ from nao_bridge.player import PlayConfig, Player
 from nao_bridge.reader import Reader, Reading
 from nao_bridge.safety import Refusal, check_speed, check_velocity
 from nao_bridge.stopper import Stopper
+from runtime.inbox import Inbox
 
 log = logging.getLogger("bridge")
 #: At most one log line per this many seconds for repeated garbage on a key.
@@ -101,12 +101,9 @@ class Bridge:
         self._heartbeat_at: float | None = None
         #: Who holds the dead-man now, for the log; None while nobody does.
         self._operator: str | None = None
-        self._inbox: queue.Queue[zenoh.Query] = queue.Queue()
+        self._inbox = Inbox(session, "execute")
         self._noisy: dict[str, float] = {}
-        self._threads = [
-            threading.Thread(target=self._state_loop, name="state", daemon=True),
-            threading.Thread(target=self._serve_execute, name="execute", daemon=True),
-        ]
+        self._threads = [threading.Thread(target=self._state_loop, name="state", daemon=True)]
         self._declared: list = []
 
     # --- lifecycle -----------------------------------------------------------------------
@@ -118,7 +115,6 @@ class Bridge:
         )
         self._declared = [
             self._state_pub,
-            s.declare_queryable(ROBOT_EXECUTE.build(**name), self._inbox.put),
             s.declare_subscriber(ROBOT_ESTOP.build(**name), self._on_estop_sample),
             s.declare_queryable(ROBOT_ESTOP.build(**name), self._on_estop_query),
             s.declare_subscriber(ROBOT_HEARTBEAT.build(**name), self._on_heartbeat),
@@ -132,6 +128,8 @@ class Bridge:
         self.stopper.start()
         for thread in self._threads:
             thread.start()
+        self._inbox.add(ROBOT_EXECUTE.build(**name), self.handle_execute)
+        self._inbox.start()
         self._declared.append(s.liveliness().declare_token(ROBOT_TOKEN.build(**name)))
         log.info("bridge for %s (%s) is up", self.config.robot, self.config.target)
 
@@ -143,6 +141,7 @@ class Bridge:
         if thread is not None:
             thread.join(10)
         self._closed.set()
+        self._inbox.close()
         for thread in self._threads:
             if thread.is_alive():
                 thread.join(5)
@@ -255,22 +254,6 @@ class Bridge:
         self.stopper.wait_idle(timeout=5.0)
         self._report(ex, final=True)
         log.info("execution %s: %s %s", ex.id, ex.state, ex.reason)
-
-    def _serve_execute(self) -> None:
-        while not self._closed.is_set():
-            try:
-                query = self._inbox.get(timeout=0.2)
-            except queue.Empty:
-                continue
-            payload = query.payload.to_bytes() if query.payload is not None else None
-            ok, reply = self.handle_execute(payload)
-            try:
-                if ok:
-                    query.reply(query.key_expr, reply)
-                else:
-                    query.reply_err(reply)
-            finally:
-                query.drop()
 
     # --- stopping ------------------------------------------------------------------------
 

@@ -26,9 +26,12 @@ from models.wire.keys import ROBOT_TOKEN
 from nao_bridge.bridge import Bridge, BridgeConfig
 from nao_bridge.naoqi import Credentials, NaoqiLink
 from nao_bridge.player import PlayConfig
+from runtime.cli import run_command
 from runtime.logs import exit_now, setup_logging
 from runtime.process import add_exit_with_parent, stop_event
 from runtime.zenoh_cli import add_zenoh_arguments, zenoh_options
+
+PROG = "dualsim-bridge"
 
 log = logging.getLogger("bridge")
 
@@ -140,33 +143,27 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     setup_logging("bridge", args.verbose)
     qi.logging.setLevel(qi.logging.INFO if args.verbose else qi.logging.WARNING)
-    try:
-        config, credentials = configure(args)
-        zconfig = zenoh_options(args).apply(zenoh.Config)
-    except InputError as exc:
-        print(f"dualsim-bridge: error: {exc}", file=sys.stderr)
-        return 2
+    return exit_now(run_command(PROG, lambda: serve(args)))
+
+
+def serve(args: argparse.Namespace) -> int:
+    config, credentials = configure(args)
+    zconfig = zenoh_options(args).apply(zenoh.Config)
     stop = stop_event(args.exit_with_parent)
     link = NaoqiLink(args.naoqi, credentials)
     link.start()
-    code = 0
     try:
         with zenoh.open(zconfig) as session:
+            bridge = Bridge(session, link, config)
+            bridge.start()
             try:
-                bridge = Bridge(session, link, config)
-            except InputError as exc:
-                print(f"dualsim-bridge: error: {exc}", file=sys.stderr)
-                code = 2
-            else:
-                bridge.start()
-                try:
-                    stop.wait()
-                finally:
-                    bridge.close()
+                stop.wait()
+            finally:
+                bridge.close()
     finally:
         link.close()
-    log.info("stopped")
-    return exit_now(code)
+        log.info("stopped")
+    return 0
 
 
 if __name__ == "__main__":

@@ -7,13 +7,13 @@ import json
 import sys
 from pathlib import Path
 
-from models.errors import InputError
 from models.motion import genome
 from models.motion.keyframes import Motion
 from models.task.episode import Episode
 from models.task.scenario import Scenario
 from models.task.settings import default_settings
 from models.vocab import ENGINES
+from runtime.cli import run_command
 from sims.task.evaluator import Evaluator
 
 PROG = "dualsim-eval"
@@ -63,16 +63,16 @@ def format_episode(ep: Episode) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    try:
-        motion = (
-            Motion.load(args.motion) if args.motion else genome.decode(genome.from_hex(args.genome))
-        )
-        scenario = Scenario.load(args.scenario) if args.scenario else Scenario()
-        with Evaluator(args.engine, default_settings(args.engine)) as ev:
-            episode = ev.evaluate(motion, scenario, args.speed)
-    except InputError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return 2
+    return run_command(PROG, lambda: evaluate(args))
+
+
+def evaluate(args: argparse.Namespace) -> int:
+    motion = (
+        Motion.load(args.motion) if args.motion else genome.decode(genome.from_hex(args.genome))
+    )
+    scenario = Scenario.load(args.scenario) if args.scenario else Scenario()
+    with Evaluator(args.engine, default_settings(args.engine)) as ev:
+        episode = ev.evaluate(motion, scenario, args.speed)
     if args.json:
         print(json.dumps(episode.to_dict()))
     else:

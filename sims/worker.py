@@ -14,7 +14,6 @@ from __future__ import annotations
 import argparse
 import logging
 import os
-import queue
 import socket
 import sys
 import threading
@@ -35,10 +34,14 @@ from models.wire.evaluation import (
     request_steps,
 )
 from models.wire.keys import WORKER_EVAL, WORKER_TOKEN
+from runtime.cli import run_command
+from runtime.inbox import Inbox
 from runtime.logs import setup_logging
 from runtime.process import add_exit_with_parent, stop_event
 from runtime.zenoh_cli import add_zenoh_arguments, zenoh_options
 from sims.task.evaluator import Evaluator
+
+PROG = "dualsim-worker"
 
 log = logging.getLogger("worker")
 
@@ -102,30 +105,17 @@ class EvalService:
 
 def serve(session: zenoh.Session, service: EvalService, stop: threading.Event) -> None:
     key = WORKER_EVAL.build(engine=service.engine, worker=service.worker_id)
-    inbox: queue.Queue[zenoh.Query] = queue.Queue()
-    queryable = session.declare_queryable(key, inbox.put)
+    inbox = Inbox(session, "worker")
+    inbox.add(key, service.handle, reply_on=key)
     token = session.liveliness().declare_token(
         WORKER_TOKEN.build(engine=service.engine, worker=service.worker_id)
     )
     log.info("serving %s as %s", key, service.worker_id)
     try:
-        while not stop.is_set():
-            try:
-                query = inbox.get(timeout=0.2)
-            except queue.Empty:
-                continue
-            payload = query.payload.to_bytes() if query.payload is not None else None
-            ok, reply = service.handle(payload)
-            try:
-                if ok:
-                    query.reply(key, reply)
-                else:
-                    query.reply_err(reply)
-            finally:
-                query.drop()
+        inbox.run(stop)
     finally:
         token.undeclare()
-        queryable.undeclare()
+        inbox.close()
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -155,15 +145,15 @@ def main(argv: list[str] | None = None) -> int:
     setup_logging("worker", args.verbose)
     worker_id = args.id or f"{socket.gethostname()}-{os.getpid()}"
     stop = stop_event(args.exit_with_parent)
-    try:
-        config = zenoh_options(args).apply(zenoh.Config)
-        if args.max_steps < 1:
-            raise InputError(f"--max-steps must be at least 1, got {args.max_steps}")
-        service = EvalService(args.engine, worker_id, max_steps=args.max_steps)
-        service.evaluator(default_settings(args.engine))  # load the world before announcing
-    except InputError as exc:
-        print(f"dualsim-worker: error: {exc}", file=sys.stderr)
-        return 2
+    return run_command(PROG, lambda: work(args, worker_id, stop))
+
+
+def work(args: argparse.Namespace, worker_id: str, stop: threading.Event) -> int:
+    config = zenoh_options(args).apply(zenoh.Config)
+    if args.max_steps < 1:
+        raise InputError(f"--max-steps must be at least 1, got {args.max_steps}")
+    service = EvalService(args.engine, worker_id, max_steps=args.max_steps)
+    service.evaluator(default_settings(args.engine))  # load the world before announcing
     started = time.monotonic()
     with zenoh.open(config) as session:
         try:

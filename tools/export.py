@@ -27,6 +27,7 @@ from models.motion.keyframes import Motion
 from models.motion.timeline import Timeline
 from models.robot.joints import JOINT_NAMES
 from models.runconfig import RunConfig
+from runtime.cli import run_command
 
 PROG = "dualsim-export"
 FORMATS = ("naoqi-py", "json", "motion")
@@ -150,25 +151,23 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--knot-dt", type=float, default=0.05, help="knot spacing, s (0.05)")
     parser.add_argument("--out", type=Path, help="output file (default: standard output)")
     args = parser.parse_args(argv)
-    try:
-        if not 0 < args.speed <= 1:
-            raise InputError(f"--speed must be in (0, 1], got {args.speed}")
-        if args.candidate and args.db is None:
-            raise InputError("--candidate needs --db")
-        motion = (
-            load_candidate(args.db, args.candidate) if args.candidate else Motion.load(args.motion)
-        )
-        text = render(
-            args.format,
-            motion,
-            args.candidate or str(args.motion),
-            args.speed,
-            args.seconds,
-            args.knot_dt,
-        )
-    except InputError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return 2
+    return run_command(PROG, lambda: export(args))
+
+
+def export(args: argparse.Namespace) -> int:
+    if not 0 < args.speed <= 1:
+        raise InputError(f"--speed must be in (0, 1], got {args.speed}")
+    if args.candidate and args.db is None:
+        raise InputError("--candidate needs --db")
+    motion = load_candidate(args.db, args.candidate) if args.candidate else Motion.load(args.motion)
+    text = render(
+        args.format,
+        motion,
+        args.candidate or str(args.motion),
+        args.speed,
+        args.seconds,
+        args.knot_dt,
+    )
     if args.out is None:
         sys.stdout.write(text)
     else:

@@ -9,9 +9,12 @@ from dataclasses import replace
 from pathlib import Path
 
 from models.errors import InputError
+from runtime.cli import run_command
 from tui.app import DualsimApp
 from tui.demo import DemoStack
 from tui.options import ConsoleOptions, parse
+
+PROG = "dualsim-tui"
 
 
 def make_app(options: ConsoleOptions, demo: DemoStack | None = None) -> DualsimApp:
@@ -41,13 +44,13 @@ def run_demo(options: ConsoleOptions) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    try:
-        options = parse(argv)
-        if options.demo:
-            return run_demo(options)
-    except InputError as exc:
-        print(f"dualsim-tui: error: {exc}", file=sys.stderr)
-        return 2
+    return run_command(PROG, lambda: console(argv))
+
+
+def console(argv: list[str] | None) -> int:
+    options = parse(argv)
+    if options.demo:
+        return run_demo(options)
     make_app(options).run()
     return 0
 

@@ -1,15 +1,13 @@
 """The gate verbs on Zenoh: ``dualsim/run/<run>/gate/{list,approve,reject,revalidate}``.
 
-Queries are handed from Zenoh's callback to one thread, so decisions are
-taken one at a time and a slow one never holds up Zenoh. A refusal is an
+Queries are answered from one thread (:class:`runtime.inbox.Inbox`), so decisions
+are taken one at a time and a slow one never holds up Zenoh. A refusal is an
 ``error`` reply that says why; nothing changes.
 """
 
 from __future__ import annotations
 
 import logging
-import queue
-import threading
 
 import zenoh
 
@@ -18,6 +16,7 @@ from models.errors import InputError
 from models.wire.candidates import GATE_VERBS, ApproveRequest, GateReply, GateRequest
 from models.wire.evaluation import encode_error
 from models.wire.keys import RUN_GATE
+from runtime.inbox import Inbox
 
 log = logging.getLogger("evolver.gate")
 
@@ -25,35 +24,11 @@ log = logging.getLogger("evolver.gate")
 class GateAPI:
     def __init__(self, session: zenoh.Session, run_id: str, gate: Gate) -> None:
         self.gate = gate
-        self._inbox: queue.Queue[tuple[str, zenoh.Query]] = queue.Queue()
-        self._stop = threading.Event()
-        self._queryables = [
-            session.declare_queryable(
-                RUN_GATE.build(run=run_id, verb=verb), lambda q, v=verb: self._inbox.put((v, q))
-            )
-            for verb in GATE_VERBS
-        ]
-        self._keys = {verb: RUN_GATE.build(run=run_id, verb=verb) for verb in GATE_VERBS}
-        self._thread = threading.Thread(target=self._serve, name="gate-api", daemon=True)
-        self._thread.start()
-
-    def _serve(self) -> None:
-        while not self._stop.is_set():
-            try:
-                verb, query = self._inbox.get(timeout=0.2)
-            except queue.Empty:
-                continue
-            try:
-                payload = query.payload.to_bytes() if query.payload is not None else None
-                ok, reply = self.handle(verb, payload)
-                if ok:
-                    query.reply(self._keys[verb], reply)
-                else:
-                    query.reply_err(reply)
-            except zenoh.ZError as exc:
-                log.warning("gate %s reply failed: %s", verb, exc)
-            finally:
-                query.drop()
+        self._inbox = Inbox(session, "gate-api")
+        for verb in GATE_VERBS:
+            key = RUN_GATE.build(run=run_id, verb=verb)
+            self._inbox.add(key, lambda payload, v=verb: self.handle(v, payload), reply_on=key)
+        self._inbox.start()
 
     def handle(self, verb: str, payload: bytes | None) -> tuple[bool, bytes]:
         try:
@@ -90,7 +65,4 @@ class GateAPI:
             return False, encode_error(str(exc))
 
     def close(self) -> None:
-        self._stop.set()
-        self._thread.join(5)
-        for q in self._queryables:
-            q.undeclare()
+        self._inbox.close()

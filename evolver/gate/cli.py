@@ -31,6 +31,7 @@ from models.vocab import TARGETS
 from models.wire.candidates import CandidateView, GateReply, GateRequest
 from models.wire.evaluation import decode_error
 from models.wire.keys import RUN_GATE
+from runtime.cli import fail, run_command
 from runtime.logs import setup_logging
 from runtime.zenoh_cli import DEFAULT_ENDPOINT, add_zenoh_arguments, zenoh_options
 
@@ -159,8 +160,7 @@ def run(args: argparse.Namespace) -> int:
                 answer = _offline(store, args, pools_at, gate, request)
     ok, body = answer
     if not ok:
-        print(f"{PROG}: refused: {body}", file=sys.stderr)
-        return 1
+        return fail(PROG, f"refused: {body}")
     print(json.dumps(body.to_dict()))
     return 0
 
@@ -168,14 +168,7 @@ def run(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     setup_logging("gate", args.verbose)
-    try:
-        return run(args)
-    except InputError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return 2
-    except WorkerStartError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return 1
+    return run_command(PROG, lambda: run(args), failures=(WorkerStartError,))
 
 
 if __name__ == "__main__":

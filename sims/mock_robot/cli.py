@@ -19,9 +19,12 @@ import qi.logging
 from models.errors import InputError
 from models.task.reality import FAMILIES, reality
 from models.task.scenario import Scenario
+from runtime.cli import run_command
 from runtime.logs import exit_now, setup_logging
 from runtime.process import add_exit_with_parent, stop_event
 from sims.mock_robot.server import MockRobot
+
+PROG = "dualsim-mock-robot"
 
 log = logging.getLogger("mock-robot")
 
@@ -66,32 +69,31 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     setup_logging("mock-robot", args.verbose)
     qi.logging.setLevel(qi.logging.INFO if args.verbose else qi.logging.WARNING)
-    try:
-        if args.seed < 0:
-            raise InputError(f"--seed must be >= 0, got {args.seed}")
-        profile = reality(args.engine, args.seed)
-        if args.scenario:
-            profile = dataclasses.replace(profile, scenario=Scenario.load(args.scenario))
-        for flag, value in (("joint_noise", args.joint_noise), ("imu_noise", args.imu_noise)):
-            if value is not None:
-                if not 0.0 <= value <= 0.5:
-                    raise InputError(f"--{flag.replace('_', '-')} must be in [0, 0.5] rad")
-                profile = dataclasses.replace(profile, **{flag: value})
-    except InputError as exc:
-        print(f"dualsim-mock-robot: error: {exc}", file=sys.stderr)
-        return 2
+    return exit_now(run_command(PROG, lambda: serve(args)))
+
+
+def serve(args: argparse.Namespace) -> int:
+    if args.seed < 0:
+        raise InputError(f"--seed must be >= 0, got {args.seed}")
+    profile = reality(args.engine, args.seed)
+    if args.scenario:
+        profile = dataclasses.replace(profile, scenario=Scenario.load(args.scenario))
+    for flag, value in (("joint_noise", args.joint_noise), ("imu_noise", args.imu_noise)):
+        if value is not None:
+            if not 0.0 <= value <= 0.5:
+                raise InputError(f"--{flag.replace('_', '-')} must be in [0, 0.5] rad")
+            profile = dataclasses.replace(profile, **{flag: value})
     stop = stop_event(args.exit_with_parent)
     try:
         robot = MockRobot(profile, args.listen)
     except RuntimeError as exc:
-        print(f"dualsim-mock-robot: error: cannot listen on {args.listen}: {exc}", file=sys.stderr)
-        return exit_now(2)
+        raise InputError(f"cannot listen on {args.listen}: {exc}") from None
     with robot:
         while not stop.wait(args.status_every):
             w = robot.world
             log.info("%d ticks, %d overruns, fallen: %s", w.ticks, w.overruns, w.snapshot.fallen)
     log.info("stopped")
-    return exit_now(0)
+    return 0
 
 
 if __name__ == "__main__":

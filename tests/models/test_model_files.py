@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from models.robot.body import World
-from models.robot.cli import main as model_main
 from models.robot.joints import JOINT_NAMES, LOWER, MAX_EFFORT, STAND_INIT, UPPER
 from models.robot.mjcf import mjcf
 from models.robot.urdf import world_urdfs
+from tools.model import main as model_main
 
 
 def test_mjcf_reads_angles_as_radians_and_keeps_the_joint_order():

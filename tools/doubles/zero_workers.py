@@ -24,6 +24,7 @@ from models.task.episode import Episode
 from models.vocab import ENGINES
 from models.wire.evaluation import EvalReply, EvalRequest, encode_error
 from models.wire.keys import WORKER_EVAL, WORKER_TOKEN
+from runtime.inbox import answer
 
 
 def synthetic_episode(engine: str, item_id: int) -> Episode:
@@ -60,14 +61,8 @@ class ZeroCostWorker:
         return True, EvalReply(request.batch, self.id, episodes).encode()
 
     def _on_query(self, query: zenoh.Query) -> None:
-        try:
-            ok, reply = self.handle(query.payload.to_bytes() if query.payload is not None else None)
-            if ok:
-                query.reply(self._key, reply)
-            else:
-                query.reply_err(reply)
-        finally:
-            query.drop()
+        """Answered in Zenoh's callback: nothing is simulated, so it never blocks."""
+        answer(query, self.handle, self._key)
 
     def close(self) -> None:
         self._token.undeclare()

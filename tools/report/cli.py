@@ -13,6 +13,7 @@ from evolver.gate.tables import GateStore
 from evolver.store import RunStore
 from models.errors import InputError
 from models.runconfig import RunConfig
+from runtime.cli import run_command
 from tools.report.figures import fitness_figure, restriction_figure
 from tools.report.gate_tables import candidate_sheet, gate_table
 
@@ -85,24 +86,24 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     parser.add_argument("--out", type=Path, help="write the figures and tables into this folder")
     args = parser.parse_args(argv)
-    try:
-        for db in args.db:
-            if not db.exists():
-                raise InputError(f"{db}: no such file")
-        with contextlib.ExitStack() as stack:
-            stores = [stack.enter_context(RunStore(db)) for db in args.db]
-            data = summary(stores[0])
-            if args.out is not None:
-                print(write_report(stores, args.out))
-                print(
-                    f"wrote {args.out}/: summary.json, fitness.png, restriction.png, gate.md, "
-                    f"candidates/*.md",
-                    file=sys.stderr,
-                )
-                return 0
-    except InputError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return 2
+    return run_command(PROG, lambda: report(args))
+
+
+def report(args: argparse.Namespace) -> int:
+    for db in args.db:
+        if not db.exists():
+            raise InputError(f"{db}: no such file")
+    with contextlib.ExitStack() as stack:
+        stores = [stack.enter_context(RunStore(db)) for db in args.db]
+        data = summary(stores[0])
+        if args.out is not None:
+            print(write_report(stores, args.out))
+            print(
+                f"wrote {args.out}/: summary.json, fitness.png, restriction.png, gate.md, "
+                f"candidates/*.md",
+                file=sys.stderr,
+            )
+            return 0
     if args.json:
         print(json.dumps(data))
         return 0

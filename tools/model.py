@@ -9,6 +9,7 @@ from pathlib import Path
 from models.robot.body import World
 from models.robot.mjcf import mjcf
 from models.robot.urdf import world_urdfs
+from runtime.cli import fail
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -44,8 +45,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args.out.write_text(text, "utf-8")
     except OSError as exc:
-        print(f"dualsim-model: error: cannot write {args.out}: {exc.strerror}", file=sys.stderr)
-        return 1
+        return fail("dualsim-model", f"cannot write {args.out}: {exc.strerror}")
     print(
         f"wrote {args.out} ({args.format}{'' if args.format == 'mjcf' else ', ' + args.part})",
         file=sys.stderr,
