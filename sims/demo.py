@@ -1,5 +1,6 @@
-"""``dualsim-demo`` (what ``make demo`` runs for now): the shipped sample kick in both
-engines, side by side."""
+"""``dualsim-demo``: one trial of the shipped sample kick in each engine, side by side, to
+see at a glance what the two engines make of the same motion (``make demo`` is the
+whole pipeline in the operator console)."""
 
 from __future__ import annotations
 

@@ -19,14 +19,11 @@ from typing import Any
 
 import numpy as np
 
-from evolver.gate.tables import GateStore
-from evolver.store import RunStore
+from evolver.gate.tables import stored_motion
 from models.errors import InputError
-from models.motion import genome
 from models.motion.keyframes import Motion
 from models.motion.timeline import Timeline
 from models.robot.joints import JOINT_NAMES
-from models.runconfig import RunConfig
 from runtime.cli import run_command
 
 PROG = "dualsim-export"
@@ -110,18 +107,6 @@ if __name__ == "__main__":
 '''
 
 
-def load_candidate(db: Path, candidate: str) -> Motion:
-    if not db.exists():
-        raise InputError(f"{db}: no such file")
-    with RunStore(db) as store:
-        record = store.run()
-        c = GateStore(store).get(candidate)
-        if record is None or c is None:
-            raise InputError(f"{db} holds no candidate {candidate!r} (see dualsim-gate list)")
-        coding = RunConfig.from_dict(record.config).genome
-    return genome.decode(genome.from_hex(c.genome), coding)
-
-
 def render(
     fmt: str, motion: Motion, candidate: str, speed: float, seconds: float, knot_dt: float
 ) -> str:
@@ -159,7 +144,7 @@ def export(args: argparse.Namespace) -> int:
         raise InputError(f"--speed must be in (0, 1], got {args.speed}")
     if args.candidate and args.db is None:
         raise InputError("--candidate needs --db")
-    motion = load_candidate(args.db, args.candidate) if args.candidate else Motion.load(args.motion)
+    motion = stored_motion(args.db, args.candidate) if args.candidate else Motion.load(args.motion)
     text = render(
         args.format,
         motion,

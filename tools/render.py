@@ -1,4 +1,5 @@
-"""``dualsim-render``: a motion played in PyBullet and in MuJoCo, side by side, as a GIF.
+"""``dualsim-render``: a motion played in PyBullet and in MuJoCo, side by side, as a GIF or
+an MP4 (H.264, through the ffmpeg that ``imageio-ffmpeg`` ships).
 
 Each frame shows both engines from the same side camera, with the time and the fitness
 so far written on it; after a fall an engine's last frame stays, marked. PyBullet uses
@@ -9,43 +10,28 @@ Without a headless OpenGL, MuJoCo is left out and the render says so.
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import sqlite3
 import sys
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "osmesa")  # before mujoco is imported: no display here
 os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
 
+import imageio_ffmpeg
 import numpy as np
 from PIL import Image, ImageDraw
 
+from evolver.gate.tables import stored_motion
 from models.errors import InputError
 from models.motion import genome
-from models.motion.genome import GenomeCoding
 from models.motion.keyframes import Motion
 from models.task.scenario import Scenario
 from models.vocab import ENGINES
+from runtime.cli import fail, run_command
 from sims.task.evaluator import make_engine
 from sims.task.kick import run_episode
 
 PROG = "dualsim-render"
-
-
-def candidate_motion(db: Path, candidate: str) -> Motion:
-    """A candidate's motion, read from the run store's ``candidates`` table and run config."""
-    if not db.exists():
-        raise InputError(f"{db}: no such file")
-    with sqlite3.connect(f"file:{db}?mode=ro", uri=True) as con:
-        try:
-            row = con.execute("SELECT genome FROM candidates WHERE id = ?", (candidate,)).fetchone()
-            config = json.loads(con.execute("SELECT config FROM run").fetchone()[0])
-        except (sqlite3.DatabaseError, TypeError) as exc:
-            raise InputError(f"{db}: not a dualsim run store with candidates ({exc})") from None
-    if row is None:
-        raise InputError(f"{db} holds no candidate {candidate!r}")
-    return genome.decode(genome.from_hex(row[0]), GenomeCoding(**config.get("genome", {})))
 
 
 def frames_of(
@@ -105,27 +91,29 @@ def main(argv: list[str] | None = None) -> int:
     src.add_argument("--motion", type=Path, help="motion file")
     src.add_argument("--genome", help="genome as 104 hex digits")
     parser.add_argument("--db", type=Path, help="run store holding --candidate")
-    parser.add_argument("--out", type=Path, required=True, help="the animation (.gif)")
+    parser.add_argument(
+        "--out", type=Path, required=True, help="the animation: .gif, or .mp4 (H.264)"
+    )
     parser.add_argument("--fps", type=int, default=10, help="frames per second (default 10)")
     parser.add_argument("--size", type=int, nargs=2, default=(320, 240), metavar=("W", "H"))
     parser.add_argument("--engines", nargs="+", choices=ENGINES, default=list(ENGINES))
     args = parser.parse_args(argv)
-    try:
-        if args.out.suffix.lower() != ".gif":
-            raise InputError(f"{args.out}: only .gif can be written here (no video encoder)")
-        if not 1 <= args.fps <= 50:
-            raise InputError(f"--fps must be 1..50, got {args.fps}")
-        if args.candidate:
-            if args.db is None:
-                raise InputError("--candidate needs --db")
-            motion = candidate_motion(args.db, args.candidate)
-        elif args.motion:
-            motion = Motion.load(args.motion)
-        else:
-            motion = genome.decode(genome.from_hex(args.genome))
-    except InputError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return 2
+    return run_command(PROG, lambda: render(args))
+
+
+def render(args: argparse.Namespace) -> int:
+    if args.out.suffix.lower() not in WRITERS:
+        raise InputError(f"{args.out}: write {' or '.join(WRITERS)}")
+    if not 1 <= args.fps <= 50:
+        raise InputError(f"--fps must be 1..50, got {args.fps}")
+    if args.candidate:
+        if args.db is None:
+            raise InputError("--candidate needs --db")
+        motion = stored_motion(args.db, args.candidate)
+    elif args.motion:
+        motion = Motion.load(args.motion)
+    else:
+        motion = genome.decode(genome.from_hex(args.genome))
     columns, endings = [], []
     for name in args.engines:
         try:
@@ -139,15 +127,35 @@ def main(argv: list[str] | None = None) -> int:
         columns.append((frames, captions))
         endings.append(ending)
     if not columns:
-        print(f"{PROG}: error: no engine could render", file=sys.stderr)
-        return 1
+        return fail(PROG, "no engine could render")
     n = max(len(f) for f, _ in columns)
-    images = compose(columns, n)
-    images[0].save(
-        args.out, save_all=True, append_images=images[1:], duration=1000 // args.fps, loop=0
-    )
+    WRITERS[args.out.suffix.lower()](compose(columns, n), args.out, args.fps)
     print(f"wrote {args.out}: {n} frames at {args.fps} fps; " + "; ".join(endings), file=sys.stderr)
     return 0
+
+
+def write_gif(images: list[Image.Image], out: Path, fps: int) -> None:
+    images[0].save(out, save_all=True, append_images=images[1:], duration=1000 // fps, loop=0)
+
+
+def write_mp4(images: list[Image.Image], out: Path, fps: int) -> None:
+    """H.264 in yuv420p, which every player takes (it needs even sizes: odd ones are padded)."""
+    width, height = images[0].size
+    even = (width + width % 2, height + height % 2)
+    writer = imageio_ffmpeg.write_frames(
+        str(out), even, fps=fps, codec="libx264", pix_fmt_out="yuv420p", macro_block_size=1
+    )
+    writer.send(None)
+    try:
+        for image in images:
+            frame = Image.new("RGB", even)
+            frame.paste(image, (0, 0))
+            writer.send(np.asarray(frame, dtype=np.uint8).tobytes())
+    finally:
+        writer.close()
+
+
+WRITERS = {".gif": write_gif, ".mp4": write_mp4}
 
 
 if __name__ == "__main__":

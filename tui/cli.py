@@ -47,8 +47,21 @@ def main(argv: list[str] | None = None) -> int:
     return run_command(PROG, lambda: console(argv))
 
 
+def need_terminal() -> None:
+    """The console draws on a terminal and reads its keys: without one (stdin or stdout
+    not a TTY, as under a pipe, cron or CI) Textual would spin forever."""
+    missing = [name for name, f in (("stdin", sys.stdin), ("stdout", sys.stdout)) if not f.isatty()]
+    if missing:
+        raise InputError(
+            f"the operator console needs a terminal, and {' and '.join(missing)} "
+            f"{'is' if len(missing) == 1 else 'are'} not one; run it in a terminal (or tmux), "
+            "or use dualsim-evolver and dualsim-gate for headless work"
+        )
+
+
 def console(argv: list[str] | None) -> int:
     options = parse(argv)
+    need_terminal()
     if options.demo:
         return run_demo(options)
     make_app(options).run()

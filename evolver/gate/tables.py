@@ -6,10 +6,15 @@ from __future__ import annotations
 import json
 import time
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from evolver.store import RunStore
+from models.errors import InputError
 from models.gate.lifecycle import GateError, check
+from models.motion import genome
+from models.motion.keyframes import Motion
+from models.runconfig import RunConfig
 from models.task.episode import Episode
 from models.task.scenario import Scenario
 from models.vocab import CandidateState, Engine, ExecutionState, Target
@@ -51,6 +56,20 @@ class Candidate:
     state: str
     verdict: str | None
     reason: str | None
+
+
+def stored_motion(db: Path, candidate: str) -> Motion:
+    """A candidate's motion from a run store, decoded with the run file's own genome
+    coding (validated as ``dualsim-evolver`` validates it): what the tools read."""
+    if not db.exists():
+        raise InputError(f"{db}: no such file")
+    with RunStore(db) as store:
+        record = store.run()
+        c = GateStore(store).get(candidate)
+        if record is None or c is None:
+            raise InputError(f"{db} holds no candidate {candidate!r} (see dualsim-gate list)")
+        coding = RunConfig.from_dict(record.config).genome
+    return genome.decode(genome.from_hex(c.genome), coding)
 
 
 class GateStore:

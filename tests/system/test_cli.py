@@ -130,3 +130,21 @@ def test_demo_shows_both_engines_side_by_side():
     assert header == ["bullet", "mujoco"]
     fitness = [float(v) for v in proc.stdout.splitlines()[2].split()[1:]]
     assert len(fitness) == 2 and all(f > 500 for f in fitness)
+
+
+@pytest.mark.parametrize("args", [["--demo"], []])
+def test_the_console_without_a_terminal_says_so_and_exits_at_once(tmp_path, args):
+    """Under a pipe (cron, CI, ``make demo | tee``) Textual would spin forever."""
+    folder = tmp_path / "demo"
+    extra = ["--demo-dir", str(folder)] if args else []
+    proc = subprocess.run(
+        [str(BIN / "dualsim-tui"), *args, *extra],
+        stdin=subprocess.DEVNULL,
+        capture_output=True,
+        text=True,
+        timeout=30,
+        check=False,
+    )
+    assert proc.returncode == 2
+    assert "needs a terminal" in proc.stderr and "Traceback" not in proc.stderr
+    assert not folder.exists()  # nothing was started
