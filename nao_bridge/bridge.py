@@ -28,15 +28,6 @@ import zenoh
 from models.gate.tickets import TicketError, UsedNonces, verify
 from models.motion.timeline import Timeline
 from models.robot.joints import JOINT_NAMES
-from models.wire.bridge import (
-    Accepted,
-    Estop,
-    EstopAck,
-    ExecuteRequest,
-    Heartbeat,
-    Refused,
-    RobotState,
-)
 from models.wire.codec import MessageError
 from models.wire.keys import (
     ROBOT_ESTOP,
@@ -44,6 +35,15 @@ from models.wire.keys import (
     ROBOT_HEARTBEAT,
     ROBOT_STATE,
     ROBOT_TOKEN,
+)
+from models.wire.robot_protocol import (
+    Accepted,
+    Estop,
+    EstopAck,
+    ExecuteRequest,
+    Heartbeat,
+    Refused,
+    RobotState,
 )
 from nao_bridge.execution import Execution
 from nao_bridge.journal import Journal

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from models.motion.timeline import Timeline
-from models.wire.bridge import Outcome, Summary, Trajectory
+from models.wire.robot_protocol import Outcome, Summary, Trajectory
 from nao_bridge.safety import clamp
 
 #: The outcome's trajectory is decimated to about this rate (Hz).

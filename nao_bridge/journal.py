@@ -14,8 +14,8 @@ import time
 from pathlib import Path
 
 from models.files import write_atomic
-from models.wire.bridge import Outcome, Summary
 from models.wire.codec import MessageError
+from models.wire.robot_protocol import Outcome, Summary
 from nao_bridge.execution import Execution
 
 log = logging.getLogger("bridge")

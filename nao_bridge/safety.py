@@ -19,7 +19,7 @@ from models.robot.joints import JOINT_NAMES, LOWER, MAX_VELOCITY, UPPER, couple
 
 class Refusal(Exception):
     """A request the bridge will not execute; ``code`` is one of
-    :data:`models.wire.bridge.REFUSAL_CODES`."""
+    :data:`models.wire.robot_protocol.REFUSAL_CODES`."""
 
     def __init__(self, code: str, reason: str) -> None:
         super().__init__(reason)

@@ -12,6 +12,7 @@ import threading
 from collections.abc import Callable
 
 from nao_bridge.player import Player
+from runtime.inbox import consume
 
 
 class Stopper:
@@ -46,16 +47,15 @@ class Stopper:
             return self._cond.wait_for(lambda: self._pending == 0, timeout)
 
     def _run(self) -> None:
-        while not self._closed.is_set():
-            try:
-                relax, then = self._requests.get(timeout=0.2)
-            except queue.Empty:
-                continue
-            try:
-                self.player.halt(relax)
-            finally:
-                with self._cond:
-                    self._pending -= 1
-                    self._cond.notify_all()
-                if then is not None:
-                    then()
+        consume(self._requests, self._closed, self._halt)
+
+    def _halt(self, request: tuple[bool, Callable[[], None] | None]) -> None:
+        relax, then = request
+        try:
+            self.player.halt(relax)
+        finally:
+            with self._cond:
+                self._pending -= 1
+                self._cond.notify_all()
+            if then is not None:
+                then()

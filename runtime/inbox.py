@@ -1,4 +1,4 @@
-"""Queryables served from one thread of their own.
+"""Work queues and queryables served from one thread of their own.
 
 A Zenoh queryable callback that blocks holds up every later query (DESIGN.md, "Zenoh"),
 so queries that take work are queued by the callback and answered, one at a time, from
@@ -13,13 +13,28 @@ import logging
 import queue
 import threading
 from collections.abc import Callable
+from typing import TypeVar
 
 import zenoh
 
 #: A query's payload (None when it has none) -> (ok, reply payload or error payload).
 Handler = Callable[[bytes | None], tuple[bool, bytes]]
+T = TypeVar("T")
+#: How often a waiting consumer looks at its stop event (s).
+POLL_S = 0.2
 
 log = logging.getLogger(__name__)
+
+
+def consume(items: queue.Queue[T], stop: threading.Event, handle: Callable[[T], None]) -> None:
+    """Hand each item to ``handle``, in order, until ``stop`` is set: the loop of every
+    thread that works off a queue. What ``handle`` raises ends the loop."""
+    while not stop.is_set():
+        try:
+            item = items.get(timeout=POLL_S)
+        except queue.Empty:
+            continue
+        handle(item)
 
 
 def answer(query: zenoh.Query, handle: Handler, key: str | None = None) -> None:
@@ -63,12 +78,7 @@ class Inbox:
 
     def run(self, stop: threading.Event) -> None:
         """Serve on the calling thread until ``stop`` is set."""
-        while not stop.is_set():
-            try:
-                query, handle, key = self._queue.get(timeout=0.2)
-            except queue.Empty:
-                continue
-            answer(query, handle, key)
+        consume(self._queue, stop, lambda item: answer(*item))
 
     def close(self) -> None:
         self._stop.set()

@@ -19,16 +19,6 @@ import zenoh
 from textual.message import Message
 
 from models.errors import InputError
-from models.wire.bridge import (
-    Accepted,
-    Estop,
-    EstopAck,
-    ExecuteRequest,
-    Heartbeat,
-    Outcome,
-    Refused,
-    RobotState,
-)
 from models.wire.candidates import CandidateView, GateReply, GateRequest
 from models.wire.evaluation import decode_error
 from models.wire.keys import (
@@ -43,6 +33,16 @@ from models.wire.keys import (
     RUN_PROGRESS,
     RUN_STATUS,
     WORKER_TOKEN,
+)
+from models.wire.robot_protocol import (
+    Accepted,
+    Estop,
+    EstopAck,
+    ExecuteRequest,
+    Heartbeat,
+    Outcome,
+    Refused,
+    RobotState,
 )
 from models.wire.telemetry import Progress, Status
 from tui.messages import (

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 from textual.message import Message
 
-from models.wire.bridge import Accepted, EstopAck, Outcome, RobotState
 from models.wire.candidates import CandidateView, GateReply
+from models.wire.robot_protocol import Accepted, EstopAck, Outcome, RobotState
 from models.wire.telemetry import Progress, Status
 
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from models.wire.bridge import Outcome, RobotState
 from models.wire.candidates import CandidateView
+from models.wire.robot_protocol import Outcome, RobotState
 from models.wire.telemetry import Progress, Status
 
 #: A robot whose state is older than this is shown as silent.

@@ -10,8 +10,8 @@ from textual import work
 
 from models.gate.tickets import Ticket
 from models.motion.keyframes import Motion
-from models.wire.bridge import ExecuteRequest
 from models.wire.candidates import GateRequest
+from models.wire.robot_protocol import ExecuteRequest
 from tui.dialogs import ConfirmNao, RejectReason
 from tui.link import HEARTBEAT_WAIT_S
 from tui.messages import LinkNote

@@ -17,8 +17,9 @@ import zenoh
 
 from evolver.gate.service import Gate
 from models.errors import InputError
-from models.wire.bridge import Outcome
 from models.wire.keys import ROBOT_OUTCOME, ROBOT_TOKEN
+from models.wire.robot_protocol import Outcome
+from runtime.inbox import consume
 
 log = logging.getLogger("evolver.outcomes")
 CATCH_UP_TIMEOUT_S = 5.0
@@ -37,8 +38,18 @@ class OutcomeListener:
             ROBOT_TOKEN.wildcard(), self._on_token, history=True
         )
         self._threads = [
-            threading.Thread(target=self._run, name="outcomes", daemon=True),
-            threading.Thread(target=self._catch_up, name="outcomes-catch-up", daemon=True),
+            threading.Thread(
+                target=consume,
+                args=(self._inbox, self._stop, self._record),
+                name="outcomes",
+                daemon=True,
+            ),
+            threading.Thread(
+                target=consume,
+                args=(self._bridges, self._stop, self._catch_up),
+                name="outcomes-catch-up",
+                daemon=True,
+            ),
         ]
         for thread in self._threads:
             thread.start()
@@ -55,39 +66,29 @@ class OutcomeListener:
         else:
             log.warning("the bridge of robot %s went away", robot)
 
-    def _catch_up(self) -> None:
+    def _catch_up(self, robot: str) -> None:
         """Ask a bridge that came up for the outcomes it keeps."""
-        while not self._stop.is_set():
-            try:
-                robot = self._bridges.get(timeout=0.2)
-            except queue.Empty:
-                continue
-            try:
-                replies = self.session.get(
-                    ROBOT_OUTCOME.wildcard(robot=robot), timeout=CATCH_UP_TIMEOUT_S
-                )
-                for reply in replies:
-                    if reply.ok is not None:
-                        self._inbox.put(reply.ok.payload.to_bytes())
-            except zenoh.ZError as exc:
-                log.warning("could not ask %s for its outcomes: %s", robot, exc)
+        try:
+            replies = self.session.get(
+                ROBOT_OUTCOME.wildcard(robot=robot), timeout=CATCH_UP_TIMEOUT_S
+            )
+            for reply in replies:
+                if reply.ok is not None:
+                    self._inbox.put(reply.ok.payload.to_bytes())
+        except zenoh.ZError as exc:
+            log.warning("could not ask %s for its outcomes: %s", robot, exc)
 
-    def _run(self) -> None:
-        while not self._stop.is_set():
-            try:
-                payload = self._inbox.get(timeout=0.2)
-            except queue.Empty:
-                continue
-            try:
-                o = Outcome.decode(payload)
-                summary = o.summary.to_dict() | {"reason": o.reason, "progress": o.progress}
-                self.gate.record_outcome(
-                    o.execution, o.robot, o.candidate, o.target, o.speed, o.state, summary
-                )
-            except InputError as exc:
-                log.warning("ignoring an outcome: %s", exc)
-            except Exception:  # the store must keep serving whatever a bridge sends
-                log.exception("recording an outcome failed")
+    def _record(self, payload: bytes) -> None:
+        try:
+            o = Outcome.decode(payload)
+            summary = o.summary.to_dict() | {"reason": o.reason, "progress": o.progress}
+            self.gate.record_outcome(
+                o.execution, o.robot, o.candidate, o.target, o.speed, o.state, summary
+            )
+        except InputError as exc:
+            log.warning("ignoring an outcome: %s", exc)
+        except Exception:  # the store must keep serving whatever a bridge sends
+            log.exception("recording an outcome failed")
 
     def close(self) -> None:
         self._stop.set()

@@ -4,6 +4,7 @@ decisions, execution tickets, and the outcomes the robot reports."""
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import queue
 import threading
@@ -26,6 +27,7 @@ from models.vocab import CandidateState, Verdict
 from models.wire.candidates import ApproveRequest, CandidateView
 from models.wire.evaluation import EvalItem
 from models.wire.telemetry import Progress
+from runtime.inbox import consume
 
 log = logging.getLogger("evolver.gate")
 
@@ -105,17 +107,16 @@ class Gate:
         self._thread.start()
 
     def _run(self) -> None:
-        while not self._stop.is_set():
-            try:
-                cid = self._queue.get(timeout=0.2)
-            except queue.Empty:
-                continue
+        def validate(cid: str) -> None:
             try:
                 self.validate(cid)
             except PoolStopped:
-                return
+                raise
             except Exception:  # one bad candidate must not end validation
                 log.exception("validation of %s failed", cid)
+
+        with contextlib.suppress(PoolStopped):
+            consume(self._queue, self._stop, validate)
 
     def drain(self, timeout: float) -> bool:
         """Wait until every queued candidate is validated (for the end of a run)."""

@@ -18,9 +18,9 @@ from models.runconfig import RunConfig
 from models.task.episode import Episode
 from models.task.scenario import Scenario
 from models.vocab import CandidateState, Engine, ExecutionState, Target
-from models.wire.bridge import Summary
 from models.wire.candidates import ExecutionRecord, Transition, Trial
 from models.wire.codec import Fields
+from models.wire.robot_protocol import Summary
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS candidates (

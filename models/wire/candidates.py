@@ -42,8 +42,8 @@ from models.vocab import (
     Target,
     Verdict,
 )
-from models.wire.bridge import Summary
 from models.wire.codec import Fields, MessageError, brief, pack, unpack
+from models.wire.robot_protocol import Summary
 
 GATE_VERBS = ("list", "approve", "reject", "revalidate")
 #: The most candidates, trials, executions or transitions one view or listing carries.

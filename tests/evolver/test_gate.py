@@ -215,8 +215,8 @@ def test_gate_cli_offline_and_the_study(tmp_path, served_run):
 
 
 def test_outcomes_from_a_bridge_are_stored_with_the_candidate(served_run):
-    from models.wire.bridge import Outcome, Summary
     from models.wire.keys import ROBOT_OUTCOME
+    from models.wire.robot_protocol import Outcome, Summary
 
     db, session, updates = served_run
     cid = next((c for c, v in _latest(updates).items() if v["verdict"] == "validated"), None)
@@ -273,8 +273,8 @@ def test_outcomes_from_a_bridge_are_stored_with_the_candidate(served_run):
 def test_outcomes_kept_by_a_bridge_reach_the_store_when_it_comes_up(served_run):
     """The evolver asks every bridge that appears for the outcomes it kept: an
     execution that ended while the evolver was away is stored all the same."""
-    from models.wire.bridge import Outcome, Summary
     from models.wire.keys import ROBOT_OUTCOME, ROBOT_TOKEN
+    from models.wire.robot_protocol import Outcome, Summary
 
     db, session, updates = served_run
     cid = next(iter(_latest(updates)))

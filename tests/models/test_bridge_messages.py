@@ -1,4 +1,4 @@
-"""models.wire.bridge: the bridge's messages round-trip, and every bad one is refused by name.
+"""models.wire.robot_protocol: the bridge's messages round-trip, and every bad one is refused by name.
 
 "Decoding never raises anything but MessageError" (models/wire.py) holds here too: a
 bridge turns any bad payload into one refusal and keeps serving, so the fuzz tests feed
@@ -17,7 +17,8 @@ from hypothesis import strategies as st
 
 from models.gate.tickets import sign
 from models.motion.keyframes import sample_kick
-from models.wire.bridge import (
+from models.wire.codec import MessageError
+from models.wire.robot_protocol import (
     REFUSAL_CODES,
     Accepted,
     Estop,
@@ -30,7 +31,6 @@ from models.wire.bridge import (
     Summary,
     Trajectory,
 )
-from models.wire.codec import MessageError
 
 FAST = settings(max_examples=60, deadline=None, database=None)
 KEY = bytes(range(32))

@@ -12,7 +12,7 @@ from models.robot.body import World
 from models.robot.joints import JOINT_NAMES, LOWER, MAX_EFFORT, STAND_INIT, UPPER
 from models.robot.mjcf import mjcf
 from models.robot.urdf import world_urdfs
-from tools.model import main as model_main
+from tools.model_files import main as model_main
 
 
 def test_mjcf_reads_angles_as_radians_and_keeps_the_joint_order():

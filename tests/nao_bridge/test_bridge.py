@@ -29,8 +29,8 @@ from models.gate.tickets import load_or_create_key
 from models.motion.keyframes import Motion, sample_kick
 from models.motion.timeline import Timeline
 from models.robot.joints import JOINT_NAMES, LOWER, STAND_INIT, UPPER
-from models.wire.bridge import Accepted, EstopAck, ExecuteRequest, Outcome, Refused
 from models.wire.keys import ROBOT_ESTOP, ROBOT_EXECUTE, ROBOT_HEARTBEAT, ROBOT_OUTCOME, ROBOT_STATE
+from models.wire.robot_protocol import Accepted, EstopAck, ExecuteRequest, Outcome, Refused
 from nao_bridge.execution import Execution
 from nao_bridge.naoqi import Credentials, LinkDown, NaoqiLink
 from nao_bridge.safety import Refusal, check_speed, check_velocity, chunk, clamp, tilt_deg
@@ -463,7 +463,7 @@ def test_the_mock_killed_mid_execution_aborts_and_the_bridge_recovers(killable):
 @pytest.mark.slow
 def test_the_robot_benchmark_reports_every_number():
     done = subprocess.run(
-        [sys.executable, "-m", "tools.bench.robot", "--trials", "1", "--seconds", "1"],
+        [sys.executable, "-m", "tools.bench.robot_timing", "--trials", "1", "--seconds", "1"],
         capture_output=True,
         text=True,
         timeout=300,

@@ -25,7 +25,7 @@ import pytest
 from evolver.store import unpack_population
 from models.motion import genome
 from models.motion.keyframes import sample_kick
-from models.wire.bridge import Accepted, Refused
+from models.wire.robot_protocol import Accepted, Refused
 from tools.doubles.robot_stack import RobotStack, wait_for
 
 pytestmark = [pytest.mark.slow, pytest.mark.faults]

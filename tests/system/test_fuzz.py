@@ -41,16 +41,6 @@ from models.robot.joints import N_JOINTS
 from models.task.scenario import Scenario
 from models.task.settings import default_settings
 from models.vocab import EXECUTION_STATES
-from models.wire.bridge import (
-    EstopAck,
-    ExecuteRequest,
-    Heartbeat,
-    Outcome,
-    Refused,
-    RobotState,
-    Summary,
-    Trajectory,
-)
 from models.wire.candidates import GATE_VERBS, GateReply, GateRequest
 from models.wire.codec import MAX_PAYLOAD
 from models.wire.evaluation import EvalItem, EvalReply, EvalRequest, decode_error
@@ -64,6 +54,16 @@ from models.wire.keys import (
     RUN_STATUS,
     WORKER_EVAL,
     WORKER_TOKEN,
+)
+from models.wire.robot_protocol import (
+    EstopAck,
+    ExecuteRequest,
+    Heartbeat,
+    Outcome,
+    Refused,
+    RobotState,
+    Summary,
+    Trajectory,
 )
 from models.wire.telemetry import Status
 from runtime.zenoh_cli import free_port

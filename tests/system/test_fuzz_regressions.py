@@ -13,7 +13,6 @@ from models.motion import genome
 from models.motion.keyframes import sample_kick
 from models.task.scenario import Scenario
 from models.task.settings import default_settings
-from models.wire.bridge import ExecuteRequest
 from models.wire.codec import MessageError
 from models.wire.evaluation import (
     MAX_ERROR,
@@ -23,6 +22,7 @@ from models.wire.evaluation import (
     decode_error,
     encode_error,
 )
+from models.wire.robot_protocol import ExecuteRequest
 from tools.doubles.zero_workers import ZeroCostWorker, client_config, synthetic_episode
 
 SETTINGS = default_settings("mujoco").with_(episode_s=0.05)

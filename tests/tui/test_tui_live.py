@@ -22,9 +22,9 @@ from rich.text import Text
 from textual.pilot import Pilot
 from textual.widgets import DataTable
 
-from models.wire.bridge import Outcome
 from models.wire.candidates import GateReply, GateRequest
 from models.wire.keys import ROBOT_OUTCOME, RUN_GATE, RUN_STATUS
+from models.wire.robot_protocol import Outcome
 from models.wire.telemetry import Status
 from runtime.zenoh_cli import ZenohOptions
 from tui.cli import DualsimApp, make_app

@@ -9,9 +9,9 @@ import pytest
 from models.errors import InputError
 from models.robot.joints import JOINT_NAMES, STAND_INIT
 from models.runconfig import RunConfig
-from models.wire.bridge import Outcome, RobotState, Summary
 from models.wire.candidates import CandidateView
 from models.wire.codec import Fields
+from models.wire.robot_protocol import Outcome, RobotState, Summary
 from models.wire.telemetry import Progress, Status
 from tui import figure
 from tui.demo import DemoSettings

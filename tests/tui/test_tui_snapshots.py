@@ -9,9 +9,9 @@ import pytest
 from textual.pilot import Pilot
 
 from models.robot.joints import JOINT_NAMES, STAND_INIT
-from models.wire.bridge import Outcome, RobotState, Summary
 from models.wire.candidates import CandidateView
 from models.wire.codec import Fields
+from models.wire.robot_protocol import Outcome, RobotState, Summary
 from models.wire.telemetry import Progress, Status
 from tui.cli import DualsimApp, make_app
 from tui.messages import (

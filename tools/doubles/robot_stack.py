@@ -25,15 +25,6 @@ from models.gate.tickets import Ticket, load_or_create_key, sign
 from models.motion.keyframes import Motion
 from models.robot.joints import JOINT_NAMES, STAND_INIT
 from models.task.reality import reality
-from models.wire.bridge import (
-    Accepted,
-    Estop,
-    ExecuteRequest,
-    Heartbeat,
-    Outcome,
-    Refused,
-    RobotState,
-)
 from models.wire.codec import MessageError
 from models.wire.keys import (
     ROBOT_ESTOP,
@@ -42,6 +33,15 @@ from models.wire.keys import (
     ROBOT_OUTCOME,
     ROBOT_STATE,
     ROBOT_TOKEN,
+)
+from models.wire.robot_protocol import (
+    Accepted,
+    Estop,
+    ExecuteRequest,
+    Heartbeat,
+    Outcome,
+    Refused,
+    RobotState,
 )
 from runtime.zenoh_cli import free_port
 from sims.mock_robot.server import MockRobot

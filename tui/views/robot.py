@@ -17,8 +17,8 @@ from textual.widget import Widget
 from textual.widgets import Static
 
 from models.robot.joints import JOINT_NAMES
-from models.wire.bridge import Outcome, RobotState
 from models.wire.candidates import CandidateView
+from models.wire.robot_protocol import Outcome, RobotState
 from tui import figure, fmt
 from tui.model import RobotPicture
 from tui.views import put

@@ -22,7 +22,7 @@ import qi
 import qi.logging
 
 from models.motion.keyframes import sample_kick
-from models.wire.bridge import Accepted
+from models.wire.robot_protocol import Accepted
 from sims.mock_robot.cli import exit_now
 from tools.doubles.robot_stack import STANDSTILL, RobotStack, arm_swing, stop_timing, wait_for
 
