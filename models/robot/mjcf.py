@@ -15,7 +15,9 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
+from models.robot.actuators import servo_model
 from models.robot.body import Body, Contacts, Geom, Link, StartPose, World
+from models.robot.joints import JOINT_NAMES
 from models.robot.kinematics import rotation_to_quat_wxyz, rpy_to_rotation
 from models.robot.xmlgen import fmt, to_text
 from models.task.settings import SimSettings, default_settings
@@ -94,8 +96,8 @@ def _looks(root: ET.Element) -> None:
 
 def _defaults(root: ET.Element, settings: SimSettings) -> None:
     default = ET.SubElement(root, "default")
-    servo = settings.servo
-    ET.SubElement(default, "joint", damping=fmt(servo.damping), armature=fmt(servo.armature))
+    # Damping is in the servo's torque (the same explicit law in every engine).
+    ET.SubElement(default, "joint", damping="0", armature="0")
     ET.SubElement(default, "geom", solref=fmt(_solref(settings)), solimp=fmt(SOLIMP))
     robot = ET.SubElement(default, "default", {"class": "robot"})
     ET.SubElement(
@@ -140,9 +142,17 @@ def mjcf(world: World, start: StartPose, settings: SimSettings | None = None) ->
     )
     ET.SubElement(torso, "freejoint", name="root")
     elements["torso"] = torso
+    armature = dict(zip(JOINT_NAMES, servo_model(settings.servo).armature, strict=True))
     for j in body.joints:  # parents come first in the joint table
         child = ET.SubElement(elements[j.parent], "body", name=j.child, pos=fmt(j.origin))
-        ET.SubElement(child, "joint", name=j.name, axis=fmt(j.axis), range=fmt((j.lower, j.upper)))
+        ET.SubElement(
+            child,
+            "joint",
+            name=j.name,
+            axis=fmt(j.axis),
+            range=fmt((j.lower, j.upper)),
+            armature=fmt(armature.get(j.name, 0.0)),
+        )
         elements[j.child] = child
     robot_geoms = []
     for name, link in body.links.items():
@@ -179,18 +189,10 @@ def mjcf(world: World, start: StartPose, settings: SimSettings | None = None) ->
             pairs, "pair", {"geom1": "ball", "geom2": name, "friction": ball_robot, **soft}
         )
     act = ET.SubElement(root, "actuator")
-    servo = settings.servo
     for j in body.joints:
-        ET.SubElement(
-            act,
-            "position",
-            name=j.name,
-            joint=j.name,
-            kp=fmt(servo.kp),
-            kv=fmt(servo.kv),
-            ctrlrange=fmt((j.lower, j.upper)),
-            forcerange=fmt((-j.max_effort * servo.effort_scale, j.max_effort * servo.effort_scale)),
-        )
+        # The control is the servo law's torque, limited by the law itself (the friction
+        # added after its clip must not be clamped again).
+        ET.SubElement(act, "motor", name=j.name, joint=j.name, gear="1", ctrllimited="false")
     keyframe = ET.SubElement(root, "keyframe")
     qpos = np.concatenate(
         [
@@ -201,7 +203,9 @@ def mjcf(world: World, start: StartPose, settings: SimSettings | None = None) ->
             [1.0, 0.0, 0.0, 0.0],
         ]
     )
-    ET.SubElement(keyframe, "key", name="start", qpos=fmt(qpos), ctrl=fmt(start.joints))
+    ET.SubElement(
+        keyframe, "key", name="start", qpos=fmt(qpos), ctrl=fmt(np.zeros(len(body.joints)))
+    )
     return to_text(root)
 
 

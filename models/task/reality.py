@@ -38,14 +38,12 @@ def reality(family: str = "mujoco", seed: int = 0) -> Reality:
         raise InputError(f"reality family must be one of {', '.join(FAMILIES)}, got {family!r}")
     base = default_settings(family)
     servo = Servo(
-        kp=base.servo.kp * 0.6,
-        kv=base.servo.kv * 1.5,
-        position_gain=base.servo.position_gain * 0.6,
-        velocity_gain=base.servo.velocity_gain,
-        armature=base.servo.armature * 2,
-        damping=base.servo.damping * 2,
+        stiffness_scale=0.6,
+        damping_scale=1.5,
+        torque_scale=0.8,
+        armature_scale=2.0,
+        friction=base.servo.friction * 2,
         backlash=0.015,
-        effort_scale=0.8,
     )
     settings = base.with_(
         timestep=base.timestep / 2,

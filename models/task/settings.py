@@ -17,25 +17,25 @@ FRICTION_CONES = ("default", "pyramidal", "elliptic")
 
 @dataclass(frozen=True)
 class Servo:
-    """Position servo on every joint, capped at the NAO's torque; the reference it tracks
-    is rate-limited to the NAO's joint velocity (shared code, :mod:`sims.task.actuation`).
-
-    MuJoCo: ``position`` actuator with ``kp`` (N m/rad) and ``kv`` (N m s/rad).
-    PyBullet: its built-in position motor with unitless ``position_gain`` and
-    ``velocity_gain``. ``armature`` (kg m^2, reflected rotor inertia) only exists in
-    MuJoCo; ``damping`` (N m s/rad) is joint friction in both.
+    """The NAO joint servo, the same law in every engine (:mod:`models.robot.actuators`):
+    its estimated constants and the factors a scenario or a reality varies. The reference
+    it tracks is rate-limited to the NAO's joint velocity (:mod:`sims.task.actuation`).
     """
 
-    kp: float = 60.0
-    kv: float = 0.3
-    position_gain: float = 0.3
-    velocity_gain: float = 1.0
-    armature: float = 0.002
-    damping: float = 0.05
+    #: Position error (rad) at which the motor board gives full duty: kp = stall / this.
+    saturation_error: float = 0.1
+    #: Gear efficiency between the motor's and the joint's torque (estimated).
+    gear_efficiency: float = 0.7
+    #: Viscous gear friction (N m s/rad, estimated; the wrists get a tenth).
+    friction: float = 0.05
+    #: Factors on kp, on the back-EMF damping, on the torque (stall and cap), on the rotor
+    #: inertia: 1 is the nominal NAO.
+    stiffness_scale: float = 1.0
+    damping_scale: float = 1.0
+    torque_scale: float = 1.0
+    armature_scale: float = 1.0
     #: Gear play (rad): the servo's reference moves only once the command leaves it.
     backlash: float = 0.0
-    #: Fraction of the NAO's nominal torque the servos deliver (motor heating, wear).
-    effort_scale: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -75,6 +75,10 @@ class SimSettings:
         for part in (self.servo, self.contacts):
             for f in fields(part):
                 number(f"settings {f.name}", getattr(part, f.name), 0.0, 1e4)
+        number("settings saturation_error", self.servo.saturation_error, 1e-3, 1.0)
+        number("settings gear_efficiency", self.servo.gear_efficiency, 0.05, 1.0)
+        for name in ("stiffness_scale", "torque_scale"):
+            number(f"settings {name}", getattr(self.servo, name), 1e-3, 100.0)
         ratio = self.control_dt / self.timestep
         if abs(ratio - round(ratio)) > 1e-9:
             raise InputError(

@@ -27,7 +27,8 @@ CAMERA = {
 class Engine(Protocol):
     name: str
     settings: SimSettings
-    #: Physics steps taken and wall time spent inside the engine's step calls since reset.
+    #: Physics steps taken since reset, and the wall time spent stepping: the servo law and
+    #: the engine's own step, what bare stepping of the same model costs.
     steps: int
     physics_s: float
 
@@ -35,7 +36,9 @@ class Engine(Protocol):
         """Back to the start pose with the scenario's perturbations applied."""
 
     def control(self, targets: np.ndarray) -> None:
-        """Set the 24 servo targets and advance one control period."""
+        """Advance one control period with the 24 servo references ``targets``: every
+        physics step, the servo law (:mod:`models.robot.actuators`) turns the reference
+        and the measured joints into torques."""
 
     def torso_rotation(self) -> np.ndarray:
         """Torso link frame (not its inertial frame) in the world, 3x3."""

@@ -3,7 +3,9 @@
 Known traps handled here: PyBullet reports a base's inertial frame, not its
 link frame; links without an inertial would get 1 kg (every link has one);
 ``restoreState`` does not restore dynamics, so masses and friction are set on
-every reset; the default link damping (0.04) is switched off, as MuJoCo has none.
+every reset, nor does it clear the contact points the last episode left (an
+episode would depend on the one before: they are dropped first); the default
+link damping (0.04) is switched off, as MuJoCo has none.
 """
 
 from __future__ import annotations
@@ -16,12 +18,17 @@ from pathlib import Path
 import numpy as np
 import pybullet
 
+from models.robot.actuators import servo_model, with_rotor_discs
 from models.robot.body import Contacts, World
-from models.robot.joints import JOINT_NAMES, MAX_EFFORT
+from models.robot.joints import JOINT_NAMES
 from models.robot.urdf import world_urdfs
 from models.task.scenario import Scenario
 from models.task.settings import SimSettings
 from sims.engines.base import CAMERA, setup
+
+#: Height (m) the bodies are parked at between episodes, far from each other and the floor.
+PARK_Z = 1000.0
+TORQUE = pybullet.TORQUE_CONTROL
 
 
 class BulletEngine:
@@ -43,9 +50,12 @@ class BulletEngine:
             deterministicOverlappingPairs=1,
         )
         p.setGravity(0, 0, -9.81)
+        self.servo = servo_model(self.settings.servo)
+        # PyBullet has no joint armature: the rotor inertia rides on the child links.
+        with_rotors = with_rotor_discs(self.world, self.servo.armature)
         with tempfile.TemporaryDirectory(prefix="dualsim-urdf-") as tmp:
             paths = {}
-            for part, text in world_urdfs(self.world).items():
+            for part, text in world_urdfs(with_rotors).items():
                 paths[part] = Path(tmp) / f"{part}.urdf"
                 paths[part].write_text(text)
             self._ground = p.loadURDF(str(paths["ground"]), useFixedBase=True)
@@ -63,6 +73,7 @@ class BulletEngine:
             joint_index[info[1].decode()] = i
             self._link_names[i] = info[12].decode()
         self._joints = [joint_index[n] for n in JOINT_NAMES]
+        self._zeros = [0.0] * len(self._joints)
         self._link_index = {v: k for k, v in self._link_names.items()}
         info = p.getDynamicsInfo(self._robot, -1)
         self._base_inertial_pos = np.array(info[3])
@@ -73,16 +84,12 @@ class BulletEngine:
         }
         for link in self._link_names:
             p.changeDynamics(self._robot, link, linearDamping=0.0, angularDamping=0.0)
-        for j in self._joints:
-            p.changeDynamics(self._robot, j, jointDamping=self.settings.servo.damping)
+        for j in self._joints:  # damping is in the servo's torque, as in every engine
+            p.changeDynamics(self._robot, j, jointDamping=0.0)
         p.changeDynamics(self._ball, -1, linearDamping=0.0, angularDamping=0.0)
         for j, q in zip(self._joints, self._start.joints, strict=True):
             p.resetJointState(self._robot, j, q)
-        n = len(self._joints)
-        self._forces = MAX_EFFORT.tolist()
-        self._kp = [self.settings.servo.position_gain] * n
-        self._kd = [self.settings.servo.velocity_gain] * n
-        self._command(self._start.joints)
+        self._motors_off()
         self._coloured = False
         self._saved = p.saveState()
         self.steps = 0
@@ -90,6 +97,12 @@ class BulletEngine:
 
     def reset(self, scenario: Scenario) -> None:
         p = self._p
+        # restoreState leaves the last episode's contact points in the manifolds (the saved
+        # state has none to put back), and their order changes how the solver visits the
+        # next contacts: park the bodies apart and let one collision pass drop them all.
+        p.resetBasePositionAndOrientation(self._robot, [0.0, 0.0, PARK_Z], [0, 0, 0, 1])
+        p.resetBasePositionAndOrientation(self._ball, [0.0, 0.0, 2 * PARK_Z], [0, 0, 0, 1])
+        p.performCollisionDetection()
         p.restoreState(self._saved)
         factors = scenario.link_mass_factors(list(self._link_index))
         for link, (mass, inertia) in self._base_dynamics.items():
@@ -108,26 +121,23 @@ class BulletEngine:
         )
         ball = self._start.ball + np.array([*scenario.ball_offset, 0.0])
         p.resetBasePositionAndOrientation(self._ball, ball.tolist(), [0, 0, 0, 1])
-        self._command(self._start.joints)
+        self._motors_off()
         self.steps = 0
         self.physics_s = 0.0
 
-    def _command(self, targets: np.ndarray) -> None:
+    def _motors_off(self) -> None:
+        """Torque mode: PyBullet's own velocity motors would hold every joint."""
         self._p.setJointMotorControlArray(
-            self._robot,
-            self._joints,
-            pybullet.POSITION_CONTROL,
-            targetPositions=targets.tolist(),
-            forces=self._forces,
-            positionGains=self._kp,
-            velocityGains=self._kd,
+            self._robot, self._joints, pybullet.VELOCITY_CONTROL, forces=self._zeros
         )
 
     def control(self, targets: np.ndarray) -> None:
-        self._command(targets)
-        step = self._p.stepSimulation
+        p, robot, joints, servo = self._p, self._robot, self._joints, self.servo
+        states, command, step = p.getJointStates, p.setJointMotorControlArray, p.stepSimulation
         t0 = time.perf_counter()
         for _ in range(self.settings.substeps):
+            q, qd = np.array([s[:2] for s in states(robot, joints)]).T
+            command(robot, joints, TORQUE, forces=servo.torque(targets, q, qd).tolist())
             step()
         self.physics_s += time.perf_counter() - t0
         self.steps += self.settings.substeps

@@ -7,6 +7,7 @@ import time
 import mujoco
 import numpy as np
 
+from models.robot.actuators import servo_model
 from models.robot.body import Contacts, World
 from models.robot.joints import JOINT_NAMES
 from models.robot.mjcf import ball_ground_friction, ball_robot_friction, ground_friction, mjcf
@@ -34,9 +35,10 @@ class MujocoEngine:
         self._ball = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "ball")
         self._ball_qpos = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "ball")]
         self._ground = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "ground")
-        self._qpos = np.array(
-            [m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)] for n in JOINT_NAMES]
-        )
+        ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in JOINT_NAMES]
+        self._qpos = m.jnt_qposadr[ids].copy()
+        self._dof = m.jnt_dofadr[ids].copy()
+        self.servo = servo_model(self.settings.servo)
         actuators = [name(mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in range(m.nu)]
         if actuators != list(JOINT_NAMES):
             raise RuntimeError(f"MJCF actuator order {actuators} is not the joint order")
@@ -68,9 +70,11 @@ class MujocoEngine:
         self.physics_s = 0.0
 
     def control(self, targets: np.ndarray) -> None:
-        self.data.ctrl[:] = targets
+        m, d, torque, qpos, dof = self.model, self.data, self.servo.torque, self._qpos, self._dof
         t0 = time.perf_counter()
-        mujoco.mj_step(self.model, self.data, nstep=self.settings.substeps)
+        for _ in range(self.settings.substeps):
+            d.ctrl[:] = torque(targets, d.qpos[qpos], d.qvel[dof])
+            mujoco.mj_step(m, d)
         self.physics_s += time.perf_counter() - t0
         self.steps += self.settings.substeps
 

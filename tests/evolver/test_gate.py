@@ -28,7 +28,7 @@ generations = 4
 engine = "mujoco"
 seed = 2
 [sim]
-episode_s = 1.5
+episode_s = 2.5
 [gate]
 threshold = 50.0
 trials = 3

@@ -283,7 +283,10 @@ def test_bad_settings_and_scenario_are_refused_by_key():
     data["settings"]["frobnicate"] = 1
     refused(EvalRequest.decode, data, "frobnicate")
     data = as_map(request().encode())
-    data["settings"]["servo"]["kp"] = "stiff"
+    data["settings"]["servo"]["stiffness_scale"] = "stiff"
+    refused(EvalRequest.decode, data, "stiffness_scale")
+    data = as_map(request().encode())
+    data["settings"]["servo"]["kp"] = 60.0  # no engine-specific gains: the servo is physical
     refused(EvalRequest.decode, data, "kp")
     data = as_map(request().encode())
     data["scenario"]["gravity"] = 9.81

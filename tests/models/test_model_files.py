@@ -8,10 +8,12 @@ import mujoco
 import numpy as np
 import pytest
 
+from models.robot.actuators import servo_model
 from models.robot.body import World
-from models.robot.joints import JOINT_NAMES, LOWER, MAX_EFFORT, STAND_INIT, UPPER
+from models.robot.joints import JOINT_NAMES, LOWER, STAND_INIT, UPPER
 from models.robot.mjcf import mjcf
 from models.robot.urdf import world_urdfs
+from models.task.settings import default_settings
 from tools.model_files import main as model_main
 
 
@@ -24,7 +26,12 @@ def test_mjcf_reads_angles_as_radians_and_keeps_the_joint_order():
     assert names == ["root", *JOINT_NAMES, "ball"]
     np.testing.assert_allclose(model.jnt_range[1:-1, 0], LOWER, atol=1e-7)
     np.testing.assert_allclose(model.jnt_range[1:-1, 1], UPPER, atol=1e-7)
-    np.testing.assert_allclose(model.actuator_forcerange[:, 1], MAX_EFFORT, atol=1e-7)
+    # The servo law is ours: the actuators pass its torque on as they are, and the joints
+    # carry its reflected rotor inertia and no damping of MuJoCo's own.
+    assert (model.actuator_gear[:, 0] == 1).all() and not model.actuator_ctrllimited.any()
+    servo = servo_model(default_settings("mujoco").servo)
+    np.testing.assert_allclose(model.dof_armature[6:30], servo.armature, rtol=1e-6)
+    assert (model.dof_damping == 0).all()
     key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "start")
     np.testing.assert_allclose(model.key_qpos[key, 7:31], STAND_INIT, atol=1e-7)
 
