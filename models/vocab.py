@@ -58,6 +58,8 @@ class CandidateState(StrEnum):
     REJECTED = "rejected"
 
 
+#: How people write the engines' names.
+ENGINE_NAMES: dict[str, str] = {Engine.BULLET: "PyBullet", Engine.MUJOCO: "MuJoCo"}
 ENGINES: tuple[str, ...] = tuple(Engine)
 TARGETS: tuple[str, ...] = tuple(Target)
 VERDICTS: tuple[str, ...] = tuple(Verdict)

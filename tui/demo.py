@@ -1,7 +1,7 @@
 """``dualsim-tui --demo``: the whole local stack on embedded defaults, in a fresh folder.
 
-An evolver with local workers (MuJoCo evolves, PyBullet validates: the paper's two
-simulators, the fast one first) on a new SQLite file, serving the gate after the run;
+An evolver with local workers (PyBullet evolves, MuJoCo validates: the paper's
+direction) on a new SQLite file, serving the gate after the run;
 the mock robot; a bridge on it holding the evolver's ticket key. The settings are
 small enough to reach a validated kick in well under a minute on two cores.
 
@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import IO
 
 from models.gate.tickets import load_or_create_key
+from models.vocab import ENGINE_NAMES
 from runtime.zenoh_cli import ZenohOptions, free_port
 
 PR_SET_PDEATHSIG = 1
@@ -37,8 +38,8 @@ class DemoSettings:
     population: int = 24
     generations: int = 80
     seed: int = 1
-    engine: str = "mujoco"
-    validator: str = "bullet"
+    engine: str = "bullet"
+    validator: str = "mujoco"
     #: Standing still scores 500; 800 needs the ball 0.6 m forward without a fall.
     threshold: float = 800.0
     trials: int = 5
@@ -60,8 +61,9 @@ class DemoSettings:
 
     def note(self, folder: Path) -> str:
         return (
-            f"[b]Demo[/]: MuJoCo evolves (population {self.population}, {self.generations} "
-            f"generations), PyBullet validates ({self.trials} perturbed trials per candidate); "
+            f"[b]Demo[/]: {ENGINE_NAMES[self.engine]} evolves (population {self.population}, "
+            f"{self.generations} generations), {ENGINE_NAMES[self.validator]} validates "
+            f"({self.trials} perturbed trials per candidate); "
             f"a generation's best becomes a candidate from fitness {self.threshold:.0f} (standing "
             f"still scores 500). Mock robot [b]{self.robot}[/], speed at most "
             f"{self.max_speed:g}. When a candidate is [green]validated[/], select it in the Gate "

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from rich.markup import escape
 
+from models.vocab import ENGINE_NAMES
 from models.wire.candidates import CandidateView
 
-ENGINE_NAMES = {"bullet": "PyBullet", "mujoco": "MuJoCo"}
 STATE_STYLES = {
     "validated": "bold green",
     "approved": "bold cyan",

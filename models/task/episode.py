@@ -25,6 +25,14 @@ class Episode:
     max_tilt: float
     steps: int
     wall_s: float
+    #: The playback's speed, and the motion time (s) played while upright: the t of the
+    #: fitness (``upright_time`` times the speed, at most the motion's length).
+    speed: float = 1.0
+    motion_time: float = -1.0
+
+    def __post_init__(self) -> None:
+        if self.motion_time < 0:  # full speed, no settle: wall time is motion time
+            object.__setattr__(self, "motion_time", self.upright_time)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -34,8 +42,9 @@ class Episode:
         """Checked field by field: episodes arrive from other processes and machines."""
         if not isinstance(data, dict):
             raise InputError("episode: must be a map")
-        missing = sorted({f.name for f in fields(cls)} - set(data))
-        unknown = sorted(set(data) - {f.name for f in fields(cls)})
+        names = {f.name for f in fields(cls)}
+        missing = sorted(names - set(data) - set(_ADDED))
+        unknown = sorted(set(data) - names)
         if missing or unknown:
             raise InputError(
                 f"episode: missing {missing or 'nothing'}, unknown {unknown or 'nothing'}"
@@ -52,4 +61,12 @@ class Episode:
             max_tilt=number("episode max_tilt", data["max_tilt"], 0.0, 180.0),
             steps=integer("episode steps", data["steps"], 0, 10**12),
             wall_s=number("episode wall_s", data["wall_s"], 0.0, big),
+            speed=number("episode speed", data.get("speed", 1.0), 1e-3, 1.0),
+            motion_time=number(
+                "episode motion_time", data.get("motion_time", data["upright_time"]), 0.0, big
+            ),
         )
+
+
+#: Fields added after the first stores were written: older episodes read as full speed.
+_ADDED = ("speed", "motion_time")

@@ -48,6 +48,9 @@ class Engine(Protocol):
 
     def torso_position(self) -> np.ndarray: ...
 
+    def com_position(self) -> np.ndarray:
+        """The whole robot's centre of mass in the world (m), ball excluded."""
+
     def ball_position(self) -> np.ndarray: ...
 
     def joint_angles(self) -> np.ndarray:

@@ -75,6 +75,7 @@ class BulletEngine:
         self._joints = [joint_index[n] for n in JOINT_NAMES]
         self._zeros = [0.0] * len(self._joints)
         self._link_index = {v: k for k, v in self._link_names.items()}
+        self._links = sorted(k for k in self._link_names if k >= 0)
         info = p.getDynamicsInfo(self._robot, -1)
         self._base_inertial_pos = np.array(info[3])
         self._base_inertial_rot = np.array(p.getMatrixFromQuaternion(info[4])).reshape(3, 3)
@@ -82,6 +83,8 @@ class BulletEngine:
             link: (p.getDynamicsInfo(self._robot, link)[0], p.getDynamicsInfo(self._robot, link)[2])
             for link in self._link_names
         }
+        masses = np.array([m for m, _ in self._base_dynamics.values()])
+        self._mass_weights = masses / masses.sum()
         for link in self._link_names:
             p.changeDynamics(self._robot, link, linearDamping=0.0, angularDamping=0.0)
         for j in self._joints:  # damping is in the servo's torque, as in every engine
@@ -105,11 +108,14 @@ class BulletEngine:
         p.performCollisionDetection()
         p.restoreState(self._saved)
         factors = scenario.link_mass_factors(list(self._link_index))
+        masses = []
         for link, (mass, inertia) in self._base_dynamics.items():
             f = factors[self._link_names[link]]
             p.changeDynamics(
                 self._robot, link, mass=mass * f, localInertiaDiagonal=[v * f for v in inertia]
             )
+            masses.append(mass * f)
+        self._mass_weights = np.array(masses) / sum(masses)
         contacts = self.world.contacts.scaled(scenario.friction)
         for link in self._link_names:
             p.changeDynamics(self._robot, link, lateralFriction=contacts.robot_ground)
@@ -162,6 +168,12 @@ class BulletEngine:
 
     def torso_position(self) -> np.ndarray:
         return self._torso_frame()[1]
+
+    def com_position(self) -> np.ndarray:
+        """Links' centres of mass (PyBullet's link world positions are theirs), weighted."""
+        base = self._p.getBasePositionAndOrientation(self._robot)[0]
+        links = [s[0] for s in self._p.getLinkStates(self._robot, self._links)]
+        return self._mass_weights @ np.array([base, *links])
 
     def ball_position(self) -> np.ndarray:
         return np.array(self._p.getBasePositionAndOrientation(self._ball)[0])

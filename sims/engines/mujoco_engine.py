@@ -87,6 +87,9 @@ class MujocoEngine:
     def torso_position(self) -> np.ndarray:
         return self.data.xpos[self._torso].copy()
 
+    def com_position(self) -> np.ndarray:
+        return self.data.subtree_com[self._torso].copy()
+
     def ball_position(self) -> np.ndarray:
         return self.data.xpos[self._ball].copy()
 

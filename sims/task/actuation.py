@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from models.motion.keyframes import Motion
+from models.motion.speed import Playback
 from models.motion.timeline import Timeline
 from models.robot.joints import MAX_VELOCITY, couple
 from models.task.scenario import Scenario
@@ -19,14 +20,16 @@ from models.task.settings import SimSettings
 
 
 def reference(
-    motion: Motion, settings: SimSettings, scenario: Scenario, speed: float = 1.0
+    motion: Motion, settings: SimSettings, scenario: Scenario, playback: Playback | None = None
 ) -> np.ndarray:
-    """Servo targets (ticks, 24): row i is sent at the start of control tick i."""
-    ticks = settings.control_ticks
+    """Servo targets (ticks, 24): row i is sent at the start of control tick i. The whole
+    motion plays at the playback's speed, then its last pose is held through the settle."""
+    playback = playback or Playback(settings.episode_s)
     dt = settings.control_dt
-    timeline = Timeline(motion, speed=speed)
+    ticks = round(playback.wall_s / dt)
+    timeline = Timeline(motion, speed=playback.speed)
     times = np.arange(1, ticks + 1) * dt - scenario.latency
-    wanted = timeline.sample(np.maximum(times, 0.0))
+    wanted = timeline.sample(np.clip(times, 0.0, playback.motion_wall_s))
     wanted[times < 0] = timeline.start
     limited = rate_limit(couple(wanted), timeline.start, MAX_VELOCITY * dt)
     if settings.servo.backlash > 0:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from models.errors import InputError
 from models.motion.keyframes import Motion
+from models.motion.speed import Playback
 from models.task.episode import Episode
 from models.task.scenario import Scenario
 from models.task.settings import SimSettings, default_settings
@@ -42,9 +43,15 @@ class Evaluator:
         return self.engine.settings
 
     def evaluate(
-        self, motion: Motion, scenario: Scenario | None = None, speed: float = 1.0
+        self,
+        motion: Motion,
+        scenario: Scenario | None = None,
+        speed: float = 1.0,
+        settle_s: float = 0.0,
     ) -> Episode:
-        return run_episode(self.engine, motion, scenario or Scenario(), speed)
+        """The whole motion (the settings' T) at ``speed``, then ``settle_s`` held."""
+        playback = Playback(self.settings.episode_s, speed, settle_s)
+        return run_episode(self.engine, motion, scenario or Scenario(), playback)
 
     def close(self) -> None:
         self.engine.close()

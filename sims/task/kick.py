@@ -3,8 +3,9 @@
 Fall rule (checked after every control period, 10 ms): the robot has fallen
 when its torso's z axis is tilted more than ``fall_tilt_deg`` (45) from the
 vertical, or when any robot part other than the two feet touches the ground.
-The episode ends at the fall; the upright time is the time of the last check
-the robot passed. The ball's travel is measured from its start to that moment.
+The episode ends at the fall; the upright time is the (wall) time of the last check
+the robot passed, and the fitness counts it in motion time (:mod:`models.motion.speed`).
+The ball's travel is measured from its start to that moment.
 """
 
 from __future__ import annotations
@@ -12,8 +13,12 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
 
 from models.motion.keyframes import Motion
+from models.motion.speed import Playback
 from models.robot.body import FOOT_LINKS
 from models.task.episode import Episode
 from models.task.fitness import kick_fitness
@@ -39,36 +44,65 @@ def fall_cause(engine: Engine, limit_deg: float) -> tuple[str, float]:
     return "", tilt
 
 
+@dataclass
+class Trace:
+    """What the robot did, control tick by control tick, while it stood (for comparing
+    engines): wall time, torso tilt (deg), whole-body centre of mass (m), which feet touch
+    the ground (left, right) and the ball's position (m)."""
+
+    t: list[float] = field(default_factory=list)
+    tilt: list[float] = field(default_factory=list)
+    com: list[np.ndarray] = field(default_factory=list)
+    feet: list[tuple[bool, bool]] = field(default_factory=list)
+    ball: list[np.ndarray] = field(default_factory=list)
+
+    def add(self, t: float, tilt: float, engine: Engine) -> None:
+        touching = engine.ground_contacts()
+        self.t.append(t)
+        self.tilt.append(tilt)
+        self.com.append(engine.com_position())
+        self.feet.append((FOOT_LINKS[0] in touching, FOOT_LINKS[1] in touching))
+        self.ball.append(engine.ball_position())
+
+
 def run_episode(
     engine: Engine,
     motion: Motion,
     scenario: Scenario,
-    speed: float = 1.0,
+    playback: Playback | None = None,
     on_tick: Callable[[float, float], None] | None = None,
+    trace: Trace | None = None,
 ) -> Episode:
-    """One trial: reset, play the motion until T or a fall, score it. ``on_tick(time,
-    fitness so far)`` is called after each control period the robot stood (for pictures)."""
+    """One trial: reset, play the motion (all of it, at the playback's speed, then the
+    settle; the settings' T at full speed by default) until its end or a fall, score it.
+    ``on_tick(time, fitness so far)`` is called after each control period the robot
+    stood (for pictures); ``trace`` records it."""
     settings = engine.settings
-    targets = reference(motion, settings, scenario, speed)
+    playback = playback or Playback(settings.episode_s)
+    targets = reference(motion, settings, scenario, playback)
+    dt = settings.control_dt
     t0 = time.perf_counter()
     engine.reset(scenario)
     ball0 = engine.ball_position()
     upright, cause, max_tilt = 0.0, "", 0.0
-    ball_end = ball0
-    for i in range(settings.control_ticks):
+    for i in range(len(targets)):
         engine.control(targets[i])
         cause, tilt = fall_cause(engine, settings.fall_tilt_deg)
         if cause:
             break
         max_tilt = max(max_tilt, tilt)
-        upright = (i + 1) * settings.control_dt
+        upright = (i + 1) * dt
+        if trace is not None:
+            trace.add(upright, tilt, engine)
         if on_tick is not None:
-            on_tick(upright, kick_fitness(upright, float(engine.ball_position()[0] - ball0[0])))
+            dx_now = float(engine.ball_position()[0] - ball0[0])
+            on_tick(upright, kick_fitness(playback.motion_time(upright), dx_now))
     ball_end = engine.ball_position()
     dx, dy = (ball_end - ball0)[:2]
+    covered = playback.motion_time(upright)
     return Episode(
         engine=engine.name,
-        fitness=kick_fitness(upright, float(dx)),
+        fitness=kick_fitness(covered, float(dx)),
         upright_time=round(upright, 6),
         fell=bool(cause),
         fall_cause=cause,
@@ -77,4 +111,6 @@ def run_episode(
         max_tilt=max_tilt,
         steps=engine.steps,
         wall_s=time.perf_counter() - t0,
+        speed=playback.speed,
+        motion_time=round(covered, 6),
     )

@@ -164,7 +164,7 @@ def test_the_demo_run_file_is_a_valid_run(tmp_path):
     path = tmp_path / "run.toml"
     path.write_text(DemoSettings().run_file())
     config = RunConfig.load(path)
-    assert config.engine == "mujoco" and config.gate.stages[0].engine == "bullet"
+    assert config.engine == "bullet" and config.gate.stages[0].engine == "mujoco"  # the paper's
     assert config.gate.threshold == 800.0 and config.gate.max_speed == 0.5
 
 

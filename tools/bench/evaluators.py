@@ -4,10 +4,11 @@ For a fixed mix of motions (StandInit held, the sample kick, seeded random
 genomes), each episode is timed through the evaluator (reset, reference,
 control, read-outs, fall rule, score), and within the same episode the time
 spent inside the engine's own step calls is timed too: that is bare stepping
-of the same model for the same steps through the same states, measured side
-by side under the same machine load. Reported: evaluations/s on one core,
-the evaluator/bare ratio, and the projected wall time of a paper-scale run
-(120 x 500 evaluations) on this machine's cores.
+of the same model with the same servo law for the same steps through the same
+states, measured side by side under the same machine load. Reported:
+evaluations/s on one core, the evaluator/bare ratio, the projected wall time of
+a paper-scale run (120 x 500 evaluations) on this machine's cores, and what the
+exact reset between episodes costs against a standing episode.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ import numpy as np
 from models.motion import genome
 from models.motion.keyframes import Motion, sample_kick
 from models.robot.joints import STAND_INIT
+from models.task.scenario import Scenario
 from models.vocab import ENGINES
 from sims.task.evaluator import Evaluator
 
@@ -44,6 +46,9 @@ class EngineBench:
     bare_s: float
     steps: int
     fell: int
+    #: One exact reset after an episode, and one episode of StandInit held for T (s).
+    reset_s: float
+    standing_s: float
 
     @property
     def overhead(self) -> float:
@@ -57,7 +62,7 @@ class EngineBench:
 def bench_engine(engine: str, motions: list[Motion], repeats: int) -> EngineBench:
     with Evaluator(engine) as ev:
         ev.evaluate(motions[0])  # warm up caches
-        eval_s = bare_s = 0.0
+        eval_s = bare_s = reset_s = standing_s = 0.0
         steps = fell = 0
         for _ in range(repeats):
             for m in motions:
@@ -67,7 +72,14 @@ def bench_engine(engine: str, motions: list[Motion], repeats: int) -> EngineBenc
                 bare_s += ev.engine.physics_s
                 steps += ep.steps
                 fell += ep.fell
-    return EngineBench(engine, repeats * len(motions), eval_s, bare_s, steps, fell)
+                t0 = time.perf_counter()
+                ev.engine.reset(Scenario())  # what each episode pays to start exactly anew
+                reset_s += time.perf_counter() - t0
+            t0 = time.perf_counter()
+            ev.evaluate(motions[0])
+            standing_s += time.perf_counter() - t0
+    n = repeats * len(motions)
+    return EngineBench(engine, n, eval_s, bare_s, steps, fell, reset_s / n, standing_s / repeats)
 
 
 def report(b: EngineBench, cores: int) -> str:
@@ -77,7 +89,9 @@ def report(b: EngineBench, cores: int) -> str:
         f"{b.episodes / b.evaluator_s:6.2f} eval/s on one core, "
         f"{b.per_episode_s * 1000:6.1f} ms/episode, "
         f"evaluator/bare stepping = {b.evaluator_s / b.bare_s:.3f} (overhead {b.overhead:+.1%}), "
-        f"paper-scale run (120x500) on {cores} cores: {project_h:.2f} h"
+        f"paper-scale run (120x500) on {cores} cores: {project_h:.2f} h\n"
+        f"{'':<8}exact reset {1000 * b.reset_s:.2f} ms = {b.reset_s / b.standing_s:.2%} of a "
+        f"standing episode ({1000 * b.standing_s:.0f} ms)"
     )
 
 
