@@ -34,4 +34,4 @@ def test_the_agreement_battery_prints_a_row_per_motion_and_speed(tmp_path):
     out = run("dualsim-bench-agreement", "--speeds", "1", "--evolved", str(none))
     for motion in ("StandInit held", "slow squat", "one leg, held", "sample kick"):
         assert re.search(rf"^{motion}\s+1\.00\s+-/-", out, re.M), out
-    assert "reference: falls agree 4/4" in out
+    assert "reference at 1.00: falls agree 4/4" in out

@@ -141,25 +141,32 @@ def table(rows: list[Row]) -> str:
 
 
 def summary(rows: list[Row]) -> str:
+    """One line per kind of motion (reference, evolved) and speed."""
     out = []
-    for label, subset in (
-        ("reference", [r for r in rows if not r.motion.startswith("evolved")]),
-        ("evolved", [r for r in rows if r.motion.startswith("evolved")]),
-    ):
-        if not subset:
-            continue
-        agree = sum(r.falls_agree for r in subset)
-        stood_b = [r for r in subset if not r.fell[0]]
-        both = sum(not r.fell[1] for r in stood_b)
-        fb, fm = np.array([r.fitness for r in subset]).T
-        corr = float(np.corrcoef(fb, fm)[0, 1]) if len(subset) > 2 and fb.std() and fm.std() else 0
-        out.append(
-            f"{label}: falls agree {agree}/{len(subset)}; of {len(stood_b)} that stand in "
-            f"PyBullet, MuJoCo stands {both}; median tilt RMS "
-            f"{np.nanmedian([r.tilt_rms_deg for r in subset]):.2f} deg, median CoM RMS "
-            f"{np.nanmedian([r.com_rms_mm for r in subset]):.1f} mm; fitness correlation {corr:.2f}"
-        )
+    for label, evolved in (("reference", False), ("evolved", True)):
+        for speed in sorted({r.speed for r in rows}):
+            subset = [
+                r for r in rows if r.motion.startswith("evolved") == evolved and r.speed == speed
+            ]
+            if subset:
+                out.append(f"{label:<9} at {speed:4.2f}: {_line(subset)}")
     return "\n".join(out)
+
+
+def _line(rows: list[Row]) -> str:
+    only_b = sum(r.fell == (True, False) for r in rows)
+    only_m = sum(r.fell == (False, True) for r in rows)
+    both = sum(r.fell == (True, True) for r in rows)
+    fb, fm = np.array([r.fitness for r in rows]).T
+    corr = float(np.corrcoef(fb, fm)[0, 1]) if len(rows) > 2 and fb.std() and fm.std() else 0
+    return (
+        f"falls agree {sum(r.falls_agree for r in rows)}/{len(rows)} (PyBullet only {only_b},"
+        f" MuJoCo only {only_m}, both {both}); tilt RMS median "
+        f"{np.nanmedian([r.tilt_rms_deg for r in rows]):.2f} deg, CoM RMS median "
+        f"{np.nanmedian([r.com_rms_mm for r in rows]):.1f} mm, contacts agree "
+        f"{100 * np.nanmin([r.contacts_agree for r in rows]):.0f}-"
+        f"{100 * np.nanmax([r.contacts_agree for r in rows]):.0f} %; fitness r {corr:.2f}"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
