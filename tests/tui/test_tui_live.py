@@ -181,7 +181,7 @@ async def test_views_fill_from_the_live_stack(stack):
         # a primary and a validation worker (the validator may join a moment later)
         await until(pilot, lambda: workers.row_count >= 2, "both pools in the worker table")
         summary = plain(app, "#run-summary")
-        assert "Run demo" in summary and "MuJoCo primary" in summary
+        assert "Run demo" in summary and "PyBullet primary" in summary
         assert "generations" in summary and "eval/s" in summary
         await pilot.press("2")
         table = app.query_one("#candidates", DataTable)
@@ -396,7 +396,7 @@ async def test_a_worker_leaving_is_logged(stack):
         await until(pilot, lambda: "demo-local-0" in app.engines, "the worker's token")
         pid = worker_pid(stack, "demo-local-0")
         os.kill(pid, signal.SIGKILL)
-        await until(pilot, lambda: "mujoco worker demo-local-0 left" in log_text(app), "log")
+        await until(pilot, lambda: "bullet worker demo-local-0 left" in log_text(app), "log")
         await until(
             pilot,
             lambda: (
