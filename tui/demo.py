@@ -27,6 +27,7 @@ from typing import IO
 
 from models.gate.tickets import load_or_create_key
 from models.vocab import ENGINE_NAMES
+from runtime.process import child_env
 from runtime.zenoh_cli import ZenohOptions, free_port
 
 PR_SET_PDEATHSIG = 1
@@ -154,6 +155,7 @@ class DemoStack:
             stderr=log,
             start_new_session=True,
             preexec_fn=lambda: _child_setup(nice),  # before any thread starts
+            env=child_env(),
         )
 
     def problems(self) -> list[str]:

@@ -18,6 +18,7 @@ from typing import IO
 import zenoh
 
 from evolver.pool.scheduler import WorkerPool
+from runtime.process import child_env
 
 log = logging.getLogger("evolver.local")
 
@@ -63,7 +64,13 @@ class LocalWorkers:
                 *self.zenoh_args,
             ]
             self._procs.append(
-                subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=self._log, stderr=self._log)
+                subprocess.Popen(
+                    cmd,
+                    stdin=subprocess.DEVNULL,
+                    stdout=self._log,
+                    stderr=self._log,
+                    env=child_env(),
+                )
             )
         log.info(
             "started %d local %s workers %s-* (log: %s)",

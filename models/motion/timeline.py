@@ -36,6 +36,12 @@ class Timeline:
         self.start = np.asarray(start, dtype=float)
         self.durations = motion.durations / speed
         self.period = float(self.durations.sum())
+        # From keyframe 1 on, the cycle is 1->2 (d2), 2->3 (d3), 3->4 (d4), 4->1 (d1).
+        self._seg_durations = np.roll(self.durations, -1)
+        self._seg_ends = np.cumsum(self._seg_durations)
+        self._seg_starts = self._seg_ends - self._seg_durations
+        kf = motion.keyframes
+        self._seg_from, self._seg_to = kf, np.roll(kf, -1, axis=0)
 
     def knots(self, until: float) -> list[Knot]:
         """Start pose at t=0, then every keyframe reached up to and including the first at or
@@ -60,13 +66,11 @@ class Timeline:
             out[head] = _blend(self.start, kf[0], s)
         rest = ~head
         if rest.any():
-            # From keyframe 1 on, the cycle is 1->2 (d2), 2->3 (d3), 3->4 (d4), 4->1 (d1).
-            seg_durations = np.roll(self.durations, -1)
-            ends = np.cumsum(seg_durations)
             phase = np.mod(times[rest] - first, self.period)
-            seg = np.minimum(np.searchsorted(ends, phase, side="right"), N_KEYFRAMES - 1)
-            s = (phase - (ends[seg] - seg_durations[seg])) / seg_durations[seg]
-            out[rest] = _blend(kf[seg], kf[(seg + 1) % N_KEYFRAMES], s)
+            seg = np.searchsorted(self._seg_ends, phase, side="right")
+            np.minimum(seg, N_KEYFRAMES - 1, out=seg)
+            s = (phase - self._seg_starts[seg]) / self._seg_durations[seg]
+            out[rest] = _blend(self._seg_from[seg], self._seg_to[seg], s)
         return out
 
     def peak_velocity(self) -> np.ndarray:

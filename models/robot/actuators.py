@@ -27,13 +27,14 @@ reference (one motor on the real robot).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from models.robot.body import Body, World
 from models.robot.facts import nao_facts
 from models.robot.joints import JOINTS
+from models.robot.kinematics import link_frames
 from models.task.settings import Servo
 
 _RPM = 2 * math.pi / 60
@@ -84,12 +85,30 @@ class ServoModel:
     cap: np.ndarray  # N m
     armature: np.ndarray  # kg m^2, reflected rotor inertia
     friction: np.ndarray  # N m s / rad
+    #: The torque-speed line's slope, -stall / w0 (derived, kept for the hot loop).
+    slope: np.ndarray = field(init=False, repr=False, compare=False)
 
-    def torque(self, ref: np.ndarray, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """Joint torques (24) of the law above."""
-        limit = np.minimum(self.cap, self.stall * np.maximum(0.0, 1.0 - np.abs(qd) / self.omega0))
-        tau = np.clip(self.kp * (ref - q) - self.kd * qd, -limit, limit)
-        return tau - self.friction * qd
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "slope", -self.stall / self.omega0)
+
+    def torque(
+        self, ref: np.ndarray, q: np.ndarray, qd: np.ndarray, out: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Joint torques (24) of the law above, into ``out`` if given (an engine's control
+        array): it runs every physics step, so it works in place."""
+        limit = np.abs(qd)
+        limit *= self.slope
+        limit += self.stall
+        np.maximum(limit, 0.0, out=limit)
+        np.minimum(limit, self.cap, out=limit)
+        tau = np.subtract(ref, q, out=out)
+        tau *= self.kp
+        tau -= self.kd * qd
+        np.minimum(tau, limit, out=tau)
+        limit *= -1.0
+        np.maximum(tau, limit, out=tau)
+        tau -= self.friction * qd
+        return tau
 
     def scaled_stiffness(self, stiffness: np.ndarray) -> ServoModel:
         """NAOqi stiffness (0..1 per joint) scales the pull towards the reference."""
@@ -154,3 +173,37 @@ def with_rotor_discs(world: World, armature: np.ndarray) -> World:
         link = links[j.child]
         links[j.child] = replace(link, inertia=link.inertia + rotor_disc(j.axis, float(a)))
     return replace(world, body=Body(links, world.body.joints))
+
+
+def joint_inertias(body: Body, armature: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Each joint's inertia about its own axis (kg m^2) at pose ``q``: its subtree's links
+    (their inertia and mass about the axis) and its rotor, all other joints held."""
+    frames = link_frames(q)
+    children: dict[str, list[str]] = {}
+    for j in body.joints:
+        children.setdefault(j.parent, []).append(j.child)
+    out = np.zeros(len(body.joints))
+    for i, j in enumerate(body.joints):
+        axis_world = frames[j.child].rotation @ (np.asarray(j.axis) / np.linalg.norm(j.axis))
+        origin = frames[j.child].position
+        todo, total = [j.child], float(armature[i])
+        while todo:
+            name = todo.pop()
+            todo += children.get(name, [])
+            link, frame = body.links[name], frames[name]
+            inertia = frame.rotation @ link.inertia @ frame.rotation.T
+            arm = np.cross(frame.apply(link.com) - origin, axis_world)
+            total += float(axis_world @ inertia @ axis_world) + link.mass * float(arm @ arm)
+        out[i] = total
+    return out
+
+
+def unstable_joints(model: ServoModel, inertia: np.ndarray, step: float) -> list[str]:
+    """Joints whose servo, computed explicitly once per physics step of ``step`` seconds,
+    would not be stable on the inertia it drives: the damping (back-EMF and friction)
+    needs ``step (kd + b) / I < 2`` and the stiffness ``step^2 kp / I < 4`` (explicit
+    integration of a damped spring), both with a margin of 10 %."""
+    damping = step * (model.kd + model.friction) / inertia
+    stiffness = step**2 * model.kp / inertia
+    bad = (damping >= 0.9 * 2.0) | (stiffness >= 0.9 * 4.0)
+    return [j.name for j, b in zip(JOINTS, bad, strict=True) if b]

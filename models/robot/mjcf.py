@@ -16,7 +16,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 
 from models.robot.actuators import servo_model
-from models.robot.body import Body, Contacts, Geom, Link, StartPose, World
+from models.robot.body import FOOT_LINKS, Body, Contacts, Geom, Link, StartPose, World
 from models.robot.joints import JOINT_NAMES
 from models.robot.kinematics import rotation_to_quat_wxyz, rpy_to_rotation
 from models.robot.xmlgen import fmt, to_text
@@ -25,6 +25,14 @@ from models.task.settings import SimSettings, default_settings
 #: Contact softness (time constant, damping ratio) and impedance of every contact.
 SOLREF = (0.005, 1.0)
 SOLIMP = (0.95, 0.99, 0.001)
+
+
+#: Contact sensors (name -> the subtree they count against the ground), in this order.
+GROUND_CONTACT_SENSORS = {
+    "ground/robot": "torso",
+    "ground/l_foot": FOOT_LINKS[0],
+    "ground/r_foot": FOOT_LINKS[1],
+}
 
 
 def ground_friction(c: Contacts) -> tuple[float, float, float]:
@@ -116,7 +124,13 @@ def mjcf(world: World, start: StartPose, settings: SimSettings | None = None) ->
         "option",
         timestep=fmt(settings.timestep),
         iterations=str(settings.solver_iterations),
-        integrator="implicitfast",
+        integrator={
+            "implicitfast": "implicitfast",
+            "euler": "Euler",
+            "implicit": "implicit",
+            "rk4": "RK4",
+        }[settings.integrator],
+        solver={"newton": "Newton", "cg": "CG", "pgs": "PGS"}[settings.solver],
         cone="elliptic" if settings.friction_cone == "elliptic" else "pyramidal",
     )
     _defaults(root, settings)
@@ -193,6 +207,11 @@ def mjcf(world: World, start: StartPose, settings: SimSettings | None = None) ->
         # The control is the servo law's torque, limited by the law itself (the friction
         # added after its clip must not be clamped again).
         ET.SubElement(act, "motor", name=j.name, joint=j.name, gear="1", ctrllimited="false")
+    # How many robot-ground contacts there are, and how many of them are each foot's: the
+    # fall rule's contact half without a Python loop over the contacts every tick.
+    sensors = ET.SubElement(root, "sensor")
+    for name, subtree in GROUND_CONTACT_SENSORS.items():
+        ET.SubElement(sensors, "contact", name=name, subtree1=subtree, geom2="ground", data="found")
     keyframe = ET.SubElement(root, "keyframe")
     qpos = np.concatenate(
         [

@@ -19,6 +19,7 @@ from models.task.scenario import Scenario
 from models.task.settings import Servo, SimSettings, default_settings
 
 FAMILIES = ("mujoco", "bullet")
+REALITY_TIMESTEP = {"mujoco": 0.001, "bullet": 0.0025}
 
 
 @dataclass(frozen=True)
@@ -46,7 +47,9 @@ def reality(family: str = "mujoco", seed: int = 0) -> Reality:
         backlash=0.015,
     )
     settings = base.with_(
-        timestep=base.timestep / 2,
+        # Finer than the evaluators' (and fine enough for the stiff damping of its floor).
+        timestep=REALITY_TIMESTEP[family],
+        integrator="implicitfast",
         solver_iterations=base.solver_iterations * 2,
         servo=servo,
         contacts=Contacts(robot_ground=0.7, ball_ground=0.35, ball_rolling=0.004),

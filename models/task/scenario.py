@@ -59,12 +59,10 @@ class Scenario:
 
     def link_mass_factors(self, names: list[str]) -> dict[str, float]:
         """Per-link mass factor: ``mass_scale`` times a seeded jitter, reproducible."""
-        rng = np.random.default_rng(self.seed)
-        jitter = (
-            rng.normal(0.0, self.mass_jitter, len(names))
-            if self.mass_jitter
-            else np.zeros(len(names))
-        )
+        if self.mass_jitter:
+            jitter = np.random.default_rng(self.seed).normal(0.0, self.mass_jitter, len(names))
+        else:
+            jitter = np.zeros(len(names))
         return {n: self.mass_scale * max(0.1, 1.0 + j) for n, j in zip(names, jitter, strict=True)}
 
     def scenario_id(self) -> str:

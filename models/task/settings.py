@@ -13,6 +13,8 @@ from models.robot.body import Contacts
 from models.vocab import ENGINES
 
 FRICTION_CONES = ("default", "pyramidal", "elliptic")
+INTEGRATORS = ("implicitfast", "euler", "implicit", "rk4")
+SOLVERS = ("newton", "cg", "pgs")
 
 
 @dataclass(frozen=True)
@@ -57,6 +59,9 @@ class SimSettings:
     contact_damping: float = 0.0
     #: "default" (PyBullet: implicit cone, MuJoCo: pyramid), "pyramidal" or "elliptic".
     friction_cone: str = "default"
+    #: MuJoCo only: its integrator and constraint solver (PyBullet has one of each).
+    integrator: str = "implicitfast"
+    solver: str = "newton"
 
     def __post_init__(self) -> None:
         if self.engine not in ENGINES:
@@ -68,6 +73,11 @@ class SimSettings:
         integer("settings solver_iterations", self.solver_iterations, 1, 10_000)
         number("settings contact_stiffness", self.contact_stiffness, 0.0, 1e9)
         number("settings contact_damping", self.contact_damping, 0.0, 1e7)
+        for name, options in (("integrator", INTEGRATORS), ("solver", SOLVERS)):
+            if getattr(self, name) not in options:
+                raise InputError(
+                    f"settings {name}: {getattr(self, name)!r} is not one of {options}"
+                )
         if self.friction_cone not in FRICTION_CONES:
             raise InputError(
                 f"settings friction_cone: {self.friction_cone!r} is not one of {FRICTION_CONES}"
@@ -131,9 +141,10 @@ def _only(data: Any, cls: type, where: str) -> dict[str, Any]:
 
 
 def default_settings(engine: str) -> SimSettings:
-    """The settings a run uses unless told otherwise."""
+    """The settings a run uses unless told otherwise: the fastest whose physics stays
+    within the documented tolerances of a fine reference (``dualsim-bench-settings``)."""
     if engine == "bullet":
         return SimSettings("bullet", timestep=1 / 200, solver_iterations=20)
     if engine == "mujoco":
-        return SimSettings("mujoco", timestep=0.002, solver_iterations=20)
+        return SimSettings("mujoco", timestep=0.005, solver_iterations=20, integrator="euler")
     raise InputError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")

@@ -10,6 +10,8 @@ from typing import Protocol
 
 import numpy as np
 
+from models.errors import InputError
+from models.robot.actuators import joint_inertias, servo_model, unstable_joints
 from models.robot.body import Contacts, StartPose, World
 from models.task.scenario import Scenario
 from models.task.settings import SimSettings, default_settings
@@ -59,6 +61,10 @@ class Engine(Protocol):
     def ground_contacts(self) -> set[str]:
         """Names of the robot links touching the ground now."""
 
+    def off_feet_contact(self) -> str:
+        """A robot link other than the two feet touching the ground now, or "": the fall
+        rule's contact half, asked every control tick, so each engine answers it lean."""
+
     def link_masses(self) -> dict[str, float]:
         """Mass in effect per robot link (after the scenario's changes)."""
 
@@ -79,7 +85,18 @@ def setup(
     engine: str, settings: SimSettings | None, world: World | None, start_q: np.ndarray | None
 ) -> tuple[SimSettings, World, StartPose]:
     """What every adapter starts from: its settings (the engine's defaults unless given),
-    the world, and the start pose (StandInit unless another posture is given)."""
+    the world, and the start pose (StandInit unless another posture is given). A time
+    step too long for the servo law to be stable on some joint is refused."""
     world = world or World()
     start = world.start_pose() if start_q is None else world.start_pose(start_q)
-    return settings or default_settings(engine), world, start
+    settings = settings or default_settings(engine)
+    servo = servo_model(settings.servo)
+    inertia = joint_inertias(world.body, servo.armature, start.joints)
+    shaky = unstable_joints(servo, inertia, settings.timestep)
+    if shaky:
+        raise InputError(
+            f"settings timestep {settings.timestep:g} s: the servo of {', '.join(shaky)} would "
+            "not be stable at that step (it is computed once per physics step); take a "
+            "shorter one"
+        )
+    return settings, world, start

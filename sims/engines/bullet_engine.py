@@ -10,6 +10,7 @@ link damping (0.04) is switched off, as MuJoCo has none.
 
 from __future__ import annotations
 
+import operator
 import tempfile
 import time
 from functools import partial
@@ -19,7 +20,7 @@ import numpy as np
 import pybullet
 
 from models.robot.actuators import servo_model, with_rotor_discs
-from models.robot.body import Contacts, World
+from models.robot.body import FOOT_LINKS, Contacts, World
 from models.robot.joints import JOINT_NAMES
 from models.robot.urdf import world_urdfs
 from models.task.scenario import Scenario
@@ -29,6 +30,8 @@ from sims.engines.base import CAMERA, setup
 #: Height (m) the bodies are parked at between episodes, far from each other and the floor.
 PARK_Z = 1000.0
 TORQUE = pybullet.TORQUE_CONTROL
+#: A joint state's angle and speed (getJointStates gives tuples, one per joint).
+_ANGLE, _SPEED = operator.itemgetter(0), operator.itemgetter(1)
 
 
 class BulletEngine:
@@ -51,6 +54,7 @@ class BulletEngine:
         )
         p.setGravity(0, 0, -9.81)
         self.servo = servo_model(self.settings.servo)
+        self._substeps = self.settings.substeps
         # PyBullet has no joint armature: the rotor inertia rides on the child links.
         with_rotors = with_rotor_discs(self.world, self.servo.armature)
         with tempfile.TemporaryDirectory(prefix="dualsim-urdf-") as tmp:
@@ -59,6 +63,9 @@ class BulletEngine:
                 paths[part] = Path(tmp) / f"{part}.urdf"
                 paths[part].write_text(text)
             self._ground = p.loadURDF(str(paths["ground"]), useFixedBase=True)
+            # The same floor again, where the feet do not collide and the rest of the robot
+            # only does: a contact on it is the fall rule's, at the cost of an empty query.
+            self._fall_floor = p.loadURDF(str(paths["ground"]), useFixedBase=True)
             self._robot = p.loadURDF(
                 str(paths["robot"]),
                 basePosition=self._start.torso.position.tolist(),
@@ -76,15 +83,24 @@ class BulletEngine:
         self._zeros = [0.0] * len(self._joints)
         self._link_index = {v: k for k, v in self._link_names.items()}
         self._links = sorted(k for k in self._link_names if k >= 0)
+        self._feet = frozenset(self._link_index[n] for n in FOOT_LINKS)
+        for link in self._link_names:  # each link meets one of the two floors
+            other = self._fall_floor if link in self._feet else self._ground
+            p.setCollisionFilterPair(self._robot, other, link, -1, 0)
+        p.setCollisionFilterPair(self._ball, self._fall_floor, -1, -1, 0)
+        p.changeVisualShape(self._fall_floor, -1, rgbaColor=[0, 0, 0, 0])
         info = p.getDynamicsInfo(self._robot, -1)
         self._base_inertial_pos = np.array(info[3])
         self._base_inertial_rot = np.array(p.getMatrixFromQuaternion(info[4])).reshape(3, 3)
+        self._up_row = tuple(float(v) for v in self._base_inertial_rot[2])
+        self._base_pose = p.getBasePositionAndOrientation
         self._base_dynamics = {
             link: (p.getDynamicsInfo(self._robot, link)[0], p.getDynamicsInfo(self._robot, link)[2])
             for link in self._link_names
         }
         masses = np.array([m for m, _ in self._base_dynamics.values()])
         self._mass_weights = masses / masses.sum()
+        self._applied: tuple[dict[str, float], float] | None = None
         for link in self._link_names:
             p.changeDynamics(self._robot, link, linearDamping=0.0, angularDamping=0.0)
         for j in self._joints:  # damping is in the servo's torque, as in every engine
@@ -108,6 +124,17 @@ class BulletEngine:
         p.performCollisionDetection()
         p.restoreState(self._saved)
         factors = scenario.link_mass_factors(list(self._link_index))
+        if (factors, scenario.friction) != self._applied:  # else the dynamics are as they were
+            self._apply(factors, scenario.friction)
+        ball = self._start.ball + np.array([*scenario.ball_offset, 0.0])
+        p.resetBasePositionAndOrientation(self._ball, ball.tolist(), [0, 0, 0, 1])
+        self._motors_off()
+        self.steps = 0
+        self.physics_s = 0.0
+
+    def _apply(self, factors: dict[str, float], friction: float) -> None:
+        """Link masses and friction (``restoreState`` leaves dynamics as they were set)."""
+        p = self._p
         masses = []
         for link, (mass, inertia) in self._base_dynamics.items():
             f = factors[self._link_names[link]]
@@ -116,7 +143,7 @@ class BulletEngine:
             )
             masses.append(mass * f)
         self._mass_weights = np.array(masses) / sum(masses)
-        contacts = self.world.contacts.scaled(scenario.friction)
+        contacts = self.world.contacts.scaled(friction)
         for link in self._link_names:
             p.changeDynamics(self._robot, link, lateralFriction=contacts.robot_ground)
         p.changeDynamics(
@@ -125,11 +152,7 @@ class BulletEngine:
             lateralFriction=contacts.ball_ground,
             rollingFriction=contacts.ball_rolling,
         )
-        ball = self._start.ball + np.array([*scenario.ball_offset, 0.0])
-        p.resetBasePositionAndOrientation(self._ball, ball.tolist(), [0, 0, 0, 1])
-        self._motors_off()
-        self.steps = 0
-        self.physics_s = 0.0
+        self._applied = (factors, friction)
 
     def _motors_off(self) -> None:
         """Torque mode: PyBullet's own velocity motors would hold every joint."""
@@ -141,12 +164,14 @@ class BulletEngine:
         p, robot, joints, servo = self._p, self._robot, self._joints, self.servo
         states, command, step = p.getJointStates, p.setJointMotorControlArray, p.stepSimulation
         t0 = time.perf_counter()
-        for _ in range(self.settings.substeps):
-            q, qd = np.array([s[:2] for s in states(robot, joints)]).T
+        n = len(joints)
+        for _ in range(self._substeps):
+            s = states(robot, joints)
+            q, qd = np.fromiter(map(_ANGLE, s), float, n), np.fromiter(map(_SPEED, s), float, n)
             command(robot, joints, TORQUE, forces=servo.torque(targets, q, qd).tolist())
             step()
         self.physics_s += time.perf_counter() - t0
-        self.steps += self.settings.substeps
+        self.steps += self._substeps
 
     def _torso_frame(self) -> tuple[np.ndarray, np.ndarray]:
         pos, orn = self._p.getBasePositionAndOrientation(self._robot)
@@ -158,13 +183,9 @@ class BulletEngine:
         return self._torso_frame()[0]
 
     def torso_up_z(self) -> float:
-        x, y, z, w = self._p.getBasePositionAndOrientation(self._robot)[1]
-        r = self._base_inertial_rot  # link z-z = (inertial row z) . (local inertial row z)
-        return (
-            2 * (x * z - w * y) * r[2, 0]
-            + 2 * (y * z + w * x) * r[2, 1]
-            + (1 - 2 * (x * x + y * y)) * r[2, 2]
-        )
+        x, y, z, w = self._base_pose(self._robot)[1]
+        a, b, c = self._up_row  # link z-z = (inertial row z) . (local inertial row z)
+        return 2 * (x * z - w * y) * a + 2 * (y * z + w * x) * b + (1 - 2 * (x * x + y * y)) * c
 
     def torso_position(self) -> np.ndarray:
         return self._torso_frame()[1]
@@ -181,8 +202,14 @@ class BulletEngine:
     def joint_angles(self) -> np.ndarray:
         return np.array([s[0] for s in self._p.getJointStates(self._robot, self._joints)])
 
+    def off_feet_contact(self) -> str:
+        points = self._p.getContactPoints(bodyA=self._robot, bodyB=self._fall_floor)
+        return self._link_names[points[0][3]] if points else ""
+
     def ground_contacts(self) -> set[str]:
-        points = self._p.getContactPoints(bodyA=self._robot, bodyB=self._ground)
+        get = self._p.getContactPoints
+        points = [*get(bodyA=self._robot, bodyB=self._ground)]
+        points += get(bodyA=self._robot, bodyB=self._fall_floor)
         return {self._link_names[c[3]] for c in points}
 
     def link_masses(self) -> dict[str, float]:

@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 
 from models.robot.actuators import servo_model
-from models.robot.body import Contacts, World
+from models.robot.body import FOOT_LINKS, Contacts, World
 from models.robot.joints import JOINT_NAMES
 from models.robot.mjcf import ball_ground_friction, ball_robot_friction, ground_friction, mjcf
 from models.task.scenario import Scenario
@@ -36,9 +36,16 @@ class MujocoEngine:
         self._ball_qpos = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "ball")]
         self._ground = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "ground")
         ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in JOINT_NAMES]
-        self._qpos = m.jnt_qposadr[ids].copy()
-        self._dof = m.jnt_dofadr[ids].copy()
+        self._qpos = _as_slice(m.jnt_qposadr[ids])
+        self._dof = _as_slice(m.jnt_dofadr[ids])
+        # The joints' angles, speeds and torques as views into MuJoCo's own arrays (fixed
+        # for the data's life): the servo reads and writes them every physics step.
+        self._views = (self.data.qpos[self._qpos], self.data.qvel[self._dof], self.data.ctrl)
+        first = m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, "ground/robot")]
+        self._ground_counts = self.data.sensordata[first : first + 3]
+        self._up_z = self.data.xmat[self._torso, 8:9]  # a view: the torso z axis's world z
         self.servo = servo_model(self.settings.servo)
+        self._substeps = self.settings.substeps
         actuators = [name(mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in range(m.nu)]
         if actuators != list(JOINT_NAMES):
             raise RuntimeError(f"MJCF actuator order {actuators} is not the joint order")
@@ -46,8 +53,10 @@ class MujocoEngine:
             i: name(mujoco.mjtObj.mjOBJ_BODY, i) for i in range(1, m.nbody) if i != self._ball
         }
         self._geom_link = [self._robot_bodies.get(int(b), "") for b in m.geom_bodyid]
+        self._off_feet = [bool(link) and link not in FOOT_LINKS for link in self._geom_link]
         self._base_mass = m.body_mass.copy()
         self._base_inertia = m.body_inertia.copy()
+        self._applied: tuple[dict[str, float], float] | None = None
         self.steps = 0
         self.physics_s = 0.0
         self._renderer: mujoco.Renderer | None = None
@@ -55,14 +64,16 @@ class MujocoEngine:
     def reset(self, scenario: Scenario) -> None:
         m, d = self.model, self.data
         factors = scenario.link_mass_factors(list(self._robot_bodies.values()))
-        for i, link in self._robot_bodies.items():
-            m.body_mass[i] = self._base_mass[i] * factors[link]
-            m.body_inertia[i] = self._base_inertia[i] * factors[link]
-        contacts = self.world.contacts.scaled(scenario.friction)
-        m.geom_friction[self._ground] = ground_friction(contacts)
-        m.pair_friction[0] = ball_ground_friction(contacts)
-        m.pair_friction[1:] = ball_robot_friction(contacts)
-        mujoco.mj_setConst(m, d)
+        if (factors, scenario.friction) != self._applied:  # else the model is as it was
+            for i, link in self._robot_bodies.items():
+                m.body_mass[i] = self._base_mass[i] * factors[link]
+                m.body_inertia[i] = self._base_inertia[i] * factors[link]
+            contacts = self.world.contacts.scaled(scenario.friction)
+            m.geom_friction[self._ground] = ground_friction(contacts)
+            m.pair_friction[0] = ball_ground_friction(contacts)
+            m.pair_friction[1:] = ball_robot_friction(contacts)
+            mujoco.mj_setConst(m, d)
+            self._applied = (factors, scenario.friction)
         mujoco.mj_resetDataKeyframe(m, d, self._key)
         d.qpos[self._ball_qpos : self._ball_qpos + 2] += scenario.ball_offset
         mujoco.mj_forward(m, d)
@@ -70,19 +81,20 @@ class MujocoEngine:
         self.physics_s = 0.0
 
     def control(self, targets: np.ndarray) -> None:
-        m, d, torque, qpos, dof = self.model, self.data, self.servo.torque, self._qpos, self._dof
+        m, d, torque, step = self.model, self.data, self.servo.torque, mujoco.mj_step
+        q, qd, ctrl = self._views
         t0 = time.perf_counter()
-        for _ in range(self.settings.substeps):
-            d.ctrl[:] = torque(targets, d.qpos[qpos], d.qvel[dof])
-            mujoco.mj_step(m, d)
+        for _ in range(self._substeps):
+            torque(targets, q, qd, out=ctrl)
+            step(m, d)
         self.physics_s += time.perf_counter() - t0
-        self.steps += self.settings.substeps
+        self.steps += self._substeps
 
     def torso_rotation(self) -> np.ndarray:
         return self.data.xmat[self._torso].reshape(3, 3).copy()
 
     def torso_up_z(self) -> float:
-        return float(self.data.xmat[self._torso, 8])
+        return self._up_z.item()
 
     def torso_position(self) -> np.ndarray:
         return self.data.xpos[self._torso].copy()
@@ -109,6 +121,19 @@ class MujocoEngine:
                 touching.add(links[a])
         touching.discard("")  # the ball
         return touching
+
+    def off_feet_contact(self) -> str:
+        counts = self._ground_counts
+        if counts[0] <= counts[1] + counts[2]:  # every robot contact with the ground a foot's
+            return ""
+        n = self.data.ncon
+        ground, links, off = self._ground, self._geom_link, self._off_feet
+        for a, b in self.data.contact.geom[:n].tolist():
+            if a == ground and off[b]:
+                return links[b]
+            if b == ground and off[a]:
+                return links[a]
+        return ""
 
     def link_masses(self) -> dict[str, float]:
         return {link: float(self.model.body_mass[i]) for i, link in self._robot_bodies.items()}
@@ -162,3 +187,10 @@ class MujocoEngine:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _as_slice(index: np.ndarray) -> slice | np.ndarray:
+    """A run of consecutive addresses as a slice (a view, no copy, every physics step)."""
+    if (np.diff(index) == 1).all():
+        return slice(int(index[0]), int(index[-1]) + 1)
+    return index

@@ -1,13 +1,15 @@
 """The actuator model shared by every engine: what reference each joint servo tracks.
 
-The timeline is open-loop, so the whole reference of an episode is computed at
-once: sampled at the control rate, delayed by the scenario's latency (holding
-the start pose), coupled (RHipYawPitch = LHipYawPitch), rate-limited to the
-NAO's joint velocities, and passed through the gear play if the settings have
-any. Each engine's servo then tracks it with the NAO's torque limit.
+The timeline is open-loop, so the reference is computed ahead, a block of ticks at a
+time (an episode that ends in a fall never pays for the rest): sampled at the control
+rate, delayed by the scenario's latency (holding the start pose), coupled
+(RHipYawPitch = LHipYawPitch), rate-limited to the NAO's joint velocities, and passed
+through the gear play if the settings have any. Each engine's servo then tracks it.
 """
 
 from __future__ import annotations
+
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -18,23 +20,39 @@ from models.robot.joints import MAX_VELOCITY, couple
 from models.task.scenario import Scenario
 from models.task.settings import SimSettings
 
+#: Ticks of reference computed at a time.
+BLOCK = 64
 
-def reference(
+
+def reference_blocks(
     motion: Motion, settings: SimSettings, scenario: Scenario, playback: Playback | None = None
-) -> np.ndarray:
-    """Servo targets (ticks, 24): row i is sent at the start of control tick i. The whole
-    motion plays at the playback's speed, then its last pose is held through the settle."""
+) -> Iterator[np.ndarray]:
+    """Servo targets in blocks of ticks (each (n, 24)); row i of them all is sent at the
+    start of control tick i. The whole motion plays at the playback's speed, then its last
+    pose is held through the settle."""
     playback = playback or Playback(settings.episode_s)
     dt = settings.control_dt
     ticks = round(playback.wall_s / dt)
     timeline = Timeline(motion, speed=playback.speed)
-    times = np.arange(1, ticks + 1) * dt - scenario.latency
-    wanted = timeline.sample(np.clip(times, 0.0, playback.motion_wall_s))
-    wanted[times < 0] = timeline.start
-    limited = rate_limit(couple(wanted), timeline.start, MAX_VELOCITY * dt)
-    if settings.servo.backlash > 0:
-        return backlash(limited, timeline.start, settings.servo.backlash)
-    return limited
+    max_step = MAX_VELOCITY * dt
+    previous = held = timeline.start
+    for first in range(0, ticks, BLOCK):
+        times = np.arange(first + 1, min(first + BLOCK, ticks) + 1) * dt - scenario.latency
+        wanted = timeline.sample(np.clip(times, 0.0, playback.motion_wall_s))
+        wanted[times < 0] = timeline.start
+        block = rate_limit(couple(wanted), previous, max_step)
+        previous = block[-1]
+        if settings.servo.backlash > 0:
+            block = backlash(block, held, settings.servo.backlash)
+            held = block[-1]
+        yield block
+
+
+def reference(
+    motion: Motion, settings: SimSettings, scenario: Scenario, playback: Playback | None = None
+) -> np.ndarray:
+    """The whole reference of an episode at once, (ticks, 24)."""
+    return np.concatenate(list(reference_blocks(motion, settings, scenario, playback)))
 
 
 def rate_limit(targets: np.ndarray, start: np.ndarray, max_step: np.ndarray) -> np.ndarray:

@@ -14,6 +14,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from itertools import chain
 
 import numpy as np
 
@@ -24,9 +25,7 @@ from models.task.episode import Episode
 from models.task.fitness import kick_fitness
 from models.task.scenario import Scenario
 from sims.engines.base import Engine
-from sims.task.actuation import reference
-
-_FEET = frozenset(FOOT_LINKS)
+from sims.task.actuation import reference_blocks
 
 
 def tilt_deg(up_z: float) -> float:
@@ -35,13 +34,12 @@ def tilt_deg(up_z: float) -> float:
 
 
 def fall_cause(engine: Engine, limit_deg: float) -> tuple[str, float]:
+    """Why the robot has fallen ("" if it has not), and its torso tilt (deg)."""
     tilt = tilt_deg(engine.torso_up_z())
     if tilt > limit_deg:
         return "tilt", tilt
-    others = engine.ground_contacts() - _FEET
-    if others:
-        return f"contact:{min(others)}", tilt
-    return "", tilt
+    other = engine.off_feet_contact()
+    return (f"contact:{other}" if other else ""), tilt
 
 
 @dataclass
@@ -65,6 +63,22 @@ class Trace:
         self.ball.append(engine.ball_position())
 
 
+def _watch(
+    engine: Engine,
+    t: float,
+    up_z: float,
+    ball0: np.ndarray,
+    playback: Playback,
+    trace: Trace | None,
+    on_tick: Callable[[float, float], None] | None,
+) -> None:
+    if trace is not None:
+        trace.add(t, tilt_deg(up_z), engine)
+    if on_tick is not None:
+        dx = float(engine.ball_position()[0] - ball0[0])
+        on_tick(t, kick_fitness(playback.motion_time(t), dx))
+
+
 def run_episode(
     engine: Engine,
     motion: Motion,
@@ -79,24 +93,33 @@ def run_episode(
     stood (for pictures); ``trace`` records it."""
     settings = engine.settings
     playback = playback or Playback(settings.episode_s)
-    targets = reference(motion, settings, scenario, playback)
+    blocks = reference_blocks(motion, settings, scenario, playback)
     dt = settings.control_dt
     t0 = time.perf_counter()
     engine.reset(scenario)
     ball0 = engine.ball_position()
-    upright, cause, max_tilt = 0.0, "", 0.0
-    for i in range(len(targets)):
-        engine.control(targets[i])
-        cause, tilt = fall_cause(engine, settings.fall_tilt_deg)
-        if cause:
+    # The fall rule every tick, lean: the tilt limit as a bound on the torso's up z.
+    control, up_z, off_feet = engine.control, engine.torso_up_z, engine.off_feet_contact
+    cos_limit = math.cos(math.radians(settings.fall_tilt_deg))
+    watch = trace is not None or on_tick is not None
+    lowest, ticks, cause = 1.0, 0, ""
+    for row in chain.from_iterable(blocks):
+        control(row)
+        z = up_z()
+        if z < cos_limit:
+            cause = "tilt"
             break
-        max_tilt = max(max_tilt, tilt)
-        upright = (i + 1) * dt
-        if trace is not None:
-            trace.add(upright, tilt, engine)
-        if on_tick is not None:
-            dx_now = float(engine.ball_position()[0] - ball0[0])
-            on_tick(upright, kick_fitness(playback.motion_time(upright), dx_now))
+        other = off_feet()
+        if other:
+            cause = f"contact:{other}"
+            break
+        if z < lowest:
+            lowest = z
+        ticks += 1
+        if watch:
+            _watch(engine, ticks * dt, z, ball0, playback, trace, on_tick)
+    upright = ticks * dt
+    max_tilt = tilt_deg(lowest)
     ball_end = engine.ball_position()
     dx, dy = (ball_end - ball0)[:2]
     covered = playback.motion_time(upright)

@@ -26,7 +26,7 @@ RUN = """
 population = 10
 generations = 4
 engine = "mujoco"
-seed = 2
+seed = 4
 [sim]
 episode_s = 2.5
 [gate]

@@ -8,9 +8,15 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from models.robot.actuators import rotor_disc, servo_model, with_rotor_discs
+from models.robot.actuators import (
+    joint_inertias,
+    rotor_disc,
+    servo_model,
+    unstable_joints,
+    with_rotor_discs,
+)
 from models.robot.body import World
-from models.robot.joints import JOINT_NAMES, JOINTS, MAX_EFFORT, MAX_VELOCITY
+from models.robot.joints import JOINT_NAMES, JOINTS, MAX_EFFORT, MAX_VELOCITY, STAND_INIT
 from models.task.settings import Servo
 
 NOMINAL = servo_model(Servo())
@@ -94,3 +100,29 @@ def test_with_rotor_discs_adds_inertia_and_no_mass():
     u = np.array(knee.axis)
     added = u @ (heavy.body.links[knee.child].inertia - world.body.links[knee.child].inertia) @ u
     assert added == pytest.approx(NOMINAL.armature[J["LKneePitch"]])
+
+
+def test_joint_inertias_are_what_mujoco_computes():
+    """The subtree inertia each servo drives, from the body alone, is the diagonal of
+    MuJoCo's joint-space mass matrix at the same pose."""
+    import mujoco
+
+    from models.robot.mjcf import mjcf
+    from models.task.settings import default_settings
+
+    world = World()
+    start = world.start_pose()
+    model = mujoco.MjModel.from_xml_string(mjcf(world, start, default_settings("mujoco")))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    mujoco.mj_forward(model, data)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    mine = joint_inertias(world.body, NOMINAL.armature, start.joints)
+    np.testing.assert_allclose(mine, np.diag(full)[6:30], rtol=1e-6)
+
+
+def test_a_step_too_long_for_the_light_wrists_is_found():
+    inertia = joint_inertias(World().body, NOMINAL.armature, STAND_INIT)
+    assert unstable_joints(NOMINAL, inertia, 0.005) == []
+    assert unstable_joints(NOMINAL, inertia, 0.01) == ["LWristYaw", "RWristYaw"]

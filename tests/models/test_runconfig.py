@@ -12,6 +12,7 @@ import pytest
 from models.errors import InputError
 from models.motion.genome import GenomeCoding
 from models.runconfig import GAConfig, PoolConfig, RunConfig
+from models.task.settings import default_settings
 
 
 def write(tmp_path, text: str, name: str = "run.toml"):
@@ -98,7 +99,7 @@ def test_a_toml_file_loads_with_its_overrides(tmp_path):
     assert s.engine == "mujoco"
     assert s.episode_s == 3.0
     assert s.solver_iterations == 50
-    assert s.timestep == 0.002  # MuJoCo's default, not overridden
+    assert s.timestep == default_settings("mujoco").timestep  # not overridden
 
 
 def test_a_partial_file_keeps_the_other_defaults(tmp_path):

@@ -57,3 +57,24 @@ def test_reference_keeps_the_hip_yaw_pitch_pair_together():
     motion = genome.decode(rng.integers(0, 2, genome.N_BITS))
     ref = reference(motion, default_settings("mujoco"), Scenario(latency=0.03))
     np.testing.assert_array_equal(ref[:, L_HIP_YAW_PITCH], ref[:, R_HIP_YAW_PITCH])
+
+
+def test_the_reference_in_blocks_is_the_reference_in_one_piece(monkeypatch):
+    """An episode computes its reference a block at a time (a fall saves the rest); the
+    rate limit and the gear play carry over the blocks' seams exactly."""
+    from models.motion.speed import Playback
+    from models.task.settings import Servo
+    from sims.task import actuation
+
+    rng = np.random.default_rng(1)
+    settings = default_settings("bullet").with_(servo=Servo(backlash=0.01))
+    for i in range(12):
+        motion = genome.decode(rng.integers(0, 2, genome.N_BITS))
+        scenario = Scenario(latency=0.013 * i % 0.05)
+        playback = Playback(5.0, (1.0, 0.5, 0.25)[i % 3], 1.0)
+        blocks = actuation.reference(motion, settings, scenario, playback)
+        with monkeypatch.context() as m:
+            m.setattr(actuation, "BLOCK", 10**6)
+            whole = actuation.reference(motion, settings, scenario, playback)
+        assert len(blocks) == round(playback.wall_s / settings.control_dt)
+        assert np.array_equal(blocks, whole)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from models.errors import InputError
 from models.motion import genome
 from models.motion.keyframes import Motion, sample_kick
 from models.robot.body import FOOT_HEIGHT, Contacts
@@ -219,3 +220,9 @@ def test_latency_delays_the_motion(engine):
     late = reference(motion, settings, Scenario(latency=0.1))
     np.testing.assert_allclose(late[10:], prompt[:-10], atol=1e-12)
     np.testing.assert_allclose(late[:10], np.tile(STAND_INIT, (10, 1)), atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ENGINES)
+def test_a_time_step_the_servo_cannot_be_stable_at_is_refused_by_name(name):
+    with pytest.raises(InputError, match=r"servo of LWristYaw, RWristYaw would not be stable"):
+        make_engine(name, default_settings(name).with_(timestep=0.01))

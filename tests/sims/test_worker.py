@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+import time
+
 import msgpack
 import pytest
 import zenoh
@@ -12,6 +17,7 @@ from models.task.scenario import Scenario
 from models.task.settings import default_settings
 from models.wire.evaluation import EvalItem, EvalReply, EvalRequest, decode_error
 from models.wire.keys import WORKER_EVAL
+from runtime.process import PARENT_ENV
 from sims.task.evaluator import Evaluator
 
 
@@ -117,3 +123,23 @@ def test_worker_refuses_a_request_of_too_many_physics_steps_and_keeps_serving(zs
     )
     ok, reply = ask(zsession, key, fine.encode())
     assert ok and len(EvalReply.decode(reply).episodes) == 1
+
+
+def test_a_worker_whose_parent_died_before_it_started_stops_at_once():
+    """The race a killed evolver leaves: its worker, adopted by init before it could look
+    at its parent, must not take init for the parent it waits on."""
+    gone = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    env = {**os.environ, PARENT_ENV: gone.stdout.strip()}
+    started = time.monotonic()
+    proc = subprocess.run(
+        [sys.executable, "-m", "sims.worker", "--engine", "mujoco", "--exit-with-parent",
+         "-e", "tcp/127.0.0.1:1"],
+        env=env, capture_output=True, text=True, timeout=60, check=False,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "parent process" in proc.stderr and time.monotonic() - started < 30

@@ -2,10 +2,10 @@
 
 For a fixed mix of motions (StandInit held, the sample kick, seeded random
 genomes), each episode is timed through the evaluator (reset, reference,
-control, read-outs, fall rule, score), and within the same episode the time
-spent inside the engine's own step calls is timed too: that is bare stepping
-of the same model with the same servo law for the same steps through the same
-states, measured side by side under the same machine load. Reported:
+control, read-outs, fall rule, score), and right after it the same model is
+stepped with the same servo law through the same ticks and the same states
+(replays are exact) and nothing else: bare stepping, measured side by side
+under the same machine load. Reported:
 evaluations/s on one core, the evaluator/bare ratio, the projected wall time of
 a paper-scale run (120 x 500 evaluations) on this machine's cores, and what the
 exact reset between episodes costs against a standing episode.
@@ -14,6 +14,7 @@ exact reset between episodes costs against a standing episode.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import time
@@ -26,6 +27,8 @@ from models.motion.keyframes import Motion, sample_kick
 from models.robot.joints import STAND_INIT
 from models.task.scenario import Scenario
 from models.vocab import ENGINES
+from sims.engines.base import Engine
+from sims.task.actuation import reference
 from sims.task.evaluator import Evaluator
 
 PAPER_EVALUATIONS = 120 * 500
@@ -59,27 +62,44 @@ class EngineBench:
         return self.evaluator_s / self.episodes
 
 
+def bare_stepping(engine: Engine, motion: Motion, ticks: int) -> float:
+    """Seconds to step the model with its servo through the same ticks as the episode (its
+    states too: replays are exact), and nothing else: no read-outs, fall rule or score."""
+    targets = reference(motion, engine.settings, Scenario())[:ticks]
+    engine.reset(Scenario())
+    control = engine.control
+    t0 = time.perf_counter()
+    for row in targets:
+        control(row)
+    return time.perf_counter() - t0
+
+
 def bench_engine(engine: str, motions: list[Motion], repeats: int) -> EngineBench:
+    """Each motion ``repeats`` times through the evaluator and through bare stepping,
+    alternately; the fastest of each counts (a shared machine only ever adds time)."""
     with Evaluator(engine) as ev:
         ev.evaluate(motions[0])  # warm up caches
-        eval_s = bare_s = reset_s = standing_s = 0.0
+        eval_s = bare_s = 0.0
         steps = fell = 0
-        for _ in range(repeats):
-            for m in motions:
+        substeps = ev.settings.substeps
+        resets, standing = [], []
+        for m in motions:
+            best_eval = best_bare = math.inf
+            for _ in range(repeats):
                 t0 = time.perf_counter()
                 ep = ev.evaluate(m)
-                eval_s += time.perf_counter() - t0
-                bare_s += ev.engine.physics_s
-                steps += ep.steps
-                fell += ep.fell
+                best_eval = min(best_eval, time.perf_counter() - t0)
+                best_bare = min(best_bare, bare_stepping(ev.engine, m, ep.steps // substeps))
                 t0 = time.perf_counter()
                 ev.engine.reset(Scenario())  # what each episode pays to start exactly anew
-                reset_s += time.perf_counter() - t0
-            t0 = time.perf_counter()
-            ev.evaluate(motions[0])
-            standing_s += time.perf_counter() - t0
-    n = repeats * len(motions)
-    return EngineBench(engine, n, eval_s, bare_s, steps, fell, reset_s / n, standing_s / repeats)
+                resets.append(time.perf_counter() - t0)
+            eval_s += best_eval
+            bare_s += best_bare
+            steps += ep.steps
+            fell += ep.fell
+            if m is motions[0]:
+                standing.append(best_eval)
+    return EngineBench(engine, len(motions), eval_s, bare_s, steps, fell, min(resets), standing[0])
 
 
 def report(b: EngineBench, cores: int) -> str:
@@ -100,14 +120,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--random", type=int, default=20, help="random genomes in the mix (default 20)"
     )
-    parser.add_argument("--repeats", type=int, default=2, help="passes over the mix (default 2)")
+    parser.add_argument(
+        "--repeats", type=int, default=3, help="runs of each motion, the fastest counts (3)"
+    )
     parser.add_argument(
         "--cores", type=int, default=os.cpu_count() or 1, help="cores to project for"
     )
     args = parser.parse_args(argv)
     motions = motion_mix(args.random)
     print(
-        f"mix: StandInit held, sample kick, {args.random} random genomes (seed 0); x{args.repeats}"
+        f"mix: StandInit held, sample kick, {args.random} random genomes (seed 0); "
+        f"fastest of {args.repeats} runs each"
     )
     for engine in ENGINES:
         print(report(bench_engine(engine, motions, args.repeats), args.cores), flush=True)
