@@ -282,6 +282,22 @@ class RunStore:
         with self._tx() as db:
             return db.execute("SELECT COUNT(*) FROM evaluations").fetchone()[0]
 
+    def worker_busy(self) -> dict[str, float]:
+        """Each worker's share of the run's evaluating time it spent simulating: the wall
+        time of its episodes over the span from the first episode's start to the last
+        one's storing (how well the pool kept it fed)."""
+        with self._tx() as db:
+            rows = db.execute(
+                "SELECT worker, json_extract(episode, '$.wall_s'), created FROM evaluations"
+            ).fetchall()
+        if not rows:
+            return {}
+        span = max(c for _, _, c in rows) - min(c - w for _, w, c in rows)
+        busy: dict[str, float] = {}
+        for worker, wall, _ in rows:
+            busy[worker] = busy.get(worker, 0.0) + wall
+        return {w: b / span for w, b in sorted(busy.items())}
+
     def audit(self, actor: str, event: str, detail: dict[str, Any]) -> None:
         with self._tx() as db:
             _audit(db, actor, event, detail)

@@ -21,7 +21,7 @@
     [sim]                   # overrides of the primary engine's settings
     episode_s = 5.0         # T, the paper
     timestep = 0.005
-    solver_iterations = 20
+    solver_iterations = 10
 
     [pool]
     batch_size = 0          # 0: about 16 batches per worker

@@ -144,7 +144,14 @@ def default_settings(engine: str) -> SimSettings:
     """The settings a run uses unless told otherwise: the fastest whose physics stays
     within the documented tolerances of a fine reference (``dualsim-bench-settings``)."""
     if engine == "bullet":
-        return SimSettings("bullet", timestep=1 / 200, solver_iterations=20)
+        return SimSettings("bullet", timestep=0.005, solver_iterations=10)
     if engine == "mujoco":
-        return SimSettings("mujoco", timestep=0.005, solver_iterations=20, integrator="euler")
+        # The elliptic cone is Coulomb's, as PyBullet's implicit cone friction is.
+        return SimSettings(
+            "mujoco",
+            timestep=0.005,
+            solver_iterations=20,
+            integrator="euler",
+            friction_cone="elliptic",
+        )
     raise InputError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")

@@ -157,3 +157,61 @@ def test_the_readme_deploy_commands_alone_give_a_working_secure_deployment(tmp_p
                 proc.wait(15)
             except subprocess.TimeoutExpired:
                 proc.kill()
+
+
+def test_four_remote_workers_through_the_router_are_kept_busy(tmp_path, monkeypatch):
+    """The README's router, evolver and worker commands, with four workers standing in for
+    remote machines (and none local to the evolver): the pool keeps every one of them
+    busy for at least 95 % of the evaluating time."""
+    port = free_port()
+    local = {"lab-pc": "localhost", ":7447": f":{port}"}
+    commands = [(m, a) for m, a in deploy_commands() if m in ("router", "worker")]
+    for d in ("router", "worker"):
+        (tmp_path / d).mkdir()
+    procs: list[subprocess.Popen] = []
+
+    def start(machine: str, argv: list[str]) -> subprocess.Popen:
+        argv = [next((a.replace(k, v) for k, v in local.items() if k in a), a) for a in argv]
+        proc = subprocess.Popen(
+            [str(BIN / argv[0]), *argv[1:]],
+            cwd=tmp_path / machine,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        procs.append(proc)
+        return proc
+
+    try:
+        evolver = None
+        for machine, argv in commands:
+            tool = argv[0]
+            if tool == "dualsim-pki":
+                argv = [
+                    next((a.replace(k, v) for k, v in local.items() if k in a), a) for a in argv
+                ]
+                subprocess.run([str(BIN / tool), *argv[1:]], cwd=tmp_path / machine, check=True)
+                shutil.copytree(tmp_path / machine / "lab-pki", tmp_path / "worker" / "lab-pki")
+            elif tool == "dualsim-router":
+                start(machine, argv)
+            elif tool == "dualsim-evolver":
+                run = ["--population", "120", "--generations", "3", "--local-workers", "0"]
+                evolver = start(machine, [*argv, *run])
+            elif tool == "dualsim-worker" and "bullet" in argv:
+                for _ in range(4):
+                    start(machine, argv)
+        assert evolver is not None, "the README's deploy section starts no evolver"
+        assert evolver.wait(600) == 0
+        from evolver.store import RunStore
+
+        with RunStore(tmp_path / "router" / "kick.db") as store:
+            busy = store.worker_busy()
+        print("\nworker busy share over the run:", {w: f"{b:.1%}" for w, b in busy.items()})
+        assert len(busy) == 4 and min(busy.values()) >= 0.95, busy
+    finally:
+        for proc in reversed(procs):
+            proc.terminate()
+        for proc in procs:
+            try:
+                proc.wait(15)
+            except subprocess.TimeoutExpired:
+                proc.kill()

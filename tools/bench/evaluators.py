@@ -14,11 +14,13 @@ exact reset between episodes costs against a standing episode.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import sys
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -32,6 +34,8 @@ from sims.task.actuation import reference
 from sims.task.evaluator import Evaluator
 
 PAPER_EVALUATIONS = 120 * 500
+#: The upright-time distribution of a real run's evaluations, kept as test data.
+EVOLVED_POPULATION = Path(__file__).parents[2] / "tests" / "data" / "upright_times.json"
 
 
 def motion_mix(n_random: int, seed: int = 0) -> list[Motion]:
@@ -102,17 +106,56 @@ def bench_engine(engine: str, motions: list[Motion], repeats: int) -> EngineBenc
     return EngineBench(engine, len(motions), eval_s, bare_s, steps, fell, min(resets), standing[0])
 
 
-def report(b: EngineBench, cores: int) -> str:
+@dataclass(frozen=True)
+class Population:
+    """What a real run's evaluations cost: the share of a full episode they run (episodes
+    end at a fall) and the share the cache spares."""
+
+    label: str
+    episode_share: float
+    cached_share: float
+    #: Each simulated evaluation's share of a full episode (for drawing from).
+    shares: np.ndarray
+
+    @classmethod
+    def load(cls, path: Path) -> Population:
+        data = json.loads(path.read_text())
+        edges = np.array(data["upright_s_histogram"]["bin_edges_s"])
+        counts = np.array(data["upright_s_histogram"]["counts"])
+        middles = np.minimum((edges[:-1] + edges[1:]) / 2, data["episode_s"])
+        middles[-1] = data["episode_s"]  # the last bin holds the robots that stood
+        shares = np.repeat(middles / data["episode_s"], counts)
+        cached = data["cached"] / (data["cached"] + data["simulated"])
+        label = "an evolved population (stored run, generations 20+)"
+        return cls(label, float(shares.mean()), cached, shares)
+
+
+STANDING = Population("a population that always stands", 1.0, 0.0, np.ones(1))
+
+
+def paper_scale_h(b: EngineBench, pop: Population, cores: int) -> float:
+    """120 x 500 evaluations at the standing episode's cost times the population's share."""
+    per = b.standing_s * pop.episode_share * (1.0 - pop.cached_share)
+    return PAPER_EVALUATIONS * per / cores / 3600
+
+
+def report(b: EngineBench, cores: int, populations: list[Population]) -> str:
     project_h = PAPER_EVALUATIONS * b.per_episode_s / cores / 3600
-    return (
+    lines = [
         f"{b.engine:<7} {b.episodes:>4} episodes ({b.fell} fell), "
         f"{b.episodes / b.evaluator_s:6.2f} eval/s on one core, "
         f"{b.per_episode_s * 1000:6.1f} ms/episode, "
         f"evaluator/bare stepping = {b.evaluator_s / b.bare_s:.3f} (overhead {b.overhead:+.1%}), "
-        f"paper-scale run (120x500) on {cores} cores: {project_h:.2f} h\n"
+        f"paper-scale run (120x500) of this mix on {cores} cores: {project_h:.2f} h",
         f"{'':<8}exact reset {1000 * b.reset_s:.2f} ms = {b.reset_s / b.standing_s:.2%} of a "
-        f"standing episode ({1000 * b.standing_s:.0f} ms)"
-    )
+        f"standing episode ({1000 * b.standing_s:.0f} ms)",
+    ]
+    for pop in populations:
+        lines.append(
+            f"{'':<8}paper-scale run of {pop.label} ({pop.episode_share:.0%} of an episode, "
+            f"{pop.cached_share:.0%} cached): {paper_scale_h(b, pop, cores):.2f} h on {cores} cores"
+        )
+    return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -126,14 +169,24 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--cores", type=int, default=os.cpu_count() or 1, help="cores to project for"
     )
+    parser.add_argument(
+        "--population",
+        type=Path,
+        default=EVOLVED_POPULATION,
+        help="upright times of a stored run's evaluations (default: the project's test data)",
+    )
     args = parser.parse_args(argv)
+    populations = [STANDING]
+    if args.population.exists():
+        populations.insert(0, Population.load(args.population))
     motions = motion_mix(args.random)
     print(
         f"mix: StandInit held, sample kick, {args.random} random genomes (seed 0); "
         f"fastest of {args.repeats} runs each"
     )
     for engine in ENGINES:
-        print(report(bench_engine(engine, motions, args.repeats), args.cores), flush=True)
+        b = bench_engine(engine, motions, args.repeats)
+        print(report(b, args.cores, populations), flush=True)
     return 0
 
 

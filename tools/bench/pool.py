@@ -116,8 +116,8 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"short evolution: 120 x {args.generations} on 2 workers, {simulated} simulated in "
             f"{run_s:.1f} s = {simulated / run_s:.2f} eval/s; paper scale (120 x 500) at this "
-            f"rate: {500 * run_s / args.generations / 3600:.2f} h (evolved kicks stand longer than "
-            "random genomes: a population that always stands costs about 0.25 s per evaluation)"
+            f"rate: {500 * run_s / args.generations / 3600:.2f} h (early generations fall sooner "
+            "than evolved ones: dualsim-bench projects an evolved population)"
         )
         validation_cost(session, args.listen, log, Path(tmp), args.generations)
     return 0

@@ -28,10 +28,14 @@ import zenoh
 
 from evolver.pool.scheduler import Batch, WorkerPool, auto_batch_size
 from models.motion import genome
+from models.motion.keyframes import Motion
+from models.robot.joints import STAND_INIT
 from models.task.scenario import Scenario
 from models.task.settings import default_settings
 from models.wire.evaluation import EvalItem, EvalReply, EvalRequest
 from runtime.zenoh_cli import free_endpoint
+from sims.task.evaluator import Evaluator
+from tools.bench.cluster import project
 from tools.doubles.zero_workers import synthetic_episode
 
 ENGINE = "mujoco"  # what the zero-cost workers claim; the protocol needs a real engine's name
@@ -181,6 +185,21 @@ def _sizes(text: str) -> list[int]:
     return sizes
 
 
+def cluster_report(overhead_s: float) -> None:
+    """The paper-scale run on 2 cores here and on a lab cluster, with this overhead."""
+    with Evaluator("bullet") as ev:
+        stand = Motion(np.tile(STAND_INIT, (4, 1)), np.ones(4))
+        ev.evaluate(stand)
+        standing = min(ev.evaluate(stand).wall_s for _ in range(3))
+    print(
+        f"  paper-scale run (120 x 500, PyBullet, an evolved population; standing episode "
+        f"{1000 * standing:.0f} ms on one core here, scheduling {1000 * overhead_s:.2f} ms/eval):"
+    )
+    for workers, where in ((2, "this machine, 2 cores"), (32, "4 machines x 8 cores")):
+        p = project(workers, standing, overhead_s)
+        print(f"    {where:<24} {p.wall_s / 60:6.1f} min, workers busy {p.busy:.1%}")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="dualsim-bench-scale", description=__doc__.split("\n\n")[0]
@@ -251,6 +270,7 @@ def main(argv: list[str] | None = None) -> int:
         f"  message codec at batch {size}, per item: "
         + ", ".join(f"{k} {v:.1f} us" for k, v in codec.items())
     )
+    cluster_report(max(r.overhead_ms for r in runs) / 1000)  # the dearest batch size
     ok = served.items == expected and all(
         r.results == r.evaluations and not (r.lost or r.duplicated or r.mismatched) for r in runs
     )

@@ -40,7 +40,10 @@ from tools.bench.agreement import SPEEDS, evolved_motions, reference_motions
 MIN_FALL_AGREEMENT = 0.95
 MAX_TILT_RMS_DEG = 2.0
 MAX_BALL_DIFF_M = 0.1
-REFERENCE = {"timestep": 0.001, "solver_iterations": 100}
+#: Each engine's reference: its default settings with a fine step and many iterations
+#: (the same contact and friction model: those belong to the robot, not to numerics).
+REFERENCE = {"timestep": 0.001, "solver_iterations": 100, "integrator": "implicitfast"}
+#: Candidates, as changes to the engine's default settings.
 CANDIDATES: dict[str, list[dict[str, Any]]] = {
     Engine.BULLET: [
         {"timestep": 0.0025, "solver_iterations": 20},
@@ -50,20 +53,16 @@ CANDIDATES: dict[str, list[dict[str, Any]]] = {
         {"timestep": 0.01, "solver_iterations": 10},
     ],
     Engine.MUJOCO: [
-        {"timestep": 0.002, "solver_iterations": 20},
-        {"timestep": 0.005, "solver_iterations": 20},
+        {"timestep": 0.002, "solver_iterations": 20, "integrator": "implicitfast"},
+        {"timestep": 0.005, "solver_iterations": 20, "integrator": "implicitfast"},
         {"timestep": 0.005, "solver_iterations": 20, "integrator": "euler"},
-        {"timestep": 0.005, "solver_iterations": 20, "integrator": "euler", "solver": "cg"},
         {"timestep": 0.005, "solver_iterations": 10, "integrator": "euler"},
+        {"timestep": 0.005, "solver_iterations": 20, "integrator": "euler", "solver": "cg"},
+        {"timestep": 0.005, "solver_iterations": 20, "integrator": "euler",
+         "friction_cone": "pyramidal"},
         {"timestep": 0.01, "solver_iterations": 20, "integrator": "euler"},
-        {
-            "timestep": 0.01,
-            "solver_iterations": 20,
-            "integrator": "euler",
-            "friction_cone": "elliptic",
-        },
     ],
-}
+}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -157,7 +156,7 @@ def sweep(engine_name: str, repeats: int) -> list[Verdict]:
 
 def describe(changes: dict[str, Any]) -> str:
     parts = [f"{1000 * changes['timestep']:g} ms", f"{changes['solver_iterations']} it"]
-    parts += [f"{k} {v}" for k, v in changes.items() if k not in REFERENCE]
+    parts += [f"{v}" for k, v in changes.items() if k not in ("timestep", "solver_iterations")]
     return ", ".join(parts)
 
 
