@@ -27,6 +27,7 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/dualsim-bench
 	$(BIN)/dualsim-bench-agreement
+	$(BIN)/dualsim-bench-settings
 	$(BIN)/dualsim-bench-pool
 	$(BIN)/dualsim-bench-scale
 	$(BIN)/dualsim-bench-robot

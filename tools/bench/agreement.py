@@ -15,7 +15,6 @@ solvers) dynamic ones may not, and that is what the validator is there to catch.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from dataclasses import dataclass
@@ -23,12 +22,15 @@ from pathlib import Path
 
 import numpy as np
 
+from models.errors import InputError
+from models.files import read_json
 from models.motion import genome
 from models.motion.keyframes import Motion, sample_kick
 from models.motion.speed import SETTLE_S, Playback
 from models.robot.joints import JOINT_NAMES, STAND_INIT, couple
 from models.task.scenario import Scenario
 from models.vocab import Engine
+from runtime.cli import run_command
 from sims.task.evaluator import make_engine
 from sims.task.kick import Trace, run_episode
 
@@ -66,7 +68,9 @@ def reference_motions() -> dict[str, Motion]:
 def evolved_motions(path: Path = EVOLVED) -> dict[str, Motion]:
     if not path.exists():
         return {}
-    hexes = json.loads(path.read_text())
+    hexes = read_json(path)
+    if not isinstance(hexes, list) or not all(isinstance(h, str) for h in hexes):
+        raise InputError(f"{path}: must be a JSON list of genomes (hex strings)")
     return {f"evolved {i + 1:02d}": genome.decode(genome.from_hex(h)) for i, h in enumerate(hexes)}
 
 
@@ -176,6 +180,13 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--speeds", type=float, nargs="+", default=list(SPEEDS))
     args = parser.parse_args(argv)
+    return run_command(parser.prog, lambda: run(args))
+
+
+def run(args: argparse.Namespace) -> int:
+    for speed in args.speeds:
+        if not 0.0 < speed <= 1.0:
+            raise InputError(f"--speeds: {speed} is not in (0, 1]")
     motions = reference_motions() | evolved_motions(args.evolved)
     rows = battery(motions, tuple(args.speeds))
     print(table(rows))
