@@ -162,7 +162,7 @@ def test_batches_stay_within_what_a_worker_accepts(zsession, workers):
     from evolver.pool.scheduler import PoolError
     from models.wire.evaluation import request_steps
 
-    short = default_settings("mujoco").with_(episode_s=0.05)
+    short = default_settings("mujoco").with_(episode_s=0.05, timestep=0.002)
     assert request_steps(short, 1) == 25
     pool = WorkerPool(zsession, "mujoco", timeout_s=30, max_request_steps=200)
     try:
