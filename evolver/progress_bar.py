@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import logging
 import sys
+import time
 from typing import TextIO
 
 from models.wire.telemetry import Progress
@@ -39,3 +40,28 @@ class ConsoleProgress:
         end = "\n" if done == p.generations else ""
         self.stream.write(f"\r[{bar}] {text}\x1b[K{end}")
         self.stream.flush()
+
+
+class StudyProgress:
+    """Episodes played of a study: a live count on a terminal, a log line per tenth
+    otherwise."""
+
+    def __init__(self, stream: TextIO = sys.stderr) -> None:
+        self.stream = stream
+        self.tty = stream.isatty()
+        self._start = time.monotonic()
+        self._logged = -1
+
+    def __call__(self, done: int, total: int) -> None:
+        spent = time.monotonic() - self._start
+        eta = spent * (total - done) / done if done else 0.0
+        text = f"study: {done}/{total} episodes  ETA {duration(eta)}"
+        if self.tty:
+            self.stream.write(f"\r{text}\x1b[K")
+        elif 10 * done // total > self._logged:
+            self._logged = 10 * done // total
+            log.info("%s", text)
+
+    def close(self) -> None:
+        if self.tty:
+            self.stream.write("\n")

@@ -5,10 +5,14 @@ from __future__ import annotations
 import json
 import math
 import os
+import tomllib
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from models.errors import InputError
+
+T = TypeVar("T")
 
 
 def read_text(path: str | Path) -> str:
@@ -26,6 +30,18 @@ def read_json(path: str | Path) -> Any:
         return json.loads(read_text(path))
     except json.JSONDecodeError as exc:
         raise InputError(f"{path}: not JSON ({exc.msg} at line {exc.lineno})") from None
+
+
+def load_toml(path: str | Path, build: Callable[[dict[str, Any]], T]) -> T:
+    """``build`` of the TOML file's table; every error names the file."""
+    try:
+        data = tomllib.loads(read_text(path))
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: not TOML ({exc})") from None
+    try:
+        return build(data)
+    except InputError as exc:
+        raise InputError(f"{path}: {exc}") from None
 
 
 def write_atomic(path: Path, text: str) -> None:

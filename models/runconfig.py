@@ -7,6 +7,8 @@
     population = 120        # the paper
     generations = 500       # the paper
     engine = "bullet"       # primary engine
+    speed = 1.0             # playback evolution scores at (the paper: 1; models/motion/speed.py)
+    settle_s = 0.0          # s held after the motion, in evolution (the paper: none)
 
     [ga]
     tournament_size = 3     # the paper gives none; 3 is mild pressure for 120
@@ -24,28 +26,39 @@
     solver_iterations = 10
 
     [pool]
-    batch_size = 0          # 0: about 16 batches per worker
+    batch_size = 0          # 0: about 32 batches per worker
     batch_timeout_s = 60.0  # a batch not answered by then goes to another worker
     pipeline = 2            # batches in flight per worker
 
-    [gate]                  # see models/gate.py for the verdict rule
+    [gate]                  # see models/gate/rules.py for the verdict rule
     threshold = 1000.0      # primary fitness for a generation's best to become a candidate
-    trials = 5              # K trials per validation stage
+    trials = 5              # K trials per validation stage and speed
     unstable_fraction = 0.5
     instability_tilt_deg = 30.0
     hold_ratio = 0.6
     validator_workers = 1   # local workers per validation engine
     ticket_ttl_s = 600.0
     max_speed = 1.0         # fastest speed factor a ticket may carry
+    speeds = [0.25, 0.5, 1.0]   # validated one by one; a ticket only for a validated one
+    settle_s = 1.0          # s the robot must stay up after the motion
 
     [[gate.stages]]         # the chain after the primary engine, in order
     engine = "mujoco"
-    [gate.stages.perturb]
-    friction = [0.8, 1.2]
-    mass_scale = [0.95, 1.05]
-    mass_jitter = 0.03
-    ball_offset = 0.01      # m, either way, both axes
-    latency = [0.0, 0.03]   # s
+    [gate.stages.perturb]   # what varies between real NAOs and floors (estimates)
+    friction = [0.6, 1.3]           # robot-floor and all sliding friction, factor
+    ball_friction = [0.7, 1.3]      # the ball's sliding friction, factor on top
+    ball_rolling = [0.5, 2.5]       # the ball's rolling resistance, factor
+    mass_scale = [0.97, 1.08]
+    mass_jitter = 0.05              # per-link relative spread
+    com_jitter = 0.003              # m per link (0 for a bullet stage)
+    ball_offset = 0.01              # m, either way, both axes
+    latency = [0.0, 0.05]           # s
+    stiffness_scale = [0.6, 1.1]    # servo kp, factor
+    damping_scale = [0.8, 1.6]      # back-EMF damping, factor
+    torque_scale = [0.7, 1.0]       # stall torque and cap, factor
+    backlash = [0.0, 0.03]          # rad of gear play
+    floor_stiffness = [5e4, 5e6]    # N/m, log-uniform: foam mat to hard floor
+    floor_tilt = 1.0                # deg at most, any direction
 
 Unknown keys, wrong types and out-of-range values are refused with the key's
 dotted name.
@@ -54,19 +67,22 @@ dotted name.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
 from models.errors import InputError
-from models.files import read_text
+from models.files import load_toml
 from models.gate.rules import GateConfig, Perturbation, Stage, Thresholds
 from models.ids import content_id
 from models.motion.genome import GenomeCoding
+from models.tables import table, typed
 from models.task.settings import SimSettings, default_settings
 from models.vocab import ENGINES
-from models.wire.evaluation import MAX_REQUEST_STEPS, request_steps
+from models.wire.evaluation import MAX_REQUEST_STEPS, EvalItem, request_steps
+
+#: The ``[run]`` section's keys.
+RUN_KEYS = ("seed", "population", "generations", "engine", "speed", "settle_s")
 
 
 @dataclass(frozen=True)
@@ -90,6 +106,8 @@ class RunConfig:
     population: int = 120
     generations: int = 500
     engine: str = "bullet"
+    speed: float = 1.0
+    settle_s: float = 0.0
     ga: GAConfig = field(default_factory=GAConfig)
     genome: GenomeCoding = field(default_factory=GenomeCoding)
     sim: dict[str, Any] = field(default_factory=dict)
@@ -111,7 +129,10 @@ class RunConfig:
         _check_range("pool.batch_size", self.pool.batch_size, 0, 1000)
         _check_range("pool.batch_timeout_s", self.pool.batch_timeout_s, 0.1, 86_400.0)
         _check_range("pool.pipeline", self.pool.pipeline, 1, 16)
-        steps = request_steps(self.sim_settings(), 1)  # refuses a bad [sim] table now
+        _check_range("run.speed", self.speed, 0.01, 1.0)
+        _check_range("run.settle_s", self.settle_s, 0.0, 60.0)
+        item = EvalItem(0, genome="", speed=self.speed, settle_s=self.settle_s)
+        steps = request_steps(self.sim_settings(), [item])  # refuses a bad [sim] table now
         if steps > MAX_REQUEST_STEPS:
             raise InputError(
                 f"sim: one evaluation would take {steps:,} physics steps, more than a worker "
@@ -138,7 +159,7 @@ class RunConfig:
         d = self.to_dict()
         gate = d["gate"]
         return {
-            "run": {k: d[k] for k in ("seed", "population", "generations", "engine")},
+            "run": {k: d[k] for k in RUN_KEYS},
             "ga": d["ga"],
             "genome": d["genome"],
             "sim": d["sim"],
@@ -163,48 +184,47 @@ class RunConfig:
         for key in data:
             if key not in sections:
                 raise InputError(f"{key}: unknown section (known: {', '.join(sorted(sections))})")
-        run_keys = ("seed", "population", "generations", "engine")
-        run = _typed(
-            data.get("run", {}), "run", {k: v for k, v in _types(cls).items() if k in run_keys}
+        run = typed(
+            data.get("run", {}), "run", {k: v for k, v in _types(cls).items() if k in RUN_KEYS}
         )
         return cls(
             **run,
-            ga=GAConfig(**_typed(data.get("ga", {}), "ga", _types(GAConfig))),
-            genome=GenomeCoding(**_typed(data.get("genome", {}), "genome", _types(GenomeCoding))),
-            sim=dict(_table(data.get("sim", {}), "sim")),
-            pool=PoolConfig(**_typed(data.get("pool", {}), "pool", _types(PoolConfig))),
-            gate=gate_from_dict(_table(data.get("gate", {}), "gate")),
+            ga=GAConfig(**typed(data.get("ga", {}), "ga", _types(GAConfig))),
+            genome=GenomeCoding(**typed(data.get("genome", {}), "genome", _types(GenomeCoding))),
+            sim=dict(table(data.get("sim", {}), "sim")),
+            pool=PoolConfig(**typed(data.get("pool", {}), "pool", _types(PoolConfig))),
+            gate=gate_from_dict(table(data.get("gate", {}), "gate")),
         )
 
     @classmethod
     def load(cls, path: str | Path) -> RunConfig:
-        try:
-            data = tomllib.loads(read_text(path))
-        except tomllib.TOMLDecodeError as exc:
-            raise InputError(f"{path}: not TOML ({exc})") from None
-        try:
-            return cls.from_dict(data)
-        except InputError as exc:
-            raise InputError(f"{path}: {exc}") from None
+        return load_toml(path, cls.from_dict)
 
 
-_KIND_NAMES = {"int": "an integer", "float": "a number", "str": "a string"}
-
-
-def gate_from_dict(table: dict[str, Any]) -> GateConfig:
+def gate_from_dict(section: dict[str, Any]) -> GateConfig:
     """The ``[gate]`` section, with its ``[[gate.stages]]`` and their ``perturb`` tables."""
-    plain = {k: v for k, v in table.items() if k != "stages"}
-    top = _typed(plain, "gate", _types(GateConfig) | _types(Thresholds))
+    plain = {k: v for k, v in section.items() if k not in ("stages", "speeds")}
+    types = {k: v for k, v in (_types(GateConfig) | _types(Thresholds)).items() if k != "speeds"}
+    top = typed(plain, "gate", types)
+    if "speeds" in section:
+        speeds = section["speeds"]
+        if not isinstance(speeds, list) or not all(
+            isinstance(s, int | float) and not isinstance(s, bool) for s in speeds
+        ):
+            raise InputError(f"gate.speeds: must be a list of numbers, got {speeds!r}")
+        top["speeds"] = tuple(float(s) for s in speeds)
     thresholds = Thresholds(**{k: top.pop(k) for k in list(top) if k in _types(Thresholds)})
     stages = []
-    raw = table.get("stages", [asdict(Stage())])
+    raw = section.get("stages", [asdict(Stage())])
     if not isinstance(raw, list | tuple) or not all(isinstance(s, dict) for s in raw):
         raise InputError("gate.stages: must be an array of tables ([[gate.stages]])")
     for s in raw:
-        entry = _typed(
+        entry = typed(
             {k: v for k, v in s.items() if k != "perturb"}, "gate.stages", {"engine": "str"}
         )
-        perturb = _table(s.get("perturb", {}), "gate.stages.perturb")
+        perturb = dict(table(s.get("perturb", {}), "gate.stages.perturb"))
+        if entry.get("engine") == "bullet":  # PyBullet cannot move centres of mass
+            perturb.setdefault("com_jitter", 0.0)
         known = _types(Perturbation)
         for key in perturb:
             if key not in known:
@@ -218,30 +238,6 @@ def gate_from_dict(table: dict[str, Any]) -> GateConfig:
 def _types(cls: type) -> dict[str, str]:
     """Field name -> annotation text (``from __future__ import annotations`` keeps them strings)."""
     return {f.name: str(f.type) for f in fields(cls)}
-
-
-def _table(value: Any, where: str) -> dict[str, Any]:
-    if not isinstance(value, dict):
-        raise InputError(f"{where}: must be a table")
-    return value
-
-
-def _typed(value: Any, where: str, types: dict[str, Any]) -> dict[str, Any]:
-    table = _table(value, where)
-    out = {}
-    for key, v in table.items():
-        if key not in types:
-            raise InputError(f"{where}.{key}: unknown key (known: {', '.join(sorted(types))})")
-        kind = types[key]
-        ok = {
-            "int": isinstance(v, int) and not isinstance(v, bool),
-            "float": isinstance(v, int | float) and not isinstance(v, bool),
-            "str": isinstance(v, str),
-        }[kind]
-        if not ok:
-            raise InputError(f"{where}.{key}: must be {_KIND_NAMES[kind]}, got {v!r}")
-        out[key] = float(v) if kind == "float" else v
-    return out
 
 
 def _check_range(name: str, value: float, lo: float, hi: float) -> None:

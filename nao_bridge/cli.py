@@ -21,6 +21,7 @@ import zenoh
 
 from models.errors import InputError
 from models.gate.tickets import load_key
+from models.motion.speed import SETTLE_S
 from models.vocab import TARGETS
 from models.wire.keys import ROBOT_TOKEN
 from nao_bridge.bridge import Bridge, BridgeConfig
@@ -92,7 +93,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=1.0,
         help="motion sent to NAOqi ahead, s: what the robot plays on if the bridge dies (1.0)",
     )
-    p.add_argument("--settle", type=float, default=1.0, help="watch after the motion, s (1.0)")
+    p.add_argument(
+        "--settle",
+        type=float,
+        default=SETTLE_S,
+        help=f"watch after the motion, s ({SETTLE_S:g}: the gate's settle)",
+    )
     p.add_argument(
         "--fall-tilt", type=float, default=45.0, help="torso tilt counted as a fall, deg (45)"
     )

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from models.motion.speed import SETTLE_S
 from models.robot.joints import JOINT_NAMES, STAND_INIT
 from nao_bridge.execution import Execution
 from nao_bridge.naoqi import LinkDown, NaoqiError, NaoqiLink
@@ -43,7 +44,7 @@ class PlayConfig:
     feed_ahead_s: float = 1.0
     feed_every_s: float = 0.2
     knot_dt: float = 0.05
-    settle_s: float = 1.0
+    settle_s: float = SETTLE_S
     #: Joints further than this (rad) from StandInit get a lead-in with ALRobotPosture.
     start_tolerance: float = 0.1
     lead_in_speed: float = 0.2

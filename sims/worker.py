@@ -76,16 +76,24 @@ class EvalService:
             if request.engine != self.engine:
                 raise MessageError(f"this worker runs {self.engine}, not {request.engine}")
             st = request.settings
-            steps = request_steps(st, len(request.items))
+            steps = request_steps(st, request.items)
             if steps > self.max_steps:
                 raise MessageError(
-                    f"the request needs {steps:,} physics steps ({len(request.items)} items x "
-                    f"{st.episode_s:g} s at {st.timestep:g} s), more than this worker's "
+                    f"the request needs {steps:,} physics steps ({len(request.items)} items of "
+                    f"{st.episode_s:g} s or more at {st.timestep:g} s), more than this worker's "
                     f"--max-steps {self.max_steps:,}: send smaller batches"
                 )
             ev = self.evaluator(request.settings)
             episodes = tuple(
-                (item.id, ev.evaluate(item.resolve(), item.scenario or request.scenario))
+                (
+                    item.id,
+                    ev.evaluate(
+                        item.resolve(),
+                        item.scenario or request.scenario,
+                        item.speed,
+                        item.settle_s,
+                    ),
+                )
                 for item in request.items
             )
         except InputError as exc:

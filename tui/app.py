@@ -290,7 +290,10 @@ class DualsimApp(OperatorActions, App[None]):
         if m.severity == "error":
             self.notify(m.text, severity="error")
 
-    def on_gate_view_highlighted(self, _: GateView.Highlighted) -> None:
+    def on_gate_view_highlighted(self, m: GateView.Highlighted) -> None:
+        offered = self._offered(m.candidate)
+        if offered and self.speed not in offered:  # the slowest validated one: the safe start
+            self.speed = offered[0]
         self.refresh_views("gate", "robot")
 
     def on_tabbed_content_tab_activated(self, m: TabbedContent.TabActivated) -> None:
@@ -332,6 +335,12 @@ class DualsimApp(OperatorActions, App[None]):
         bridge = robot.state.max_speed if robot is not None and robot.state is not None else 1.0
         return min(self.run_picture.max_speed, bridge)
 
+    def _offered(self, cid: str) -> tuple[float, ...]:
+        """The speeds the candidate may be run at here: validated, and within the maxima."""
+        view = self.candidates.views.get(cid)
+        top = self._top_speed()
+        return tuple(s for s in view.validated_speeds() if s <= top) if view else ()
+
     def _controls(self) -> Controls:
         cid = self.gate_view.selected
         return Controls(
@@ -339,6 +348,7 @@ class DualsimApp(OperatorActions, App[None]):
             speed=self.speed,
             max_speed=self._top_speed(),
             candidate=self.candidates.views.get(cid),
+            offered=self._offered(cid),
             heartbeat=self.link is not None and bool(self.link.holding),
             note=self.note,
         )

@@ -3,7 +3,9 @@
 An evolver with local workers (PyBullet evolves, MuJoCo validates: the paper's
 direction) on a new SQLite file, serving the gate after the run;
 the mock robot; a bridge on it holding the evolver's ticket key. The settings are
-small enough to reach a validated kick in well under a minute on two cores.
+small enough to reach a validated kick in about three minutes on two cores: the demo
+evolves at the speed its robot may play (0.5, then a settle second), so what evolution
+keeps is what the gate checks and the robot runs.
 
 The evolver runs at a lower CPU priority (``nice``) so the console and the mock
 robot's real-time world keep their share. Every process is told to stop with its
@@ -40,6 +42,9 @@ class DemoSettings:
     generations: int = 80
     seed: int = 1
     engine: str = "bullet"
+    #: Evolve at the speed the robot plays, with a settle second after the motion.
+    speed: float = 0.5
+    settle_s: float = 1.0
     validator: str = "mujoco"
     #: Standing still scores 500; 800 needs the ball 0.6 m forward without a fall.
     threshold: float = 800.0
@@ -54,7 +59,8 @@ class DemoSettings:
     def run_file(self) -> str:
         return (
             f"[run]\npopulation = {self.population}\ngenerations = {self.generations}\n"
-            f'seed = {self.seed}\nengine = "{self.engine}"\n\n'
+            f'seed = {self.seed}\nengine = "{self.engine}"\n'
+            f"speed = {self.speed}\nsettle_s = {self.settle_s}\n\n"
             f"[gate]\nthreshold = {self.threshold}\ntrials = {self.trials}\n"
             f"validator_workers = 1\nmax_speed = {self.max_speed}\n\n"
             f'[[gate.stages]]\nengine = "{self.validator}"\n'
@@ -63,7 +69,8 @@ class DemoSettings:
     def note(self, folder: Path) -> str:
         return (
             f"[b]Demo[/]: {ENGINE_NAMES[self.engine]} evolves (population {self.population}, "
-            f"{self.generations} generations), {ENGINE_NAMES[self.validator]} validates "
+            f"{self.generations} generations, at speed {self.speed:g}), "
+            f"{ENGINE_NAMES[self.validator]} validates "
             f"({self.trials} perturbed trials per candidate); "
             f"a generation's best becomes a candidate from fitness {self.threshold:.0f} (standing "
             f"still scores 500). Mock robot [b]{self.robot}[/], speed at most "

@@ -48,6 +48,12 @@ def trials(view: CandidateView) -> str:
     return f"{len(view.trials)}, {view.falls} fell"
 
 
+def speeds(view: CandidateView) -> str:
+    """The speeds a candidate is validated at (``0.25 1``), or ``-``."""
+    passed = view.validated_speeds()
+    return " ".join(f"{s:g}" for s in passed) if passed else "-"
+
+
 def outcome(view: CandidateView) -> str:
     """The latest execution's result on a robot, or ``-``."""
     if not view.executions:

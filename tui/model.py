@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from models.gate.rules import GateConfig
 from models.wire.candidates import CandidateView
 from models.wire.robot_protocol import Outcome, RobotState
 from models.wire.telemetry import Progress, Status
@@ -69,6 +70,12 @@ class RunPicture:
     def max_speed(self) -> float:
         """The fastest speed the gate will sign a ticket for (1.0 until it says)."""
         return float(self.config.get("gate", {}).get("max_speed", 1.0))
+
+    @property
+    def speeds(self) -> tuple[float, ...]:
+        """The speeds the gate validates, slowest first (its defaults until it says)."""
+        given = self.config.get("gate", {}).get("speeds")
+        return tuple(sorted(float(s) for s in given)) if given else GateConfig().speeds
 
     @property
     def engine(self) -> str:

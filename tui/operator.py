@@ -15,7 +15,6 @@ from models.wire.robot_protocol import ExecuteRequest
 from tui.dialogs import ConfirmNao, RejectReason
 from tui.link import HEARTBEAT_WAIT_S
 from tui.messages import LinkNote
-from tui.options import MIN_SPEED, SPEED_STEP
 
 
 class OperatorActions:
@@ -43,8 +42,18 @@ class OperatorActions:
         self.refresh_views("robot")
 
     def action_speed(self, direction: int) -> None:
+        """Step through the speeds on offer: the selected candidate's validated ones, or
+        (none selected) the gate's, within the maxima."""
         top = self._top_speed()
-        self.speed = round(min(top, max(MIN_SPEED, self.speed + direction * SPEED_STEP)), 2)
+        choices = self._offered(self.gate_view.selected) or tuple(
+            s for s in self.run_picture.speeds if s <= top
+        )
+        if not choices:
+            return
+        if direction > 0:
+            self.speed = next((s for s in choices if s > self.speed), choices[-1])
+        else:
+            self.speed = next((s for s in reversed(choices) if s < self.speed), choices[0])
         self.refresh_views("controls")
 
     def _chosen(self) -> str:
@@ -61,8 +70,24 @@ class OperatorActions:
         cid, kind = self._chosen(), self._target_kind()
         if cid and not kind:
             self.notify("No robot to approve for: no bridge state seen", severity="warning")
-        elif cid:
-            self.gate(GateRequest("approve", cid, kind, self._speed(), operator=self._op()))
+        elif cid and self._speed_offered(cid):
+            self.gate(GateRequest("approve", cid, kind, self.speed, operator=self._op()))
+
+    def _speed_offered(self, cid: str) -> bool:
+        """Whether the chosen speed is one the gate validated for ``cid`` (else say so)."""
+        offered = self._offered(cid)
+        if self.speed in offered:
+            return True
+        if offered:
+            text = ", ".join(f"{s:g}" for s in offered)
+            self.note = f"{cid} is not validated at speed {self.speed:g}: choose {text} (- +)"
+        else:
+            self.note = (
+                f"{cid} is validated at no speed this robot may run (maximum {self._top_speed():g})"
+            )
+        self.notify(self.note, severity="warning")
+        self.refresh_views("controls")
+        return False
 
     def action_reject(self) -> None:
         cid = self._chosen()
@@ -86,7 +111,9 @@ class OperatorActions:
         if not kind:
             self.notify("No robot to run on: no bridge state seen", severity="warning")
             return
-        speed = self._speed()
+        if not self._speed_offered(cid):
+            return
+        speed = self.speed
         if kind == "nao":
             question = (
                 f"Run [b]{cid}[/] on the [b red]real NAO[/] [b]{robot}[/] at speed "
@@ -108,9 +135,6 @@ class OperatorActions:
         self.note = f"Sending {cid} to {robot} at speed {speed:g} ..."
         self.refresh_views("controls")
         self.execute(cid, robot, kind, speed, held)
-
-    def _speed(self) -> float:
-        return min(self.speed, self._top_speed())
 
     def _op(self) -> str:
         return self.options.operator

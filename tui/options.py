@@ -14,7 +14,6 @@ from models.wire.keys import ROBOT_TOKEN, RUN_STATUS
 from runtime.zenoh_cli import ZenohOptions, add_zenoh_arguments, zenoh_options
 
 DEFAULT_SPEED = 0.25
-SPEED_STEP = 0.05
 MIN_SPEED = 0.05
 
 

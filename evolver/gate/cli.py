@@ -3,8 +3,9 @@
 ``list`` reads the run store. ``approve``, ``reject`` and ``revalidate`` go to
 the running evolver over Zenoh when it answers, so it stays the only writer;
 with no evolver running they act on the store directly (``revalidate`` then
-starts local validator workers). ``study`` plays every candidate on both
-reality profiles and prints the paper's validation table.
+starts local validator workers). ``study`` plays every candidate on reality profiles
+(the shipped fleet, or your own files) at each speed, and prints the paper's validation
+table with intervals.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -22,11 +24,14 @@ from evolver.gate.api import GateAPI
 from evolver.gate.service import Gate
 from evolver.gate.study import format_table, run_study, study_table
 from evolver.pool.local import WorkerStartError, local_pools
+from evolver.progress_bar import StudyProgress
 from evolver.store import RunStore
+from models.checks import integer, number
 from models.errors import InputError
+from models.gate.speeds import speed_text
 from models.gate.tickets import load_or_create_key
 from models.runconfig import RunConfig
-from models.task.reality import FAMILIES
+from models.task.reality import fleet, reality, shipped
 from models.vocab import TARGETS
 from models.wire.candidates import CandidateView, GateReply, GateRequest
 from models.wire.evaluation import decode_error
@@ -65,10 +70,34 @@ def build_parser() -> argparse.ArgumentParser:
     reject = command("reject", "take a candidate out of the running")
     reject.add_argument("--reason", default="", help="why (recorded)")
     command("revalidate", "run the validation chain again")
-    study = command("study", "every candidate on both reality profiles: verdict vs outcome", False)
-    study.add_argument("--json", action="store_true")
-    study.add_argument("--families", nargs="+", choices=FAMILIES, default=list(FAMILIES))
-    study.add_argument("--local-workers", type=int, default=1, help="per family (default 1)")
+    study = command(
+        "study",
+        "every candidate on every reality at every speed, N times: the gate's verdict per "
+        "speed against what reality did, with 95-percent Wilson intervals and the lift",
+        False,
+    )
+    study.add_argument(
+        "--reality",
+        action="append",
+        metavar="FILE|NAME",
+        help="a reality file, or a shipped one's name (repeatable; default: the shipped "
+        f"fleet: {', '.join(shipped())})",
+    )
+    study.add_argument(
+        "--speed",
+        action="append",
+        type=float,
+        metavar="S",
+        help="a speed to play at (repeatable; default: the speeds the gate validates)",
+    )
+    study.add_argument("--repeats", type=int, default=3, help="seeded plays of each (default 3)")
+    study.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    study.add_argument(
+        "--local-workers",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="local workers per engine family (default: one per core)",
+    )
     return parser
 
 
@@ -97,14 +126,17 @@ def _print_list(views: list[CandidateView], as_json: bool) -> None:
         print(json.dumps([v.to_dict() for v in views]))
         return
     head = f"{'candidate':<16} {'gen':>4} {'primary':>8} {'state':<11} {'verdict':<10}"
-    print(f"{head} trials (fitness; F = fell)")
+    print(f"{head} per speed: verdict (falls in its trials)")
     for v in views:
-        trials = " ".join(
-            f"{t.episode.fitness:.0f}{'F' if t.episode.fell else ''}" for t in v.trials
+        per_speed = "  ".join(
+            f"{speed_text(s.speed)}: {s.verdict}"
+            f" ({sum(t.episode.fell for t in v.trials if t.speed == s.speed)}"
+            f"/{sum(t.speed == s.speed for t in v.trials)} fell)"
+            for s in v.speeds
         )
         print(
             f"{v.id:<16} {v.generation:>4} {v.fitness:8.0f} {v.state:<11} "
-            f"{v.verdict or '-':<10} {trials}"
+            f"{v.verdict or '-':<10} {per_speed}"
         )
 
 
@@ -120,6 +152,24 @@ def _offline(
         gate.revalidate(request.candidate, request.operator)
         validated = gate.validate(request.candidate, request.operator)
         return True, GateReply(candidate=gate.view(validated))
+
+
+def _study(gate: Gate, args: argparse.Namespace, pools_at: Any) -> int:
+    realities = [reality(r) for r in args.reality] if args.reality else fleet()
+    speeds = args.speed or list(gate.config.gate.speeds)
+    for s in speeds:
+        number("--speed", s, 0.01, 1.0)
+    integer("--repeats", args.repeats, 1, 100)
+    integer("--local-workers", args.local_workers, 1, 256)
+    engines = list(dict.fromkeys(r.engine for r in realities))
+    bar = StudyProgress()
+    with pools_at(engines, args.local_workers, ".study.log") as pools:
+        played = run_study(gate, pools, realities, speeds, args.repeats, bar)
+    bar.close()
+    log.info("study: %d episodes on %d realities", played, len(realities))
+    result = study_table(gate.candidates, {(r.name, s) for r in realities for s in speeds})
+    print(json.dumps(result) if args.json else format_table(result))
+    return 0
 
 
 def run(args: argparse.Namespace) -> int:
@@ -141,11 +191,7 @@ def run(args: argparse.Namespace) -> int:
                 return local_pools(session, engines, local, workers, log_path, args.command)
 
             if args.command == "study":
-                with pools_at(args.families, args.local_workers, ".study.log") as pools:
-                    run_study(gate, pools, args.families)
-                result = study_table(gate)
-                print(json.dumps(result) if args.json else format_table(result))
-                return 0
+                return _study(gate, args, pools_at)
             request = GateRequest(
                 args.command,
                 args.candidate,

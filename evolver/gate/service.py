@@ -16,6 +16,7 @@ from evolver.pool.scheduler import PoolStopped, WorkerPool
 from evolver.store import RunStore
 from models.gate.lifecycle import GateError
 from models.gate.rules import classify
+from models.gate.speeds import SpeedVerdict, refuse_speed, summary
 from models.gate.tickets import Ticket, sign
 from models.motion import genome
 from models.motion.keyframes import Motion
@@ -77,6 +78,7 @@ class Gate:
             fitness=c.fitness,
             genome=c.genome,
             motion_hash=c.motion_hash,
+            speeds=self.candidates.speeds(c.id),
             trials=self.candidates.trials(c.id),
             executions=self.candidates.executions(c.id),
             history=self.candidates.history(c.id),
@@ -135,6 +137,10 @@ class Gate:
             timer.cancel()
 
     def validate(self, cid: str, actor: str = "evolver") -> Candidate:
+        """Every stage plays the motion at each speed still open: unperturbed (trial 0),
+        then under K perturbations. A speed's verdict is the first stage's that is not
+        ``validated`` (or ``validated`` after the last); the candidate's is the best over
+        its speeds, so it can be approved only where it passed."""
         c = self.candidates.get(cid)
         if c is None:
             raise GateError(f"no candidate {cid!r}")
@@ -142,38 +148,68 @@ class Gate:
             c = self._move(cid, "validating", "validation started", actor)
         elif c.state != "validating":
             return c
-        motion = self.motion_of(c.genome)
-        t = self.config.gate.thresholds
-        for index, stage in enumerate(self.config.gate.stages):
-            scenarios = [stage.perturb.trial(cid, index, k) for k in range(t.trials)]
-            episodes = self._trials(stage.engine, motion, scenarios)
-            self.candidates.put_trials(
-                cid,
-                index,
-                stage.engine,
-                [(s.to_dict(), e) for s, e in zip(scenarios, episodes, strict=True)],
-            )
-            verdict = classify(c.fitness, episodes, t)
+        motion, gate = self.motion_of(c.genome), self.config.gate
+        reference: dict[float, float] = {}
+        decided: dict[float, SpeedVerdict] = {}
+        for index, stage in enumerate(gate.stages):
+            speeds = [s for s in gate.speeds if s not in decided]
+            if not speeds:
+                break
             where = f"stage {index + 1} ({stage.engine})"
-            if verdict.verdict != "validated" or index + 1 == len(self.config.gate.stages):
-                log.info("%s: %s in %s: %s", cid, verdict.verdict, where, verdict.reason)
-                return self._move(
+            scenarios = [Scenario()] + [
+                stage.perturb.trial(cid, index, k) for k in range(1, gate.thresholds.trials + 1)
+            ]
+            played = self._trials(stage.engine, motion, scenarios, speeds)
+            last = index + 1 == len(gate.stages)
+            for speed, episodes in zip(speeds, played, strict=True):
+                self.candidates.put_trials(
                     cid,
-                    verdict.verdict,
-                    f"{where}: {verdict.reason}",
-                    actor,
-                    verdict=verdict.verdict,
+                    index,
+                    speed,
+                    stage.engine,
+                    [(sc.to_dict(), e) for sc, e in zip(scenarios, episodes, strict=True)],
                 )
-        raise AssertionError("unreachable: the last stage always decides")
+                reference.setdefault(speed, self._reference(c, speed, episodes[0]))
+                v = classify(reference[speed], episodes, gate.thresholds)
+                if v.verdict != Verdict.VALIDATED or last:
+                    decided[speed] = SpeedVerdict(
+                        speed,
+                        v.verdict,
+                        f"{where}: {v.reason}",
+                        reference[speed],
+                        episodes[0].ball_dx,
+                    )
+                    self.candidates.put_speed(cid, decided[speed])
+        verdict, reason = summary(list(decided.values()))
+        log.info("%s: %s (%s)", cid, verdict, reason)
+        return self._move(cid, verdict, reason, actor, verdict=verdict)
 
-    def _trials(self, engine: str, motion: Motion, scenarios: list[Scenario]) -> list[Episode]:
+    def _reference(self, c: Candidate, speed: float, nominal: Episode) -> float:
+        """The fitness trials at ``speed`` must hold: the primary's own where evolution
+        played at that speed, else the first stage's unperturbed play."""
+        if (speed, self.config.gate.settle_s) == (self.config.speed, self.config.settle_s):
+            return c.fitness
+        return nominal.fitness
+
+    def _trials(
+        self, engine: str, motion: Motion, scenarios: list[Scenario], speeds: list[float]
+    ) -> list[list[Episode]]:
+        """Each scenario at each speed, one item per worker request; per speed, in order."""
         pool = self._pools.get(engine)
         if pool is None:
             raise GateError(f"no {engine} workers for validation")
         settings = default_settings(engine).with_(episode_s=self._episode_s)
-        items = [EvalItem(k, motion=motion, scenario=s) for k, s in enumerate(scenarios)]
+        settle = self.config.gate.settle_s
+        items = [
+            EvalItem(len(scenarios) * i + k, motion=motion, scenario=sc, speed=s, settle_s=settle)
+            for i, s in enumerate(speeds)
+            for k, sc in enumerate(scenarios)
+        ]
         results = pool.evaluate(items, settings, Scenario(), batch_size=1, stop=self._stop)
-        return [results[k][0] for k in range(len(scenarios))]
+        return [
+            [results[len(scenarios) * i + k][0] for k in range(len(scenarios))]
+            for i in range(len(speeds))
+        ]
 
     # --- operator decisions --------------------------------------------------------
 
@@ -185,6 +221,7 @@ class Gate:
         c = self.candidates.get(request.candidate)
         if c is None:
             raise GateError(f"no candidate {request.candidate!r}")
+        refuse_speed(self.candidates.speeds(c.id), request.speed)
         c = self._move(
             c.id,
             "approved",

@@ -1,28 +1,45 @@
-"""The paper's validation table, in silico: every candidate of a run, whatever its
-verdict, played once on each reality profile (one built on each engine family), and
-the gate's verdict set against what "reality" did."""
+"""The paper's validation table, in silico, as evidence: every candidate of a run,
+whatever its verdicts, played on every reality profile at every speed, ``repeats``
+seeded times each, and the gate's verdict at that speed set against what "reality" did
+(DESIGN.md, "Speed": transferred = no fall and at least half the ball travel the gate's
+engine predicted at that speed)."""
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 from evolver.gate.service import Gate
-from evolver.pool.scheduler import WorkerPool
+from evolver.gate.tables import GateStore, StudyRow
+from evolver.pool.scheduler import Batch, WorkerPool
+from models.gate.speeds import SpeedVerdict, speed_text
 from models.task.episode import Episode
-from models.task.reality import reality
+from models.task.reality import Reality
+from models.vocab import Verdict
 from models.wire.evaluation import EvalItem
 
-#: An effective kick on "reality": no fall and the ball at least this far forward (m).
-KICK_M = 0.1
-OUTCOMES = ("transferred", "no kick", "fell")
-GROUPS = ("validated", "marginal", "unstable")
+OUTCOMES = ("transferred", "no_kick", "fell")
+GROUPS = (Verdict.VALIDATED, Verdict.MARGINAL, Verdict.UNSTABLE)
+#: A robot must move the ball at least this share of the predicted travel.
+TRANSFER_SHARE = 0.5
 
 
-def outcome(e: Episode) -> str:
+def outcome(e: Episode, predicted_ball_dx: float) -> str:
     if e.fell:
         return "fell"
-    return "transferred" if e.ball_dx >= KICK_M else "no kick"
+    return "transferred" if e.ball_dx >= TRANSFER_SHARE * predicted_ball_dx else "no_kick"
+
+
+def wilson(hits: int, total: int, z: float = 1.96) -> tuple[float, float] | None:
+    """Wilson's 95 % score interval for a rate (sound at small counts and at 0 or 1)."""
+    if total == 0:
+        return None
+    p = hits / total
+    centre = (p + z * z / (2 * total)) / (1 + z * z / total)
+    half = z * math.sqrt(p * (1 - p) / total + z * z / (4 * total * total)) / (1 + z * z / total)
+    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 @dataclass(frozen=True)
@@ -34,69 +51,184 @@ class Rate:
     def rate(self) -> float | None:
         return self.hits / self.total if self.total else None
 
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "hits": self.hits,
+            "total": self.total,
+            "rate": self.rate,
+            "ci95": wilson(*self.pair),
+        }
+
+    @property
+    def pair(self) -> tuple[int, int]:
+        return self.hits, self.total
+
     def text(self) -> str:
-        return f"{self.hits}/{self.total}" + (f" = {self.rate:.0%}" if self.total else "")
+        if not self.total:
+            return "0/0"
+        lo, hi = wilson(self.hits, self.total) or (0.0, 0.0)
+        return f"{self.hits}/{self.total} = {self.rate:.0%} [{lo:.0%}, {hi:.0%}]"
 
 
-def run_study(gate: Gate, pools: dict[str, WorkerPool], families: list[str], seed: int = 0) -> None:
-    """Play every candidate on each family's reality and store the episodes."""
+def run_study(
+    gate: Gate,
+    pools: dict[str, WorkerPool],
+    realities: Sequence[Reality],
+    speeds: Sequence[float],
+    repeats: int,
+    progress: Callable[[int, int], None] | None = None,
+) -> int:
+    """Play every candidate on each reality at each speed, ``repeats`` times (the
+    reality's seed, then the next ones: other mass draws), and store the episodes.
+    Returns the number of episodes played."""
     candidates = gate.candidates.all()
     episode_s = gate.config.sim_settings().episode_s
-    for family in families:
-        r = reality(family, seed)
-        items = [EvalItem(i, motion=gate.motion_of(c.genome)) for i, c in enumerate(candidates)]
-        results = pools[family].evaluate(items, r.settings.with_(episode_s=episode_s), r.scenario)
-        for i, c in enumerate(candidates):
-            gate.candidates.put_study(c.id, r.name, results[i][0])
+    settle = gate.config.gate.settle_s
+    total, done = len(candidates) * len(realities) * len(speeds) * repeats, 0
+    for r in realities:
+        plan = [(c, s, k) for c in candidates for s in speeds for k in range(repeats)]
+        items = [
+            EvalItem(
+                n,
+                motion=gate.motion_of(c.genome),
+                scenario=r.with_seed(r.scenario.seed + k).scenario,
+                speed=s,
+                settle_s=settle,
+            )
+            for n, (c, s, k) in enumerate(plan)
+        ]
 
+        def tick(batch: Batch) -> None:
+            nonlocal done
+            done += len(batch.episodes)
+            if progress is not None:
+                progress(done, total)
 
-def study_table(gate: Gate) -> dict[str, Any]:
-    """Counts of reality outcome per verdict and the transfer rates, per reality."""
-    verdicts = {c.id: c.verdict for c in gate.candidates.all()}
-    by_reality: dict[str, list[tuple[str | None, Episode]]] = {}
-    for cid, name, episode in gate.candidates.studies():
-        by_reality.setdefault(name, []).append((verdicts.get(cid), episode))
-    out: dict[str, Any] = {}
-    for name, rows in sorted(by_reality.items()):
-        table = {g: dict.fromkeys(OUTCOMES, 0) for g in GROUPS}
-        pending = 0
-        for verdict, episode in rows:
-            if verdict in table:
-                table[verdict][outcome(episode)] += 1
-            else:
-                pending += 1
-        passed = Rate(table["validated"]["transferred"], sum(table["validated"].values()))
-        refused = Rate(
-            sum(table[g]["transferred"] for g in ("marginal", "unstable")),
-            sum(sum(table[g].values()) for g in ("marginal", "unstable")),
+        settings = r.settings.with_(episode_s=episode_s)
+        results = pools[r.engine].evaluate(items, settings, r.scenario, 1, tick)
+        gate.candidates.put_study(
+            [StudyRow(c.id, r.name, s, k, results[n][0]) for n, (c, s, k) in enumerate(plan)]
         )
-        out[name] = {
-            "table": table,
-            "not_yet_judged": pending,
-            "validated_transfer": [passed.hits, passed.total],
-            "rejected_transfer": [refused.hits, refused.total],
-            "validated_rate": passed.rate,
-            "rejected_rate": refused.rate,
-            "summary": (
-                f"validated transfer {passed.text()}, gate-rejected transfer {refused.text()}"
-            ),
-        }
-    return out
+    return total
+
+
+def study_rows(
+    store: GateStore, only: Collection[tuple[str, float]] | None = None
+) -> tuple[list[dict[str, Any]], int]:
+    """Counts per (reality, speed, verdict at that speed) of each outcome, and how many
+    episodes had no verdict to set against (a speed the gate did not judge). ``only``:
+    the (reality, speed) pairs to count (default: every stored one)."""
+    verdicts: dict[tuple[str, float], SpeedVerdict] = {}
+    for c in store.all():
+        for v in store.speeds(c.id):
+            verdicts[(c.id, v.speed)] = v
+    counts: dict[tuple[str, float, str], dict[str, int]] = {}
+    unjudged = 0
+    for row in store.studies():
+        if only is not None and (row.reality, row.speed) not in only:
+            continue
+        v = verdicts.get((row.candidate, row.speed))
+        if v is None:
+            unjudged += 1
+            continue
+        cell = counts.setdefault((row.reality, row.speed, v.verdict), dict.fromkeys(OUTCOMES, 0))
+        cell[outcome(row.episode, v.predicted_ball_dx)] += 1
+    rows = [
+        {"reality": r, "speed": s, "verdict": str(g), **cell}
+        for (r, s, g), cell in sorted(
+            counts.items(), key=lambda kv: (kv[0][0], kv[0][1], GROUPS.index(kv[0][2]))
+        )
+    ]
+    return rows, unjudged
+
+
+def _rates(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    def rate(groups: tuple[str, ...]) -> Rate:
+        picked = [r for r in rows if r["verdict"] in groups]
+        return Rate(
+            sum(r["transferred"] for r in picked), sum(sum(r[o] for o in OUTCOMES) for r in picked)
+        )
+
+    passed, refused = rate(("validated",)), rate(("marginal", "unstable"))
+    lift = passed.rate / refused.rate if passed.rate is not None and refused.rate else None
+    return {"validated": passed.to_dict(), "rejected": refused.to_dict(), "lift": lift}
+
+
+def _cell(row: dict[str, Any]) -> tuple[str, float]:
+    return row["reality"], row["speed"]
+
+
+def study_table(
+    store: GateStore, only: Collection[tuple[str, float]] | None = None
+) -> dict[str, Any]:
+    """The study as evidence: the rows, the transfer rates with Wilson intervals and the
+    lift per reality and speed, pooled per speed over the realities, and over all.
+    ``only``: the (reality, speed) pairs to report (default: every stored one)."""
+    rows, unjudged = study_rows(store, only)
+    cells = sorted({_cell(r) for r in rows})
+    speeds = sorted({r["speed"] for r in rows})
+    return {
+        "rows": rows,
+        "per_reality": [
+            {
+                "reality": name,
+                "speed": s,
+                **_rates([r for r in rows if (r["reality"], r["speed"]) == (name, s)]),
+            }
+            for name, s in cells
+        ],
+        "pooled": [{"speed": s, **_rates([r for r in rows if r["speed"] == s])} for s in speeds],
+        "all": _rates(rows),
+        "unjudged_episodes": unjudged,
+        "definition": (
+            f"transferred = no fall and the ball at least {TRANSFER_SHARE:.0%} as far forward "
+            "as the gate's engine predicted at that speed"
+        ),
+    }
+
+
+def _rate_text(r: dict[str, Any]) -> str:
+    return Rate(r["hits"], r["total"]).text()
+
+
+def _lift_text(lift: float | None) -> str:
+    return "-" if lift is None else f"{lift:.1f}x"
 
 
 def format_table(result: dict[str, Any]) -> str:
-    lines = []
-    for name, r in result.items():
-        lines.append(f"{name}: an effective kick = no fall and the ball >= {KICK_M} m forward")
-        lines.append(f"  {'verdict':<10}" + "".join(f"{o:>13}" for o in OUTCOMES) + f"{'total':>8}")
-        for g in GROUPS:
-            row = r["table"][g]
-            lines.append(
-                f"  {g:<10}"
-                + "".join(f"{row[o]:>13}" for o in OUTCOMES)
-                + f"{sum(row.values()):>8}"
-            )
-        lines.append(f"  {r['summary']}")
-        if r["not_yet_judged"]:
-            lines.append(f"  ({r['not_yet_judged']} candidates not yet validated are left out)")
+    """The study for a terminal: the pooled table first, then each reality."""
+    lines = [result["definition"], ""]
+    head = f"  {'':<36}{'speed':>6}  {'validated transfer':<24}{'rejected transfer':<24}{'lift':>6}"
+    lines.append("pooled over the realities (transfer rate, Wilson 95 % interval)")
+    lines.append(head)
+    for p in result["pooled"]:
+        lines.append(
+            f"  {'all realities':<36}{speed_text(p['speed']):>6}  {_rate_text(p['validated']):<24}"
+            f"{_rate_text(p['rejected']):<24}{_lift_text(p['lift']):>6}"
+        )
+    a = result["all"]
+    lines.append(
+        f"  {'all realities, all speeds':<36}{'':>6}  {_rate_text(a['validated']):<24}"
+        f"{_rate_text(a['rejected']):<24}{_lift_text(a['lift']):>6}"
+    )
+    lines += ["", "per reality", head]
+    for p in result["per_reality"]:
+        lines.append(
+            f"  {p['reality']:<36}{speed_text(p['speed']):>6}  {_rate_text(p['validated']):<24}"
+            f"{_rate_text(p['rejected']):<24}{_lift_text(p['lift']):>6}"
+        )
+    lines += ["", "outcomes per reality, speed and verdict"]
+    lines.append(
+        f"  {'reality':<36}{'speed':>6}  {'verdict':<10}" + "".join(f"{o:>12}" for o in OUTCOMES)
+    )
+    for r in result["rows"]:
+        lines.append(
+            f"  {r['reality']:<36}{speed_text(r['speed']):>6}  {r['verdict']:<10}"
+            + "".join(f"{r[o]:>12}" for o in OUTCOMES)
+        )
+    if result["unjudged_episodes"]:
+        lines.append(
+            f"  ({result['unjudged_episodes']} episodes at speeds the gate did not judge, or of "
+            "candidates not yet validated, are left out)"
+        )
     return "\n".join(lines)

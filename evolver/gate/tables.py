@@ -1,5 +1,7 @@
-"""The gate's tables in the run store: candidates, their trials, every transition, the
-tickets issued, the executions reported, and the reality study's episodes."""
+"""The gate's tables in the run store: candidates, their verdicts per speed and trials,
+every transition, the tickets issued, the executions reported, and the reality study's
+episodes. Stores written before validation per speed are migrated on opening: their
+trials were played at speed 1 and their study episodes are repeat 0 at speed 1."""
 
 from __future__ import annotations
 
@@ -12,12 +14,13 @@ from typing import Any
 from evolver.store import RunStore
 from models.errors import InputError
 from models.gate.lifecycle import GateError, check
+from models.gate.speeds import SpeedVerdict
 from models.motion import genome
 from models.motion.keyframes import Motion
 from models.runconfig import RunConfig
 from models.task.episode import Episode
 from models.task.scenario import Scenario
-from models.vocab import CandidateState, Engine, ExecutionState, Target
+from models.vocab import CandidateState, Engine, ExecutionState, Target, Verdict
 from models.wire.candidates import ExecutionRecord, Transition, Trial
 from models.wire.codec import Fields
 from models.wire.robot_protocol import Summary
@@ -28,8 +31,13 @@ CREATE TABLE IF NOT EXISTS candidates (
     generation INTEGER NOT NULL, fitness REAL NOT NULL, state TEXT NOT NULL, verdict TEXT,
     reason TEXT, created REAL NOT NULL, updated REAL NOT NULL);
 CREATE TABLE IF NOT EXISTS trials (
-    candidate TEXT NOT NULL, stage INTEGER NOT NULL, trial INTEGER NOT NULL, engine TEXT NOT NULL,
-    scenario TEXT NOT NULL, episode TEXT NOT NULL, PRIMARY KEY (candidate, stage, trial));
+    candidate TEXT NOT NULL, stage INTEGER NOT NULL, speed REAL NOT NULL, trial INTEGER NOT NULL,
+    engine TEXT NOT NULL, scenario TEXT NOT NULL, episode TEXT NOT NULL,
+    PRIMARY KEY (candidate, stage, speed, trial));
+CREATE TABLE IF NOT EXISTS speed_verdicts (
+    candidate TEXT NOT NULL, speed REAL NOT NULL, verdict TEXT, reason TEXT NOT NULL,
+    reference_fitness REAL NOT NULL, predicted_ball_dx REAL NOT NULL,
+    PRIMARY KEY (candidate, speed));
 CREATE TABLE IF NOT EXISTS transitions (
     id INTEGER PRIMARY KEY AUTOINCREMENT, candidate TEXT NOT NULL, time REAL NOT NULL,
     from_state TEXT NOT NULL, to_state TEXT NOT NULL, cause TEXT NOT NULL, actor TEXT NOT NULL);
@@ -41,9 +49,14 @@ CREATE TABLE IF NOT EXISTS executions (
     speed REAL NOT NULL, state TEXT NOT NULL, summary TEXT NOT NULL, started REAL NOT NULL,
     updated REAL NOT NULL);
 CREATE TABLE IF NOT EXISTS studies (
-    candidate TEXT NOT NULL, reality TEXT NOT NULL, episode TEXT NOT NULL, created REAL NOT NULL,
-    PRIMARY KEY (candidate, reality));
+    candidate TEXT NOT NULL, reality TEXT NOT NULL, speed REAL NOT NULL, repeat INTEGER NOT NULL,
+    episode TEXT NOT NULL, created REAL NOT NULL, PRIMARY KEY (candidate, reality, speed, repeat));
 """
+#: Tables whose older form lacks a column: (table, column, how old rows fill the new form).
+MIGRATIONS = (
+    ("trials", "speed", "candidate, stage, 1.0, trial, engine, scenario, episode"),
+    ("studies", "speed", "candidate, reality, 1.0, 0, episode, created"),
+)
 
 
 @dataclass(frozen=True)
@@ -72,13 +85,32 @@ def stored_motion(db: Path, candidate: str) -> Motion:
     return genome.decode(genome.from_hex(c.genome), coding)
 
 
+@dataclass(frozen=True)
+class StudyRow:
+    candidate: str
+    reality: str
+    speed: float
+    repeat: int
+    episode: Episode
+
+
 class GateStore:
     def __init__(self, store: RunStore) -> None:
         self.store = store
         with store._tx() as db:
+            for table, column, _ in MIGRATIONS:
+                columns = [r[1] for r in db.execute(f"PRAGMA table_info({table})")]
+                if columns and column not in columns:
+                    db.execute(f"ALTER TABLE {table} RENAME TO {table}_old")
             for statement in SCHEMA.split(";"):
                 if statement.strip():
                     db.execute(statement)
+            for table, _, old_rows in MIGRATIONS:
+                if db.execute(
+                    "SELECT 1 FROM sqlite_master WHERE name = ?", (f"{table}_old",)
+                ).fetchone():
+                    db.execute(f"INSERT INTO {table} SELECT {old_rows} FROM {table}_old")
+                    db.execute(f"DROP TABLE {table}_old")
 
     def add(self, cid: str, genome: str, motion_hash: str, generation: int, fitness: float) -> bool:
         """A new candidate in state ``evolved``; False if this genome already is one."""
@@ -148,38 +180,67 @@ class GateStore:
         return self.get(cid)  # type: ignore[return-value]  (it exists: we just updated it)
 
     def put_trials(
-        self, cid: str, stage: int, engine: str, trials: list[tuple[dict[str, Any], Episode]]
+        self,
+        cid: str,
+        stage: int,
+        speed: float,
+        engine: str,
+        trials: list[tuple[dict[str, Any], Episode]],
     ) -> None:
         with self.store._tx() as db:
-            db.execute("DELETE FROM trials WHERE candidate = ? AND stage = ?", (cid, stage))
+            db.execute(
+                "DELETE FROM trials WHERE candidate = ? AND stage = ? AND speed = ?",
+                (cid, stage, speed),
+            )
             db.executemany(
-                "INSERT INTO trials VALUES (?,?,?,?,?,?)",
+                "INSERT INTO trials VALUES (?,?,?,?,?,?,?)",
                 [
-                    (cid, stage, k, engine, json.dumps(sc), json.dumps(ep.to_dict()))
+                    (cid, stage, speed, k, engine, json.dumps(sc), json.dumps(ep.to_dict()))
                     for k, (sc, ep) in enumerate(trials)
                 ],
             )
 
     def clear_trials(self, cid: str) -> None:
+        """Forget a candidate's trials and verdicts per speed (before validating again)."""
         with self.store._tx() as db:
             db.execute("DELETE FROM trials WHERE candidate = ?", (cid,))
+            db.execute("DELETE FROM speed_verdicts WHERE candidate = ?", (cid,))
 
     def trials(self, cid: str) -> tuple[Trial, ...]:
         with self.store._tx() as db:
             rows = db.execute(
-                "SELECT stage, trial, engine, scenario, episode FROM trials"
-                " WHERE candidate = ? ORDER BY stage, trial",
+                "SELECT stage, trial, engine, scenario, episode, speed FROM trials"
+                " WHERE candidate = ? ORDER BY stage, speed, trial",
                 (cid,),
             ).fetchall()
         return tuple(
             Trial(
-                s,
+                st,
                 t,
                 Engine(e),
                 Scenario.from_dict(json.loads(sc)),
                 Episode.from_dict(json.loads(ep)),
+                sp,
             )
-            for s, t, e, sc, ep in rows
+            for st, t, e, sc, ep, sp in rows
+        )
+
+    def put_speed(self, cid: str, v: SpeedVerdict) -> None:
+        with self.store._tx() as db:
+            db.execute(
+                "INSERT OR REPLACE INTO speed_verdicts VALUES (?,?,?,?,?,?)",
+                (cid, v.speed, v.verdict, v.reason, v.reference_fitness, v.predicted_ball_dx),
+            )
+
+    def speeds(self, cid: str) -> tuple[SpeedVerdict, ...]:
+        with self.store._tx() as db:
+            rows = db.execute(
+                "SELECT speed, verdict, reason, reference_fitness, predicted_ball_dx"
+                " FROM speed_verdicts WHERE candidate = ? ORDER BY speed",
+                (cid,),
+            ).fetchall()
+        return tuple(
+            SpeedVerdict(s, None if v is None else Verdict(v), r, f, b) for s, v, r, f, b in rows
         )
 
     def history(self, cid: str) -> tuple[Transition, ...]:
@@ -267,14 +328,34 @@ class GateStore:
             )
         return tuple(out)
 
-    def put_study(self, cid: str, reality: str, episode: Episode) -> None:
+    def put_study(self, rows: list[StudyRow]) -> None:
+        """Store a study's plays; they replace every earlier play of the same candidate on
+        the same reality at the same speed (a study run again with fewer repeats leaves
+        none of the old ones behind)."""
         with self.store._tx() as db:
-            db.execute(
-                "INSERT OR REPLACE INTO studies VALUES (?,?,?,?)",
-                (cid, reality, json.dumps(episode.to_dict()), time.time()),
+            db.executemany(
+                "DELETE FROM studies WHERE candidate = ? AND reality = ? AND speed = ?",
+                sorted({(r.candidate, r.reality, r.speed) for r in rows}),
+            )
+            db.executemany(
+                "INSERT OR REPLACE INTO studies VALUES (?,?,?,?,?,?)",
+                [
+                    (
+                        r.candidate,
+                        r.reality,
+                        r.speed,
+                        r.repeat,
+                        json.dumps(r.episode.to_dict()),
+                        time.time(),
+                    )
+                    for r in rows
+                ],
             )
 
-    def studies(self) -> list[tuple[str, str, Episode]]:
+    def studies(self) -> list[StudyRow]:
         with self.store._tx() as db:
-            rows = db.execute("SELECT candidate, reality, episode FROM studies").fetchall()
-        return [(c, r, Episode.from_dict(json.loads(e))) for c, r, e in rows]
+            rows = db.execute(
+                "SELECT candidate, reality, speed, repeat, episode FROM studies"
+                " ORDER BY reality, speed, candidate, repeat"
+            ).fetchall()
+        return [StudyRow(c, r, s, k, Episode.from_dict(json.loads(e))) for c, r, s, k, e in rows]

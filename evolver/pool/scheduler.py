@@ -29,7 +29,7 @@ from models.wire.evaluation import (
     EvalReply,
     EvalRequest,
     decode_error,
-    request_steps,
+    item_steps,
 )
 from models.wire.keys import WORKER_EVAL, WORKER_TOKEN
 
@@ -40,9 +40,9 @@ MAX_ATTEMPTS = 8
 
 
 def auto_batch_size(items: int, workers: int) -> int:
-    """About 16 batches per worker: small enough that no worker idles long at the end of a
-    generation (episodes vary from 0.1 to 5 s), large enough that a query's ~0.1 ms is nothing."""
-    return max(1, -(-items // (16 * max(1, workers))))
+    """About 32 batches per worker: small enough that no worker idles long at the end of a
+    generation (episodes vary from 0.1 to 20 s), large enough that a query's ~1 ms is nothing."""
+    return max(1, -(-items // (32 * max(1, workers))))
 
 
 class PoolError(RuntimeError):
@@ -193,11 +193,12 @@ class WorkerPool:
         """
         if not items:
             return {}
-        per_item, cap = request_steps(settings, 1), self.max_request_steps
+        per_item, cap = max(item_steps(settings, i) for i in items), self.max_request_steps
         if per_item > cap:
             raise PoolError(
                 f"one evaluation takes {per_item:,} physics steps ({settings.episode_s:g} s at "
-                f"{settings.timestep:g} s), more than a worker accepts ({cap:,})"
+                f"{settings.timestep:g} s, slowed and settled), more than a worker accepts "
+                f"({cap:,})"
             )
         size = batch_size or auto_batch_size(len(items), self.alive())
         size = min(size, cap // per_item)  # no batch a worker would refuse

@@ -46,6 +46,8 @@ class Evolution:
         self.hooks, self.stop = hooks, stop
         self.settings = config.sim_settings()
         self._sid = self.settings.settings_id()
+        if (config.speed, config.settle_s) != (1.0, 0.0):  # the paper's playback keeps old ids
+            self._sid += f"@{config.speed:g}+{config.settle_s:g}"
         self._scenario_id = NOMINAL.scenario_id()
         self._walls: list[float] = []
 
@@ -118,8 +120,11 @@ class Evolution:
 
         # Workers decode genomes with the default coding; any other coding sends motions.
         by_genome = self.config.genome == genome.DEFAULT_CODING
+        play = {"speed": self.config.speed, "settle_s": self.config.settle_s}
         items = [
-            EvalItem(i, genome=hexes[i]) if by_genome else EvalItem(i, motion=motions[i])
+            EvalItem(i, genome=hexes[i], **play)
+            if by_genome
+            else EvalItem(i, motion=motions[i], **play)
             for i in todo.values()
         ]
         try:

@@ -20,45 +20,78 @@ import numpy as np
 
 from models.checks import integer, number
 from models.errors import InputError
+from models.motion.speed import SETTLE_S
 from models.task.episode import Episode
-from models.task.scenario import Scenario
+from models.task.scenario import MIN_FLOOR_STIFFNESS, Scenario
 from models.vocab import ENGINES, Verdict
 
 
 @dataclass(frozen=True)
 class Perturbation:
-    """Uniform ranges each trial draws from (seeded per candidate and trial)."""
+    """What varies between real NAOs and the floors they play on: each trial draws from
+    every range (uniformly; the floor's stiffness log-uniformly; the tilt up to its
+    bound, in any direction), seeded per candidate, stage and trial. The defaults are
+    estimates of that variation (the README's gate section gives them with their
+    reasons); the gate never reads a reality file."""
 
-    friction: tuple[float, float] = (0.8, 1.2)
-    mass_scale: tuple[float, float] = (0.95, 1.05)
-    mass_jitter: float = 0.03
+    friction: tuple[float, float] = (0.6, 1.3)
+    ball_friction: tuple[float, float] = (0.7, 1.3)
+    ball_rolling: tuple[float, float] = (0.5, 2.5)
+    mass_scale: tuple[float, float] = (0.97, 1.08)
+    mass_jitter: float = 0.05
+    com_jitter: float = 0.003
     ball_offset: float = 0.01
-    latency: tuple[float, float] = (0.0, 0.03)
+    latency: tuple[float, float] = (0.0, 0.05)
+    stiffness_scale: tuple[float, float] = (0.6, 1.1)
+    damping_scale: tuple[float, float] = (0.8, 1.6)
+    torque_scale: tuple[float, float] = (0.7, 1.0)
+    backlash: tuple[float, float] = (0.0, 0.03)
+    floor_stiffness: tuple[float, float] = (5e4, 5e6)
+    floor_tilt: float = 1.0
 
     def __post_init__(self) -> None:
-        for name in ("friction", "mass_scale", "latency"):
+        for name in RANGES:
             lo, hi = _pair(f"gate.perturb.{name}", getattr(self, name))
             if lo > hi:
                 raise InputError(f"gate.perturb.{name}: [{lo}, {hi}] is not a range")
             object.__setattr__(self, name, (lo, hi))
+        lo, hi = self.floor_stiffness
+        if lo > hi or lo < MIN_FLOOR_STIFFNESS or hi > 1e9:
+            raise InputError(
+                f"gate.perturb.floor_stiffness: [{lo:g}, {hi:g}] must be a range within "
+                f"[{MIN_FLOOR_STIFFNESS:g}, 1e9] N/m"
+            )
         number("gate.perturb.mass_jitter", self.mass_jitter, 0.0, 0.5)
+        number("gate.perturb.com_jitter", self.com_jitter, 0.0, 0.05)
         number("gate.perturb.ball_offset", self.ball_offset, 0.0, 0.2)
+        number("gate.perturb.floor_tilt", self.floor_tilt, 0.0, 10.0)
 
     def trial(self, candidate: str, stage: int, trial: int) -> Scenario:
         digest = hashlib.sha256(f"{candidate}/{stage}/{trial}".encode()).digest()
         seed = int.from_bytes(digest[:8], "big") >> 1
         rng = np.random.default_rng(seed)
+        drawn = {name: float(rng.uniform(*getattr(self, name))) for name in RANGES}
+        k_lo, k_hi = np.log(self.floor_stiffness)
         return Scenario(
-            friction=float(rng.uniform(*self.friction)),
-            mass_scale=float(rng.uniform(*self.mass_scale)),
+            **drawn,
             mass_jitter=self.mass_jitter,
+            com_jitter=self.com_jitter,
             ball_offset=(
                 float(rng.uniform(-1, 1) * self.ball_offset),
                 float(rng.uniform(-1, 1) * self.ball_offset),
             ),
-            latency=float(rng.uniform(*self.latency)),
+            floor_stiffness=float(np.exp(rng.uniform(k_lo, k_hi))),
+            floor_tilt=float(rng.uniform(0.0, self.floor_tilt)),
+            floor_tilt_dir=float(rng.uniform(-180.0, 180.0)),
             seed=seed,
         )
+
+
+#: The perturbations drawn uniformly from a [low, high] range.
+RANGES = (
+    "friction", "ball_friction", "ball_rolling", "mass_scale", "latency",
+    "stiffness_scale", "damping_scale", "torque_scale", "backlash",
+)  # fmt: skip
 
 
 def _pair(name: str, value: Any) -> tuple[float, float]:
@@ -91,6 +124,11 @@ class Stage:
     def __post_init__(self) -> None:
         if self.engine not in ENGINES:
             raise InputError(f"gate.stages.engine: {self.engine!r} is not one of {ENGINES}")
+        if self.engine == "bullet" and self.perturb.com_jitter:
+            raise InputError(
+                "gate.stages.perturb.com_jitter: a PyBullet stage cannot move centres of mass "
+                "(set it to 0 there)"
+            )
 
 
 @dataclass(frozen=True)
@@ -104,9 +142,18 @@ class GateConfig:
     validator_workers: int = 1
     ticket_ttl_s: float = 600.0
     max_speed: float = 1.0
+    #: The speeds validated (each plays the whole motion, then ``settle_s`` held): an
+    #: operator is offered, and a ticket signed, only for a speed validated here.
+    speeds: tuple[float, ...] = (0.25, 0.5, 1.0)
+    settle_s: float = SETTLE_S
 
     def __post_init__(self) -> None:
         number("gate.threshold", self.threshold, 0.0, 1e9)
+        speeds = tuple(sorted({number("gate.speeds", s, 0.01, 1.0) for s in self.speeds}))
+        if not speeds:
+            raise InputError("gate.speeds: at least one speed is needed")
+        object.__setattr__(self, "speeds", speeds)
+        number("gate.settle_s", self.settle_s, 0.0, 60.0)
         integer("gate.validator_workers", self.validator_workers, 0, 256)
         number("gate.ticket_ttl_s", self.ticket_ttl_s, 1.0, 86_400.0)
         number("gate.max_speed", self.max_speed, 0.01, 1.0)

@@ -6,8 +6,11 @@ for ``settle_s`` (a robot must still be standing once the motion has ended). The
 evaluator, the gate, the study, the mock robot, the bridge and the renderer take their
 timing from :class:`Playback`, so 0.25 means the same to all of them.
 
-Time upright is counted in motion time: a robot that stands through a slowed motion
-has stood for all ``motion_s`` of it (and scores the paper's 500 for standing still).
+The fitness's t (the paper's time upright, up to T) is the share of the whole playback
+the robot stood, in seconds of T: a robot that stands through a slowed motion and its
+settle has stood for all ``motion_s`` of it (and scores the paper's 500 for standing
+still); one that falls during the settle loses the share it did not stand. At full speed
+without a settle this is the paper's time upright, exactly.
 """
 
 from __future__ import annotations
@@ -41,6 +44,8 @@ class Playback:
         """Wall time of the whole playback: the motion, then the settle."""
         return self.motion_wall_s + self.settle_s
 
-    def motion_time(self, wall_t: float) -> float:
-        """Motion time covered after ``wall_t`` seconds of wall time."""
-        return min(max(wall_t, 0.0) * self.speed, self.motion_s)
+    def credited_time(self, upright_wall_s: float) -> float:
+        """The fitness's t after standing ``upright_wall_s`` of wall time."""
+        if self.wall_s <= 0:
+            return 0.0
+        return self.motion_s * min(max(upright_wall_s, 0.0) / self.wall_s, 1.0)

@@ -24,7 +24,7 @@ from models.task.settings import SimSettings, default_settings
 
 #: Contact softness (time constant, damping ratio) and impedance of every contact.
 SOLREF = (0.005, 1.0)
-SOLIMP = (0.95, 0.99, 0.001)
+SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
 
 
 #: Contact sensors (name -> the subtree they count against the ground), in this order.
@@ -48,11 +48,26 @@ def ball_robot_friction(c: Contacts) -> tuple[float, ...]:
     return (c.ball_robot, c.ball_robot, 1e-5, c.ball_robot_rolling, c.ball_robot_rolling)
 
 
-def _solref(settings: SimSettings) -> tuple[float, float]:
-    """Every contact's softness; a spring-damper ground uses MuJoCo's direct form."""
-    if settings.contact_stiffness > 0:
-        return (-settings.contact_stiffness, -settings.contact_damping)
-    return SOLREF
+#: A sprung floor's constant impedance (MuJoCo's d): with it, the standing robot rests at
+#: a penetration of ``(1 - d) / d * g * d^2 * timeconst^2`` (damping ratio 1).
+FLOOR_IMPEDANCE = 0.9
+
+
+def floor_contact(
+    stiffness: float, damping: float, robot_mass: float, gravity: float = 9.81
+) -> tuple[tuple[float, float], tuple[float, ...]]:
+    """MuJoCo's solref and solimp for a floor of ``stiffness`` (N/m over the robot's
+    weight) and ``damping`` (N s/m): the time constant that sinks the standing robot as
+    far as that spring would, the damping ratio of that spring on the robot's mass. 0 is
+    MuJoCo's own stiff contact. (MuJoCo keeps a time constant above two time steps, so the
+    stiffest sprung floors are as stiff as it goes.)"""
+    if stiffness <= 0:
+        return SOLREF, SOLIMP
+    d = FLOOR_IMPEDANCE
+    sink = robot_mass * gravity / stiffness
+    timeconst = (sink / ((1 - d) / d * gravity * d * d)) ** 0.5
+    ratio = damping / (2 * (stiffness * robot_mass) ** 0.5) if damping > 0 else 1.0
+    return (timeconst, ratio), (d, d, 0.001, 0.5, 2.0)
 
 
 def geom_name(link: str, index: int) -> str:
@@ -106,7 +121,7 @@ def _defaults(root: ET.Element, settings: SimSettings) -> None:
     default = ET.SubElement(root, "default")
     # Damping is in the servo's torque (the same explicit law in every engine).
     ET.SubElement(default, "joint", damping="0", armature="0")
-    ET.SubElement(default, "geom", solref=fmt(_solref(settings)), solimp=fmt(SOLIMP))
+    ET.SubElement(default, "geom", solref=fmt(SOLREF), solimp=fmt(SOLIMP))
     robot = ET.SubElement(default, "default", {"class": "robot"})
     ET.SubElement(
         robot, "geom", contype="1", conaffinity="0", condim="3", group="1", rgba="0.85 0.85 0.88 1"
@@ -192,7 +207,7 @@ def mjcf(world: World, start: StartPose, settings: SimSettings | None = None) ->
     )
     pairs = ET.SubElement(root, "contact")
     # Pairs default to solref 0.02, not the geoms' softness: give them the same explicitly.
-    soft = {"condim": "6", "solref": fmt(_solref(settings)), "solimp": fmt(SOLIMP)}
+    soft = {"condim": "6", "solref": fmt(SOLREF), "solimp": fmt(SOLIMP)}
     ball_ground = fmt(ball_ground_friction(contacts))
     ET.SubElement(
         pairs, "pair", {"geom1": "ball", "geom2": "ground", "friction": ball_ground, **soft}

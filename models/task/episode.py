@@ -25,8 +25,9 @@ class Episode:
     max_tilt: float
     steps: int
     wall_s: float
-    #: The playback's speed, and the motion time (s) played while upright: the t of the
-    #: fitness (``upright_time`` times the speed, at most the motion's length).
+    #: The playback's speed, and the t of the fitness: T times the share of the playback
+    #: (the motion, then its settle) the robot stood (:mod:`models.motion.speed`); at full
+    #: speed without a settle, the time upright.
     speed: float = 1.0
     motion_time: float = -1.0
 

@@ -54,9 +54,6 @@ class SimSettings:
     fall_tilt_deg: float = 45.0
     servo: Servo = field(default_factory=Servo)
     contacts: Contacts = field(default_factory=Contacts)
-    #: Ground as a spring-damper (N/m, N s/m); 0 keeps the engine's own stiff contact.
-    contact_stiffness: float = 0.0
-    contact_damping: float = 0.0
     #: "default" (PyBullet: implicit cone, MuJoCo: pyramid), "pyramidal" or "elliptic".
     friction_cone: str = "default"
     #: MuJoCo only: its integrator and constraint solver (PyBullet has one of each).
@@ -71,8 +68,6 @@ class SimSettings:
         number("settings episode_s", self.episode_s, 0.01, 3600.0)
         number("settings fall_tilt_deg", self.fall_tilt_deg, 1.0, 180.0)
         integer("settings solver_iterations", self.solver_iterations, 1, 10_000)
-        number("settings contact_stiffness", self.contact_stiffness, 0.0, 1e9)
-        number("settings contact_damping", self.contact_damping, 0.0, 1e7)
         for name, options in (("integrator", INTEGRATORS), ("solver", SOLVERS)):
             if getattr(self, name) not in options:
                 raise InputError(

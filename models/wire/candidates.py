@@ -10,7 +10,9 @@ A :class:`CandidateView` is::
 
     {"id", "state", "verdict" (None before a verdict), "reason", "generation", "fitness",
      "genome", "motion_hash",
-     "trials": [{"stage", "trial", "engine", "scenario": Scenario, "episode": Episode}],
+     "speeds": [{"speed", "verdict", "reason", "reference_fitness", "predicted_ball_dx"}],
+     "trials": [{"stage", "trial", "speed", "engine", "scenario": Scenario,
+                 "episode": Episode}],
      "executions": [{"id", "robot", "target", "speed", "state", "started",
                      "summary": Summary + {"reason", "progress"}}],
      "history": [{"time", "from" ("" for the first), "to", "cause", "actor"}]}
@@ -26,6 +28,7 @@ from typing import Any, TypeVar
 
 from models.checks import number
 from models.errors import InputError
+from models.gate.speeds import SpeedVerdict
 from models.gate.tickets import Ticket
 from models.motion.keyframes import Motion
 from models.task.episode import Episode
@@ -119,32 +122,38 @@ def _choice(f: Fields, name: str, options: tuple[str, ...], kind: Callable[[str]
 
 def _nested(f: Fields, name: str, build: Callable[[Any], T]) -> T:
     """A map field turned into a kernel value whose own checks raise InputError."""
-    data = f.map(name).data
+    return _build(f"{f.where}.{name}", f.map(name).data, build)
+
+
+def _build(where: str, data: Any, build: Callable[[Any], T]) -> T:
     try:
         return build(data)
     except MessageError:
         raise
     except InputError as exc:
-        raise MessageError(f"{f.where}.{name}: {exc}") from None
+        raise MessageError(f"{where}: {exc}") from None
     except Exception as exc:  # whatever a foreign map makes a parser trip on
-        raise MessageError(f"{f.where}.{name}: unreadable ({type(exc).__name__})") from None
+        raise MessageError(f"{where}: unreadable ({type(exc).__name__})") from None
 
 
 @dataclass(frozen=True)
 class Trial:
-    """One validation trial: the stage (0 = first after the primary), its perturbed
-    scenario and the episode the stage's engine played."""
+    """One validation trial: the stage (0 = first after the primary), the speed it was
+    played at, its scenario (trial 0 is the stage's unperturbed one) and the episode the
+    stage's engine played."""
 
     stage: int
     trial: int
     engine: Engine
     scenario: Scenario
     episode: Episode
+    speed: float = 1.0
 
     def to_dict(self) -> dict[str, Any]:
         return {
             "stage": self.stage,
             "trial": self.trial,
+            "speed": self.speed,
             "engine": self.engine,
             "scenario": self.scenario.to_dict(),
             "episode": self.episode.to_dict(),
@@ -155,6 +164,7 @@ class Trial:
         return cls(
             stage=f.int("stage", 0, 1000),
             trial=f.int("trial", 0, 10_000),
+            speed=f.float("speed", 1e-3, 1.0) if f.optional("speed") else 1.0,
             engine=_choice(f, "engine", ENGINES, Engine),
             scenario=_nested(f, "scenario", Scenario.from_dict),
             episode=_nested(f, "episode", Episode.from_dict),
@@ -255,6 +265,7 @@ class CandidateView:
     fitness: float
     genome: str
     motion_hash: str
+    speeds: tuple[SpeedVerdict, ...] = ()
     trials: tuple[Trial, ...] = ()
     executions: tuple[ExecutionRecord, ...] = ()
     history: tuple[Transition, ...] = ()
@@ -262,6 +273,13 @@ class CandidateView:
     @property
     def falls(self) -> int:
         return sum(t.episode.fell for t in self.trials)
+
+    def validated_speeds(self) -> tuple[float, ...]:
+        """The speeds a ticket may be asked for, slowest first."""
+        return tuple(sorted(s.speed for s in self.speeds if s.verdict == Verdict.VALIDATED))
+
+    def at_speed(self, speed: float) -> SpeedVerdict | None:
+        return next((s for s in self.speeds if abs(s.speed - speed) < 1e-9), None)
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -273,6 +291,7 @@ class CandidateView:
             "fitness": self.fitness,
             "genome": self.genome,
             "motion_hash": self.motion_hash,
+            "speeds": [v.to_dict() for v in self.speeds],
             "trials": [t.to_dict() for t in self.trials],
             "executions": [x.to_dict() for x in self.executions],
             "history": [h.to_dict() for h in self.history],
@@ -299,6 +318,10 @@ class CandidateView:
             fitness=f.float("fitness"),
             genome=f.str("genome", 200),
             motion_hash=f.str("motion_hash", 64),
+            speeds=tuple(
+                _build(v.where, v.data, SpeedVerdict.from_dict)
+                for v in (f.maps("speeds", MAX_ITEMS) if f.optional("speeds") else [])
+            ),
             trials=_items(f, "trials", Trial.from_fields),
             executions=_items(f, "executions", ExecutionRecord.from_fields),
             history=_items(f, "history", Transition.from_fields),

@@ -17,12 +17,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 from models.errors import InputError
 from models.motion import genome
 from models.motion.keyframes import Motion
+from models.motion.speed import Playback
 from models.task.episode import Episode
 from models.task.scenario import Scenario
 from models.task.settings import SimSettings
@@ -37,11 +39,6 @@ MAX_REQUEST_STEPS = 5_000_000
 MAX_ERROR = 2000
 
 
-def request_steps(settings: SimSettings, items: int) -> int:
-    """Physics steps ``items`` evaluations under ``settings`` take at most."""
-    return items * settings.control_ticks * settings.substeps
-
-
 @dataclass(frozen=True)
 class EvalItem:
     id: int
@@ -49,12 +46,36 @@ class EvalItem:
     motion: Motion | None = None
     #: This item's own perturbation (a validation trial), else the batch's.
     scenario: Scenario | None = None
+    #: The playback: the whole motion at this speed, then this long held
+    #: (:mod:`models.motion.speed`); evolution plays at 1 without a settle.
+    speed: float = 1.0
+    settle_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        Playback(1.0, self.speed, self.settle_s)  # refuses a speed or settle out of range
+
+    def playback(self, settings: SimSettings) -> Playback:
+        return Playback(settings.episode_s, self.speed, self.settle_s)
 
     def resolve(self) -> Motion:
         """The motion to play: the given one, or the genome decoded."""
         if self.motion is not None:
             return self.motion
         return genome.decode(genome.from_hex(self.genome or ""))
+
+
+def item_steps(settings: SimSettings, item: EvalItem | None = None) -> int:
+    """Physics steps one evaluation takes at most (the whole playback, no fall)."""
+    wall = (item or EvalItem(0, genome="")).playback(settings).wall_s
+    return round(wall / settings.control_dt) * settings.substeps
+
+
+def request_steps(settings: SimSettings, items: int | Sequence[EvalItem]) -> int:
+    """Physics steps evaluations under ``settings`` take at most: ``items`` at full speed,
+    or these items at their own playbacks."""
+    if isinstance(items, int):
+        return items * item_steps(settings)
+    return sum(item_steps(settings, i) for i in items)
 
 
 @dataclass(frozen=True)
@@ -75,6 +96,8 @@ class EvalRequest:
                 item["motion"] = i.motion.to_dict()
             if i.scenario is not None:
                 item["scenario"] = i.scenario.to_dict()
+            if (i.speed, i.settle_s) != (1.0, 0.0):
+                item |= {"speed": i.speed, "settle_s": i.settle_s}
             items.append(item)
         return pack(
             "eval",
@@ -113,11 +136,13 @@ def _item(f: Fields) -> EvalItem:
     if f.optional("genome") == f.optional("motion"):
         raise MessageError(f"{f.where}: give exactly one of 'genome' and 'motion'")
     scenario = Scenario.from_dict(f.map("scenario").data) if f.optional("scenario") else None
+    speed = f.float("speed", 1e-3, 1.0) if f.optional("speed") else 1.0
+    settle = f.float("settle_s", 0.0, 600.0) if f.optional("settle_s") else 0.0
     if f.optional("genome"):
         hex_text = f.str("genome", 200)
         genome.from_hex(hex_text)  # validate now, so one bad item fails the batch up front
-        return EvalItem(ident, genome=hex_text, scenario=scenario)
-    return EvalItem(ident, motion=Motion.from_dict(f.map("motion").data), scenario=scenario)
+        return EvalItem(ident, hex_text, None, scenario, speed, settle)
+    return EvalItem(ident, None, Motion.from_dict(f.map("motion").data), scenario, speed, settle)
 
 
 @dataclass(frozen=True)

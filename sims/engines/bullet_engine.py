@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pybullet
 
+from models.errors import InputError
 from models.robot.actuators import servo_model, with_rotor_discs
 from models.robot.body import FOOT_LINKS, Contacts, World
 from models.robot.joints import JOINT_NAMES
@@ -29,6 +30,8 @@ from sims.engines.base import CAMERA, setup
 
 #: Height (m) the bodies are parked at between episodes, far from each other and the floor.
 PARK_Z = 1000.0
+#: Contacts of a standing robot with the floor: the four corners of each sole.
+SOLE_CORNERS = 8
 TORQUE = pybullet.TORQUE_CONTROL
 #: A joint state's angle and speed (getJointStates gives tuples, one per joint).
 _ANGLE, _SPEED = operator.itemgetter(0), operator.itemgetter(1)
@@ -51,6 +54,8 @@ class BulletEngine:
             numSolverIterations=self.settings.solver_iterations,
             numSubSteps=0,
             deterministicOverlappingPairs=1,
+            # Bullet's implicit cone is its default; "pyramidal" asks for the pyramid.
+            enableConeFriction=int(self.settings.friction_cone != "pyramidal"),
         )
         p.setGravity(0, 0, -9.81)
         self.servo = servo_model(self.settings.servo)
@@ -62,10 +67,13 @@ class BulletEngine:
             for part, text in world_urdfs(with_rotors).items():
                 paths[part] = Path(tmp) / f"{part}.urdf"
                 paths[part].write_text(text)
-            self._ground = p.loadURDF(str(paths["ground"]), useFixedBase=True)
-            # The same floor again, where the feet do not collide and the rest of the robot
-            # only does: a contact on it is the fall rule's, at the cost of an empty query.
-            self._fall_floor = p.loadURDF(str(paths["ground"]), useFixedBase=True)
+            # Each floor twice: the feet collide with the first only, the rest of the robot
+            # with the second only (a contact there is the fall rule's, and an empty query
+            # is cheap). A rigid pair and a sprung pair (a contact stiffness, once set, cannot
+            # be taken back): the scenario says which one the robot and the ball meet.
+            floors = [p.loadURDF(str(paths["ground"]), useFixedBase=True) for _ in range(4)]
+            self._floors = {False: (floors[0], floors[1]), True: (floors[2], floors[3])}
+            self._ground, self._fall_floor = self._floors[False]
             self._robot = p.loadURDF(
                 str(paths["robot"]),
                 basePosition=self._start.torso.position.tolist(),
@@ -84,11 +92,9 @@ class BulletEngine:
         self._link_index = {v: k for k, v in self._link_names.items()}
         self._links = sorted(k for k in self._link_names if k >= 0)
         self._feet = frozenset(self._link_index[n] for n in FOOT_LINKS)
-        for link in self._link_names:  # each link meets one of the two floors
-            other = self._fall_floor if link in self._feet else self._ground
-            p.setCollisionFilterPair(self._robot, other, link, -1, 0)
-        p.setCollisionFilterPair(self._ball, self._fall_floor, -1, -1, 0)
-        p.changeVisualShape(self._fall_floor, -1, rgbaColor=[0, 0, 0, 0])
+        self._use_floors(sprung=False)
+        for floor in floors[1:]:
+            p.changeVisualShape(floor, -1, rgbaColor=[0, 0, 0, 0])
         info = p.getDynamicsInfo(self._robot, -1)
         self._base_inertial_pos = np.array(info[3])
         self._base_inertial_rot = np.array(p.getMatrixFromQuaternion(info[4])).reshape(3, 3)
@@ -100,7 +106,8 @@ class BulletEngine:
         }
         masses = np.array([m for m, _ in self._base_dynamics.values()])
         self._mass_weights = masses / masses.sum()
-        self._applied: tuple[dict[str, float], float] | None = None
+        self._applied: tuple | None = None
+        self._servo_of = self.settings.servo
         for link in self._link_names:
             p.changeDynamics(self._robot, link, linearDamping=0.0, angularDamping=0.0)
         for j in self._joints:  # damping is in the servo's torque, as in every engine
@@ -123,18 +130,44 @@ class BulletEngine:
         p.resetBasePositionAndOrientation(self._ball, [0.0, 0.0, 2 * PARK_Z], [0, 0, 0, 1])
         p.performCollisionDetection()
         p.restoreState(self._saved)
-        factors = scenario.link_mass_factors(list(self._link_index))
-        if (factors, scenario.friction) != self._applied:  # else the dynamics are as they were
-            self._apply(factors, scenario.friction)
+        key = scenario.model_key()
+        if key != self._applied:  # else the dynamics are as they were
+            self._apply(scenario)
+            self._applied = key
+        servo = scenario.servo(self.settings.servo)
+        if servo != self._servo_of:
+            self.servo, self._servo_of = servo_model(servo), servo
         ball = self._start.ball + np.array([*scenario.ball_offset, 0.0])
         p.resetBasePositionAndOrientation(self._ball, ball.tolist(), [0, 0, 0, 1])
         self._motors_off()
         self.steps = 0
         self.physics_s = 0.0
 
-    def _apply(self, factors: dict[str, float], friction: float) -> None:
-        """Link masses and friction (``restoreState`` leaves dynamics as they were set)."""
+    def _use_floors(self, sprung: bool) -> None:
+        """Let the robot and the ball meet the rigid floors or the sprung ones."""
         p = self._p
+        for kind, (ground, fall) in self._floors.items():
+            on = kind == sprung
+            for link in self._link_names:
+                touches = ground if link in self._feet else fall
+                p.setCollisionFilterPair(
+                    self._robot, ground, link, -1, int(on and ground == touches)
+                )
+                p.setCollisionFilterPair(self._robot, fall, link, -1, int(on and fall == touches))
+            p.setCollisionFilterPair(self._ball, ground, -1, -1, int(on))
+            p.setCollisionFilterPair(self._ball, fall, -1, -1, 0)
+        self._ground, self._fall_floor = self._floors[sprung]
+
+    def _apply(self, scenario: Scenario) -> None:
+        """Masses, friction, the floor and gravity (``restoreState`` leaves dynamics as they
+        were set). A centre-of-mass offset would need the robot loaded anew."""
+        if scenario.com_jitter:
+            raise InputError(
+                "scenario com_jitter: PyBullet cannot move a link's centre of mass without "
+                "loading the robot anew; give it to a MuJoCo stage"
+            )
+        p = self._p
+        factors = scenario.link_mass_factors(list(self._link_index))
         masses = []
         for link, (mass, inertia) in self._base_dynamics.items():
             f = factors[self._link_names[link]]
@@ -143,7 +176,7 @@ class BulletEngine:
             )
             masses.append(mass * f)
         self._mass_weights = np.array(masses) / sum(masses)
-        contacts = self.world.contacts.scaled(friction)
+        contacts = scenario.contacts(self.settings.contacts)
         for link in self._link_names:
             p.changeDynamics(self._robot, link, lateralFriction=contacts.robot_ground)
         p.changeDynamics(
@@ -152,7 +185,18 @@ class BulletEngine:
             lateralFriction=contacts.ball_ground,
             rollingFriction=contacts.ball_rolling,
         )
-        self._applied = (factors, friction)
+        sprung = scenario.floor_stiffness > 0
+        if sprung:  # the weight rests on the soles' eight corners: the spring shared out
+            damping = scenario.floor_damping or 2 * (scenario.floor_stiffness * sum(masses)) ** 0.5
+            for floor in self._floors[True]:
+                p.changeDynamics(
+                    floor,
+                    -1,
+                    contactStiffness=scenario.floor_stiffness / SOLE_CORNERS,
+                    contactDamping=damping / SOLE_CORNERS,
+                )
+        self._use_floors(sprung)
+        p.setGravity(*scenario.gravity())
 
     def _motors_off(self) -> None:
         """Torque mode: PyBullet's own velocity motors would hold every joint."""

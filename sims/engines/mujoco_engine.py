@@ -10,7 +10,13 @@ import numpy as np
 from models.robot.actuators import servo_model
 from models.robot.body import FOOT_LINKS, Contacts, World
 from models.robot.joints import JOINT_NAMES
-from models.robot.mjcf import ball_ground_friction, ball_robot_friction, ground_friction, mjcf
+from models.robot.mjcf import (
+    ball_ground_friction,
+    ball_robot_friction,
+    floor_contact,
+    ground_friction,
+    mjcf,
+)
 from models.task.scenario import Scenario
 from models.task.settings import SimSettings
 from sims.engines.base import CAMERA, setup
@@ -56,29 +62,51 @@ class MujocoEngine:
         self._off_feet = [bool(link) and link not in FOOT_LINKS for link in self._geom_link]
         self._base_mass = m.body_mass.copy()
         self._base_inertia = m.body_inertia.copy()
-        self._applied: tuple[dict[str, float], float] | None = None
+        self._base_ipos = m.body_ipos.copy()
+        self._applied: tuple | None = None
+        self._servo_of = self.settings.servo
         self.steps = 0
         self.physics_s = 0.0
         self._renderer: mujoco.Renderer | None = None
 
     def reset(self, scenario: Scenario) -> None:
         m, d = self.model, self.data
-        factors = scenario.link_mass_factors(list(self._robot_bodies.values()))
-        if (factors, scenario.friction) != self._applied:  # else the model is as it was
-            for i, link in self._robot_bodies.items():
-                m.body_mass[i] = self._base_mass[i] * factors[link]
-                m.body_inertia[i] = self._base_inertia[i] * factors[link]
-            contacts = self.world.contacts.scaled(scenario.friction)
-            m.geom_friction[self._ground] = ground_friction(contacts)
-            m.pair_friction[0] = ball_ground_friction(contacts)
-            m.pair_friction[1:] = ball_robot_friction(contacts)
-            mujoco.mj_setConst(m, d)
-            self._applied = (factors, scenario.friction)
+        key = scenario.model_key()
+        if key != self._applied:  # else the model is as it was
+            self._apply(scenario)
+            self._applied = key
+        servo = scenario.servo(self.settings.servo)
+        if servo != self._servo_of:
+            self.servo, self._servo_of = servo_model(servo), servo
         mujoco.mj_resetDataKeyframe(m, d, self._key)
         d.qpos[self._ball_qpos : self._ball_qpos + 2] += scenario.ball_offset
         mujoco.mj_forward(m, d)
         self.steps = 0
         self.physics_s = 0.0
+
+    def _apply(self, scenario: Scenario) -> None:
+        """Write the scenario's masses, centres of mass, friction, floor and gravity."""
+        m, d = self.model, self.data
+        names = list(self._robot_bodies.values())
+        factors = scenario.link_mass_factors(names)
+        offsets = scenario.com_offsets(names)
+        for i, link in self._robot_bodies.items():
+            m.body_mass[i] = self._base_mass[i] * factors[link]
+            m.body_inertia[i] = self._base_inertia[i] * factors[link]
+            m.body_ipos[i] = self._base_ipos[i] + offsets[link]
+        contacts = scenario.contacts(self.settings.contacts)
+        m.geom_friction[self._ground] = ground_friction(contacts)
+        m.pair_friction[0] = ball_ground_friction(contacts)
+        m.pair_friction[1:] = ball_robot_friction(contacts)
+        solref, solimp = floor_contact(
+            scenario.floor_stiffness,
+            scenario.floor_damping,
+            float(sum(m.body_mass[i] for i in self._robot_bodies)),
+        )
+        m.geom_solref[self._ground], m.geom_solimp[self._ground] = solref, solimp
+        m.pair_solref[0], m.pair_solimp[0] = solref, solimp
+        m.opt.gravity[:] = scenario.gravity()
+        mujoco.mj_setConst(m, d)
 
     def control(self, targets: np.ndarray) -> None:
         m, d, torque, step = self.model, self.data, self.servo.torque, mujoco.mj_step

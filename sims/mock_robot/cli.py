@@ -1,10 +1,9 @@
 """``dualsim-mock-robot``: a NAOqi-protocol mock NAO on a physics "reality".
 
-The default reality is :func:`models.task.reality.reality` on MuJoCo (``--engine bullet`` for
-the PyBullet one): servos with latency, gear play and less torque, a soft floor,
-another friction cone and carpet friction, link masses off by a seeded few percent, a
-finer time step and noisy sensors. ``--scenario FILE`` replaces its perturbations
-(friction, masses, latency, seed; the scenario JSON of ``dualsim-eval``).
+``--reality FILE|NAME`` picks the robot and floor: a reality file
+(:mod:`models.task.reality`) or the name of a shipped one; the default is a healthy lab
+NAO on a competition carpet. ``--scenario FILE`` replaces its perturbations (the
+scenario JSON of ``dualsim-eval``).
 """
 
 from __future__ import annotations
@@ -17,7 +16,7 @@ import sys
 import qi.logging
 
 from models.errors import InputError
-from models.task.reality import FAMILIES, reality
+from models.task.reality import DEFAULT, reality, shipped
 from models.task.scenario import Scenario
 from runtime.cli import run_command
 from runtime.logs import exit_now, setup_logging
@@ -30,7 +29,6 @@ log = logging.getLogger("mock-robot")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    profile = reality("mujoco")
     parser = argparse.ArgumentParser(
         prog="dualsim-mock-robot",
         description="Serve a mock NAO (ALMotion, ALMemory, ALRobotPosture) over the NAOqi "
@@ -40,22 +38,23 @@ def build_parser() -> argparse.ArgumentParser:
         "--listen", default="tcp://127.0.0.1:9559", help="qi endpoint (default %(default)s)"
     )
     parser.add_argument(
-        "--engine",
-        choices=FAMILIES,
-        default="mujoco",
-        help="physics engine of the reality (mujoco)",
+        "--reality",
+        default=DEFAULT,
+        metavar="FILE|NAME",
+        help=f"the robot and floor: a reality file or one of {', '.join(shipped())} "
+        "(default %(default)s)",
     )
-    parser.add_argument("--seed", type=int, default=0, help="seed of the mass errors and noise")
+    parser.add_argument("--seed", type=int, help="seed of the mass errors and noise (the file's)")
     parser.add_argument("--scenario", metavar="FILE", help="scenario JSON replacing the profile's")
     parser.add_argument(
         "--joint-noise",
         type=float,
-        help=f"encoder noise, rad std (the profile's: {profile.joint_noise:g})",
+        help="encoder noise, rad std (default: the reality's)",
     )
     parser.add_argument(
         "--imu-noise",
         type=float,
-        help=f"IMU angle noise, rad std (the profile's: {profile.imu_noise:g})",
+        help="IMU angle noise, rad std (default: the reality's)",
     )
     parser.add_argument(
         "--status-every", type=float, default=600.0, help="log a status line every N s (600)"
@@ -73,9 +72,11 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def serve(args: argparse.Namespace) -> int:
-    if args.seed < 0:
-        raise InputError(f"--seed must be >= 0, got {args.seed}")
-    profile = reality(args.engine, args.seed)
+    profile = reality(args.reality)
+    if args.seed is not None:
+        if args.seed < 0:
+            raise InputError(f"--seed must be >= 0, got {args.seed}")
+        profile = profile.with_seed(args.seed)
     if args.scenario:
         profile = dataclasses.replace(profile, scenario=Scenario.load(args.scenario))
     for flag, value in (("joint_noise", args.joint_noise), ("imu_noise", args.imu_noise)):

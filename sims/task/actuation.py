@@ -35,6 +35,7 @@ def reference_blocks(
     ticks = round(playback.wall_s / dt)
     timeline = Timeline(motion, speed=playback.speed)
     max_step = MAX_VELOCITY * dt
+    play = scenario.servo(settings.servo).backlash
     previous = held = timeline.start
     for first in range(0, ticks, BLOCK):
         times = np.arange(first + 1, min(first + BLOCK, ticks) + 1) * dt - scenario.latency
@@ -42,8 +43,8 @@ def reference_blocks(
         wanted[times < 0] = timeline.start
         block = rate_limit(couple(wanted), previous, max_step)
         previous = block[-1]
-        if settings.servo.backlash > 0:
-            block = backlash(block, held, settings.servo.backlash)
+        if play > 0:
+            block = backlash(block, held, play)
             held = block[-1]
         yield block
 

@@ -76,7 +76,7 @@ def _watch(
         trace.add(t, tilt_deg(up_z), engine)
     if on_tick is not None:
         dx = float(engine.ball_position()[0] - ball0[0])
-        on_tick(t, kick_fitness(playback.motion_time(t), dx))
+        on_tick(t, kick_fitness(playback.credited_time(t), dx))
 
 
 def run_episode(
@@ -122,7 +122,7 @@ def run_episode(
     max_tilt = tilt_deg(lowest)
     ball_end = engine.ball_position()
     dx, dy = (ball_end - ball0)[:2]
-    covered = playback.motion_time(upright)
+    covered = playback.credited_time(upright)
     return Episode(
         engine=engine.name,
         fitness=kick_fitness(covered, float(dx)),

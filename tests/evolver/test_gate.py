@@ -16,6 +16,7 @@ import zenoh
 
 from models.gate.tickets import Ticket, load_key, verify
 from models.motion.keyframes import Motion
+from models.task.scenario import Scenario
 from models.wire.candidates import CandidateView, GateReply, GateRequest
 from models.wire.evaluation import decode_error
 from models.wire.keys import RUN_CANDIDATE, RUN_GATE
@@ -115,7 +116,15 @@ def test_candidates_get_verdicts_in_the_store_and_on_zenoh(served_run):
     for c in listed.values():
         assert c["verdict"] in ("validated", "marginal", "unstable")
         assert c["state"] == c["verdict"]
-        assert len(c["trials"]) == 3 and {t["engine"] for t in c["trials"]} == {"mujoco"}
+        speeds = {v["speed"]: v["verdict"] for v in c["speeds"]}
+        assert sorted(speeds) == [0.25, 0.5, 1.0]  # the default [gate] speeds, each judged
+        best = next(v for v in ("validated", "marginal", "unstable") if v in speeds.values())
+        assert c["verdict"] == best  # the candidate's verdict is its best speed's
+        for speed in speeds:  # one stage: the unperturbed play, then the 3 trials, per speed
+            played = [t for t in c["trials"] if t["speed"] == speed]
+            assert [t["trial"] for t in played] == [0, 1, 2, 3]
+            assert {t["engine"] for t in played} == {"mujoco"}
+            assert Scenario.from_dict(played[0]["scenario"]) == Scenario()
     with sqlite3.connect(db) as con:
         stored = dict(con.execute("SELECT id, verdict FROM candidates").fetchall())
         steps = con.execute(
@@ -131,15 +140,28 @@ def test_candidates_get_verdicts_in_the_store_and_on_zenoh(served_run):
 def test_approve_reject_revalidate_over_zenoh(served_run):
     db, session, updates = served_run
     views = _latest(updates)
-    cid = next((c for c, v in views.items() if v["verdict"] == "validated"), None)
-    if cid is None:
-        pytest.skip("this seed produced no validated candidate")
-    ok, body = ask(session, "approve", candidate=cid, target="mock", speed=0.25)
+    passed = {
+        c: [s["speed"] for s in v["speeds"] if s["verdict"] == "validated" and s["speed"] <= 0.5]
+        for c, v in views.items()
+    }
+    cid = next(c for c, speeds in passed.items() if speeds)
+    speed = passed[cid][0]
+    for other in (0.25, 0.5):  # a speed the gate did not validate gets no ticket
+        if other not in passed[cid]:
+            ok, why = ask(session, "approve", candidate=cid, target="mock", speed=other)
+            assert not ok and f"speed {other:g} is " in why and "validated at" in why
+    ok, why = ask(session, "approve", candidate=cid, target="mock", speed=0.3)
+    assert not ok and "speed 0.3 was not validated" in why
+    ok, body = ask(session, "approve", candidate=cid, target="mock", speed=speed)
     assert ok, body
     ticket = Ticket.from_dict(body["ticket"])
     motion = Motion.from_dict(body["motion"])
     verify(
-        load_key(db.with_name(db.name + ".ticket-key")), ticket, motion.content_hash(), "mock", 0.25
+        load_key(db.with_name(db.name + ".ticket-key")),
+        ticket,
+        motion.content_hash(),
+        "mock",
+        speed,
     )
     assert body["candidate"]["state"] == "approved"
 
@@ -150,14 +172,15 @@ def test_approve_reject_revalidate_over_zenoh(served_run):
 
     ok, body = ask(session, "reject", candidate=cid, reason="looks risky")
     assert ok and body["candidate"]["state"] == "rejected"
-    ok, why = ask(session, "approve", candidate=cid, target="mock", speed=0.25)
+    ok, why = ask(session, "approve", candidate=cid, target="mock", speed=speed)
     assert not ok and "cannot become 'approved'" in why
 
     ok, body = ask(session, "revalidate", candidate=cid)
     assert (
         ok and body["candidate"]["state"] == "validating" and body["candidate"]["verdict"] is None
     )
-    ok, why = ask(session, "approve", candidate=cid, target="mock", speed=0.25)
+    assert body["candidate"]["speeds"] == []  # the old verdicts per speed are gone too
+    ok, why = ask(session, "approve", candidate=cid, target="mock", speed=speed)
     assert not ok  # not validated again yet
 
 
@@ -169,8 +192,7 @@ def test_garbage_to_a_gate_verb_is_refused_and_the_gate_keeps_serving(served_run
     assert ask(session, "list")[0]
 
 
-def test_gate_cli_offline_and_the_study(tmp_path, served_run):
-    db, _session, _ = served_run
+def listed_json(db: Path) -> list[dict]:
     listed = subprocess.run(
         [str(BIN / "dualsim-gate"), "list", "--db", str(db), "--json"],
         capture_output=True,
@@ -178,17 +200,24 @@ def test_gate_cli_offline_and_the_study(tmp_path, served_run):
         check=False,
     )
     assert listed.returncode == 0, listed.stderr
-    candidates = json.loads(listed.stdout)
+    return json.loads(listed.stdout)
+
+
+def test_gate_cli_offline_and_the_study(tmp_path, served_run):
+    db, _session, _ = served_run
+    candidates = listed_json(db)
     assert candidates and all("trials" in c and "verdict" in c for c in candidates)
+    own = tmp_path / "my-nao.toml"  # a user's own reality file, beside a shipped one
+    own.write_text(
+        'format = "dualsim.reality/1"\nname = "my-nao"\nengine = "mujoco"\n'
+        "[servo]\nstiffness_scale = 0.8\n[contacts]\nrobot_ground = 0.6\n"
+    )
     study = subprocess.run(
         [
             str(BIN / "dualsim-gate"),
-            "study",
-            "--db",
-            str(db),
-            "--json",
-            "-l",
-            "tcp/127.0.0.1:17765",
+            *("study", "--db", str(db), "--json", "--repeats", "2", "--speed", "0.25"),
+            *("--reality", str(own), "--reality", "soft-foam-mat", "--local-workers", "1"),
+            *("-l", "tcp/127.0.0.1:17765"),
         ],
         capture_output=True,
         text=True,
@@ -197,21 +226,46 @@ def test_gate_cli_offline_and_the_study(tmp_path, served_run):
     )
     assert study.returncode == 0, study.stderr
     result = json.loads(study.stdout)
-    assert set(result) == {"reality-mujoco", "reality-bullet"}
-    # The run goes on meanwhile: the study sees what was there between the two lists.
-    after = json.loads(
-        subprocess.run(
-            [str(BIN / "dualsim-gate"), "list", "--db", str(db), "--json"],
-            capture_output=True,
-            text=True,
-            check=True,
-        ).stdout
+    rows = result["rows"]
+    names = ("my-nao", "soft-foam-mat")
+    assert {(r["reality"], r["speed"]) for r in rows} == {(n, 0.25) for n in names}
+    assert all(
+        set(r) == {"reality", "speed", "verdict", "transferred", "no_kick", "fell"} for r in rows
     )
+    for cell in result["pooled"]:
+        for group in ("validated", "rejected"):
+            r = cell[group]
+            if r["total"]:
+                lo, hi = r["ci95"]
+                assert lo <= r["rate"] <= hi and r["rate"] == r["hits"] / r["total"]
+    # The run goes on meanwhile: the study sees what was there between the two lists.
+    after = listed_json(db)
     judged = [sum(1 for c in cs if c["verdict"]) for cs in (candidates, after)]
-    for r in result.values():
-        counted = sum(sum(row.values()) for row in r["table"].values())
-        assert len(candidates) <= counted + r["not_yet_judged"] <= len(after)
-        assert judged[0] <= counted <= judged[1]
+    outcomes = ("transferred", "no_kick", "fell")
+    counted = [sum(r[o] for r in rows if r["reality"] == n for o in outcomes) for n in names]
+    for n in counted:  # every judged candidate twice on each reality
+        assert 2 * judged[0] <= n <= 2 * judged[1]
+    played = sum(counted) + result["unjudged_episodes"]
+    assert 2 * 2 * len(candidates) <= played <= 2 * 2 * len(after)
+
+    # Again on one reality, once each: the table is that study's, its plays replace the
+    # two earlier ones of each candidate there.
+    again = subprocess.run(
+        [
+            str(BIN / "dualsim-gate"),
+            *("study", "--db", str(db), "--json", "--repeats", "1", "--speed", "0.25"),
+            *("--reality", "soft-foam-mat", "--local-workers", "1", "-l", "tcp/127.0.0.1:17765"),
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=300,
+    )
+    assert again.returncode == 0, again.stderr
+    rows = json.loads(again.stdout)["rows"]
+    assert {r["reality"] for r in rows} == {"soft-foam-mat"}
+    last = listed_json(db)
+    assert judged[0] <= sum(r[o] for r in rows for o in outcomes) <= len(last)
 
 
 def test_outcomes_from_a_bridge_are_stored_with_the_candidate(served_run):
@@ -219,10 +273,13 @@ def test_outcomes_from_a_bridge_are_stored_with_the_candidate(served_run):
     from models.wire.robot_protocol import Outcome, Summary
 
     db, session, updates = served_run
-    cid = next((c for c, v in _latest(updates).items() if v["verdict"] == "validated"), None)
-    if cid is None:
-        pytest.skip("this seed produced no validated candidate")
-    ok, body = ask(session, "approve", candidate=cid, target="mock", speed=0.25)
+    cid, speed = next(
+        (c, s["speed"])
+        for c, v in _latest(updates).items()
+        for s in v["speeds"]
+        if s["verdict"] == "validated" and s["speed"] <= 0.5
+    )
+    ok, body = ask(session, "approve", candidate=cid, target="mock", speed=speed)
     assert ok, body
     arrived = threading.Event()
     sub = session.declare_subscriber(
@@ -241,7 +298,7 @@ def test_outcomes_from_a_bridge_are_stored_with_the_candidate(served_run):
             cid,
             motion_hash,
             "mock",
-            0.25,
+            speed,
             state,
             progress,
             "torso past 45 deg" if state == "fell" else "",

@@ -56,3 +56,14 @@ def test_longer_upright_never_scores_less(t1, t2, d):
 def test_cases_meet_at_zero_travel():
     assert kick_fitness(3.0, 0.0) == kick_fitness(3.0, -0.0) == kick_fitness(3.0, -1e-9)
     assert kick_fitness(3.0, 1e-9) == pytest.approx(300.0, abs=1e-5)
+
+
+def test_the_fitness_t_is_the_share_of_the_playback_stood_in_seconds_of_t():
+    from models.motion.speed import Playback
+
+    paper = Playback(5.0)
+    assert [paper.credited_time(w) for w in (0.0, 2.5, 5.0, 9.0)] == [0.0, 2.5, 5.0, 5.0]
+    slowed = Playback(5.0, 0.25, 1.0)  # 20 s of motion, then 1 s held
+    assert slowed.credited_time(21.0) == 5.0  # stood through: all of T
+    assert slowed.credited_time(20.0) == pytest.approx(5.0 * 20 / 21)  # fell as it ended
+    assert slowed.credited_time(10.5) == pytest.approx(2.5)

@@ -9,7 +9,7 @@ import stat
 import pytest
 
 from models.gate.lifecycle import STATES, TRANSITIONS, GateError, check
-from models.gate.rules import Perturbation, Thresholds, classify
+from models.gate.rules import RANGES, Perturbation, Thresholds, classify
 from models.gate.tickets import (
     Ticket,
     TicketError,
@@ -108,8 +108,13 @@ def test_trial_perturbations_are_seeded_per_candidate_and_trial_and_in_range():
     assert a != [p.trial("c2", 0, k) for k in range(5)]
     assert len({s.friction for s in a}) == 5
     for s in a:
-        assert 0.8 <= s.friction <= 1.2 and 0.95 <= s.mass_scale <= 1.05
-        assert 0.0 <= s.latency <= 0.03 and max(map(abs, s.ball_offset)) <= 0.01
+        for name in RANGES:
+            lo, hi = getattr(p, name)
+            assert lo <= getattr(s, name) <= hi, name
+        assert max(map(abs, s.ball_offset)) <= p.ball_offset
+        assert p.floor_stiffness[0] <= s.floor_stiffness <= p.floor_stiffness[1]
+        assert 0.0 <= s.floor_tilt <= p.floor_tilt
+        assert (s.mass_jitter, s.com_jitter) == (p.mass_jitter, p.com_jitter)
 
 
 def test_a_signed_ticket_verifies_for_exactly_its_motion_target_and_speed():

@@ -47,13 +47,18 @@ def test_dict_round_trip():
         seed=11,
     )
     d = s.to_dict()
-    assert d == {
+    given = {
         "friction": 0.7,
         "mass_scale": 1.2,
         "mass_jitter": 0.1,
         "ball_offset": [0.02, -0.03],
         "latency": 0.02,
         "seed": 11,
+    }
+    assert {k: d[k] for k in given} == given
+    defaults = Scenario().to_dict()
+    assert {k: v for k, v in d.items() if k not in given} == {
+        k: v for k, v in defaults.items() if k not in given
     }
     json.dumps(d)
     assert Scenario.from_dict(d) == s

@@ -9,6 +9,7 @@ import pytest
 from models.errors import InputError
 from models.motion import genome
 from models.motion.keyframes import Motion, sample_kick
+from models.motion.speed import Playback
 from models.robot.body import FOOT_HEIGHT, Contacts
 from models.robot.joints import (
     JOINT_NAMES,
@@ -226,3 +227,50 @@ def test_latency_delays_the_motion(engine):
 def test_a_time_step_the_servo_cannot_be_stable_at_is_refused_by_name(name):
     with pytest.raises(InputError, match=r"servo of LWristYaw, RWristYaw would not be stable"):
         make_engine(name, default_settings(name).with_(timestep=0.01))
+
+
+@pytest.mark.parametrize("stiffness", [5e4, 2e5])
+def test_a_sprung_floor_sinks_the_robot_as_far_as_its_spring_would(engine, stiffness):
+    """A floor given in N/m: both engines rest the standing robot about as deep as that
+    spring would hold its weight (each realises it its own way)."""
+    run_episode(engine, held(STAND_INIT), Scenario())
+    hard = engine.torso_position()[2]
+    run_episode(engine, held(STAND_INIT), Scenario(floor_stiffness=stiffness))
+    sink = hard - engine.torso_position()[2]
+    assert sink == pytest.approx(NAO_MASS * 9.81 / stiffness, rel=0.3)
+    run_episode(engine, held(STAND_INIT), Scenario())  # and the stiff floor is back
+    assert engine.torso_position()[2] == pytest.approx(hard, abs=1e-5)
+
+
+def test_a_tilted_floor_tilts_gravity_and_a_weaker_servo_sags_more(engine):
+    ep = run_episode(engine, held(STAND_INIT), Scenario(floor_tilt=5.0, floor_tilt_dir=90.0))
+    assert not ep.fell
+    g = np.array(Scenario(floor_tilt=5.0, floor_tilt_dir=90.0).gravity())
+    assert np.degrees(np.arccos(-g[2] / np.linalg.norm(g))) == pytest.approx(5.0)
+    knees = [J["LKneePitch"], J["RKneePitch"]]
+    run_episode(engine, held(STAND_INIT), Scenario())
+    stiff = np.abs(engine.joint_angles()[knees] - STAND_INIT[knees]).max()
+    run_episode(engine, held(STAND_INIT), Scenario(stiffness_scale=0.3))
+    soft = np.abs(engine.joint_angles()[knees] - STAND_INIT[knees]).max()
+    assert soft > 2 * stiff  # the knees carry the weight: a softer P servo holds them lower
+
+
+def test_centre_of_mass_offsets_move_mujoco_links_and_pybullet_refuses_them():
+    shifted = Scenario(com_jitter=0.005, seed=3)
+    with make_engine("mujoco") as mj:
+        run_episode(mj, held(STAND_INIT), Scenario())
+        plain = mj.com_position()
+        run_episode(mj, held(STAND_INIT), shifted)
+        assert np.linalg.norm(mj.com_position() - plain) > 5e-4
+    with make_engine("bullet") as pb, pytest.raises(InputError, match="centre of mass"):
+        pb.reset(shifted)
+
+
+def test_standing_through_a_slowed_motion_and_its_settle_still_scores_500(engine):
+    """At 0.25 the whole 5 s of motion plays over 20 s, then 1 s held: t is all of T."""
+    ep = run_episode(engine, held(STAND_INIT), Scenario(), Playback(5.0, 0.25, 1.0))
+    assert not ep.fell, ep.fall_cause
+    assert ep.upright_time == pytest.approx(21.0) and ep.speed == 0.25
+    assert ep.motion_time == pytest.approx(5.0) and ep.fitness == pytest.approx(500.0, abs=0.1)
+    fall = run_episode(engine, TOPPLE, Scenario(), Playback(5.0, 0.25, 1.0))
+    assert fall.fell and fall.motion_time == pytest.approx(5.0 * fall.upright_time / 21.0)

@@ -36,7 +36,7 @@ BOW |= {"LAnklePitch": -0.2, "RAnklePitch": -0.2}
 
 @pytest.fixture(scope="module")
 def robot():
-    with MockRobot(reality("mujoco"), "tcp://127.0.0.1:0") as r:
+    with MockRobot(reality(), "tcp://127.0.0.1:0") as r:
         yield r
 
 
@@ -289,7 +289,7 @@ def test_the_world_keeps_real_time_or_says_it_fell_behind(robot):
 
 
 def test_the_pybullet_reality_serves_too():
-    with MockRobot(reality("bullet"), "tcp://127.0.0.1:0") as r:
+    with MockRobot(reality("new-robot-on-grippy-carpet"), "tcp://127.0.0.1:0") as r:
         s = qi.Session()
         s.connect(r.url)
         try:

@@ -12,14 +12,16 @@ import numpy as np
 import pytest
 import qi
 
-from evolver.gate.tables import GateStore
+from evolver.gate.tables import GateStore, StudyRow
 from evolver.store import RunStore
+from models.gate.speeds import SpeedVerdict
 from models.motion import genome
 from models.motion.keyframes import Motion, sample_kick
 from models.motion.timeline import Timeline
 from models.robot.joints import JOINT_NAMES, STAND_INIT
 from models.runconfig import RunConfig
 from models.task.episode import Episode
+from models.vocab import Verdict
 from models.wire.telemetry import GenerationStats
 from runtime.zenoh_cli import free_port
 
@@ -69,9 +71,10 @@ def store_with_candidates(tmp_path) -> Path:
         gates.add("c0001-def", "0" * 104, "x" * 64, 1, 700.0)
         ep = Episode("mujoco", 750.0, 5.0, False, "", 0.3, 0.0, 12.0, 2500, 0.1)
         gates.transition("c0002-abc", "validating", "test", "test")
-        gates.put_trials("c0002-abc", 0, "mujoco", [({"friction": 1.0}, ep)] * 3)
+        gates.put_trials("c0002-abc", 0, 0.25, "mujoco", [({"friction": 1.0}, ep)] * 3)
+        gates.put_speed("c0002-abc", SpeedVerdict(0.25, Verdict.VALIDATED, "no falls", 750.0, 0.5))
         gates.transition("c0002-abc", "validated", "no falls", "test", verdict="validated")
-        gates.put_study("c0002-abc", "reality-bullet", ep)
+        gates.put_study([StudyRow("c0002-abc", "reality-bullet", 0.25, 0, ep)])
         gates.transition("c0002-abc", "approved", "test", "operator")
         gates.transition("c0002-abc", "executing", "test", "bridge")
         gates.put_execution(
@@ -98,11 +101,14 @@ def test_report_writes_readable_figures_and_tables_whose_counts_are_the_stores(
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000  # a drawn figure, not empty
     gate = (out / "gate.md").read_text()
     assert "| validated | 1 |" in gate and "| not yet judged | 1 |" in gate
-    assert "| validated | 1 | 0 | 0 | 1/1 (100%) |" in gate  # the study row and the mock row
-    assert gate.count("| validated | 1 | 0 | 0 | 1/1 (100%) |") == 2
+    assert "| reality-bullet | 0.25 | validated | 1 | 0 | 0 |" in gate  # the study's row
+    assert "| all | 0.25 | 1/1 (100%) [21%, 100%] | 0/0 | - |" in gate  # Wilson's interval
+    assert gate.count("| validated | 1 | 0 | 0 | 1/1 (100%) |") == 1  # the mock robot's row
     assert proc.stdout.strip() in gate  # the same table on stdout
     sheet = (out / "candidates" / "c0002-abc.md").read_text()
-    assert sheet.count("| mujoco (stage 1) |") == 3 and "| reality-bullet |" in sheet
+    assert (
+        sheet.count("| mujoco (stage 1) at 0.25 |") == 3 and "| reality-bullet at 0.25 |" in sheet
+    )
     assert "| x1 | mocky (mock) | 0.25 | transferred | 0.0312 |" in sheet
     summary = json.loads((out / "summary.json").read_text())
     assert [g["best"] for g in summary["generations"]] == [600.0, 700.0, 800.0]

@@ -129,7 +129,11 @@ def log_text(app: DualsimApp) -> str:
 
 
 def validated(app: DualsimApp) -> str:
-    return next((c for c, v in app.candidates.views.items() if v.verdict == "validated"), "")
+    """A candidate validated at a speed the stack's bridge may run (its maximum is 0.4)."""
+    return next(
+        (c for c, v in app.candidates.views.items() if any(s <= 0.4 for s in v.validated_speeds())),
+        "",
+    )
 
 
 async def joint_travel(pilot: Pilot, robot: Any, seconds: float) -> float:
@@ -272,16 +276,28 @@ async def test_estop_from_another_view_stops_the_mock_robot(stack):
         assert "E-STOP sent" in log_text(app)
 
 
-async def test_speed_is_capped_by_the_bridge_and_a_refusal_shows_its_reason(stack):
+async def test_only_validated_speeds_within_the_bridge_are_offered_and_a_refusal_shows_why(stack):
     app = console(stack)
     async with app.run_test(size=SIZE) as pilot:
         cid = await ready(pilot, app)
         await select(pilot, app, cid)
-        for _ in range(6):
-            await pilot.press("plus")
-        assert app.speed == 0.4  # the bridge's maximum, below the gate's 0.5
+        offered = app.candidates.views[cid].validated_speeds()
+        within = [s for s in offered if s <= 0.4]  # the bridge's maximum, below the gate's 0.5
+        seen = {app.speed}
+        for key in ("plus",) * 4 + ("minus",) * 4:
+            await pilot.press(key)
+            seen.add(app.speed)
+        assert seen == set(within)  # the keys step through the validated speeds only
         await pilot.press("3")
-        assert "max 0.40" in plain(app, "#robot-controls")
+        controls = plain(app, "#robot-controls")
+        assert "max 0.4," in controls
+        assert f"validated for it: {', '.join(f'{s:g}' for s in within)}" in controls
+        app.speed = 0.3  # as if started with --speed 0.3: the gate validated no such speed
+        await pilot.press("2")
+        await pilot.press("e")
+        await until(pilot, lambda: "not validated at speed 0.3" in app.note, "the refusal")
+        assert not app.link.holding and cid not in app.tickets  # nothing asked of the gate
+        app.speed = within[0]
         with naoqi_service(stack, "ALMotion") as motion:
             motion.setStiffnesses("HeadYaw", 0.3)  # a weak joint: the bridge must refuse
             try:

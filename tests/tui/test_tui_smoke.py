@@ -20,6 +20,7 @@ from terminal import Terminal
 BIN = Path(sys.executable).parent
 pytestmark = pytest.mark.skipif(shutil.which("tmux") is None, reason="needs tmux")
 ROW = re.compile(r"^ ?(c\d{4}-[0-9a-f]{8})\s+\d+\s+(\w+)", re.M)
+OFFERED = re.compile(r"validated for it: ([\d., ]+)\)")
 
 
 @pytest.fixture
@@ -90,26 +91,30 @@ def test_the_demo_from_start_to_a_motion_on_the_mock_robot(terminal, tmp_path, c
     cid = t.wait(
         lambda s: next((c for c, state in ROW.findall(s) if state == "validated"), None),
         "a validated candidate",
-        timeout=300,
+        timeout=480,
     )
     validated_at = time.monotonic() - started
 
-    # Key to screen while the evolver keeps both cores busy: toggle the speed.
-    t.keys("3")
-    t.wait(lambda s: "speed 0.25" in s, "the Robot view")
-    latencies = []
-    for i in range(12):
-        key, shown = ("+", "speed 0.30") if i % 2 == 0 else ("-", "speed 0.25")
-        pressed = time.monotonic()
-        t.keys(key)
-        t.wait(lambda s, shown=shown: shown in s, f"{shown} on screen", timeout=5)
-        latencies.append(time.monotonic() - pressed)
-    load = os.getloadavg()[0]
-
-    t.keys("2")
     rows = t.wait(lambda s: ROW.findall(s), "the table")
     t.keys(*["Down"] * [c for c, _ in rows].index(cid))
     t.wait(lambda s: f"{cid} · generation" in s, f"{cid} highlighted")
+
+    # Key to screen while the evolver keeps both cores busy: step between the speeds the
+    # console offers for the candidate (validated ones up to the maximum; the demo's seed
+    # gives a first validated candidate with two).
+    t.keys("3")
+    offered = t.wait(lambda s: OFFERED.search(s), "the speeds offered for the candidate")
+    speeds = offered.group(1).split(", ")
+    assert len(speeds) >= 2, f"{cid} is offered at one speed only: {speeds}"
+    latencies = []
+    for i in range(12):
+        key, shown = ("+", speeds[1]) if i % 2 == 0 else ("-", speeds[0])
+        pressed = time.monotonic()
+        t.keys(key)
+        t.wait(lambda s, shown=shown: f"speed {shown} (max" in s, f"speed {shown}", timeout=5)
+        latencies.append(time.monotonic() - pressed)
+    load = os.getloadavg()[0]
+    t.keys("2")
     t.keys("e")
     t.wait(lambda s: "Executing" in s and "♥" in s, "the execution and its heartbeat", 30)
     result = t.wait(
@@ -123,9 +128,10 @@ def test_the_demo_from_start_to_a_motion_on_the_mock_robot(terminal, tmp_path, c
     with capsys.disabled():
         print(
             f"\ndemo: validated {cid} after {validated_at:.0f} s, executed it "
-            f"({result.group(1)}) after {executed_at:.0f} s; key to screen under load "
+            f"({result.group(1)}) after {executed_at:.0f} s (offered at {offered.group(1)}); "
+            f"key to screen under load "
             f"{load:.1f}: median {1000 * statistics.median(latencies):.0f} ms, "
             f"max {1000 * max(latencies):.0f} ms"
         )
-    assert result.group(1) in ("transferred", "fell")
+    assert result.group(1) == "transferred", "the demo's first validated kick fell on the mock"
     assert statistics.median(latencies) < 0.1

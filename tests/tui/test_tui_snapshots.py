@@ -67,6 +67,7 @@ def trial(k: int, fell: bool) -> dict:
     return {
         "stage": 0,
         "trial": k,
+        "speed": 0.25,
         "engine": "bullet",
         "scenario": {"friction": 0.9 + 0.05 * k, "mass_scale": 1.01, "latency": 0.01 * k},
         "episode": {
@@ -94,6 +95,24 @@ def candidate(cid: str, g: int, state: str, verdict: str | None, reason: str, fa
         "fitness": 500.0 + 60.0 * g,
         "genome": "0" * 104,
         "motion_hash": cid[-8:] * 8,
+        "speeds": [
+            {
+                "speed": 0.25,
+                "verdict": verdict,
+                "reason": reason,
+                "reference_fitness": 820.0,
+                "predicted_ball_dx": 0.7,
+            },
+            {
+                "speed": 0.5,
+                "verdict": "unstable",
+                "reason": "stage 1 (bullet): 5 of 6 fell",
+                "reference_fitness": 900.0,
+                "predicted_ball_dx": 1.1,
+            },
+        ]
+        if verdict
+        else [],
         "trials": [trial(k, k < falls) for k in range(5)] if verdict else [],
         "executions": [],
         "history": [],

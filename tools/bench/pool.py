@@ -154,10 +154,11 @@ def validation_cost(
         for p in (pool, *validators.values()):
             p.close()
     off, on = (sum(v) / len(v) for v in rates.values())
+    speeds = ", ".join(f"{s:g}" for s in RunConfig().gate.speeds)
     print(
-        f"validation cost: primary {off:.2f} eval/s with the gate off, {on:.2f} with it on "
-        f"({on / off - 1:+.1%}); validation has 1 of 3 local workers ({-1 / 3:+.1%} if it took "
-        "its full share)"
+        f"validation cost (every candidate at speeds {speeds}): primary {off:.2f} eval/s with "
+        f"the gate off, {on:.2f} with it on ({on / off - 1:+.1%}); validation has 1 of 3 local "
+        f"workers ({-1 / 3:+.1%} if it took its full share)"
     )
 
 

@@ -135,7 +135,7 @@ class RobotStack:
             self.naoqi_url = f"tcp://127.0.0.1:{free_port()}"
             self.start_mock_process()
         else:
-            self.mock = MockRobot(reality("mujoco"), "tcp://127.0.0.1:0")
+            self.mock = MockRobot(reality(), "tcp://127.0.0.1:0")
             self.naoqi_url = self.mock.url
         if zenoh_configs is not None:
             config = zenoh.Config.from_file(str(zenoh_configs[0]))

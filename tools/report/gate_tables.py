@@ -1,11 +1,12 @@
-"""The gate's tables in Markdown: candidates per verdict, verdict against outcome on each
-reality profile, the mock robot and the NAO, and one reality-gap sheet per candidate."""
+"""The gate's tables in Markdown: candidates per verdict, the reality study's transfer
+rates per reality and speed, verdict against outcome on the mock robot and the NAO, and
+one reality-gap sheet per candidate."""
 
 from __future__ import annotations
 
 from collections import Counter
 
-from evolver.gate.study import OUTCOMES, outcome
+from evolver.gate.study import OUTCOMES, study_table
 from evolver.gate.tables import Candidate, GateStore
 from models.vocab import FINAL_EXECUTION_STATES, VERDICTS
 
@@ -17,24 +18,42 @@ def _rate(hits: int, total: int) -> str:
     return f"{hits}/{total} ({hits / total:.0%})" if total else "0/0"
 
 
+def _interval(r: dict) -> str:
+    if not r["total"]:
+        return "0/0"
+    lo, hi = r["ci95"]
+    return f"{_rate(r['hits'], r['total'])} [{lo:.0%}, {hi:.0%}]"
+
+
 def gate_table(store: GateStore) -> str:
     candidates = store.all()
     verdicts = Counter(c.verdict or "not yet judged" for c in candidates)
     lines = ["| verdict | candidates |", "|---|---|"]
     lines += [f"| {v} | {verdicts.get(v, 0)} |" for v in (*VERDICTS_BEST_FIRST, "not yet judged")]
     by_id = {c.id: c for c in candidates}
-    studies: dict[str, list[tuple[Candidate, str]]] = {}
-    for cid, reality, episode in store.studies():
-        studies.setdefault(reality, []).append((by_id[cid], outcome(episode)))
-    for reality, rows in sorted(studies.items()):
+    study = study_table(store)
+    if study["rows"]:
+        lines += ["", f"**Reality study** (in silico; {study['definition']})", ""]
         lines += [
-            "",
-            f"**{reality}** (in silico; an effective kick: no fall, ball >= 0.1 m)",
-            "",
-            "| verdict | " + " | ".join(OUTCOMES) + " | effective-kick rate |",
-            "|---|" + "---|" * (len(OUTCOMES) + 1),
+            "| reality | speed | validated transfer | rejected transfer | lift |",
+            "|---|---|---|---|---|",
         ]
-        lines += _rows(rows, OUTCOMES, "transferred")
+        for label, cells in (("all", study["pooled"]), (None, study["per_reality"])):
+            for p in cells:
+                lines.append(
+                    f"| {label or p['reality']} | {p['speed']:g} | {_interval(p['validated'])} "
+                    f"| {_interval(p['rejected'])} | "
+                    + ("-" if p["lift"] is None else f"{p['lift']:.1f}x")
+                    + " |"
+                )
+        lines += ["", "| reality | speed | verdict | " + " | ".join(OUTCOMES) + " |"]
+        lines.append("|---|---|---|" + "---|" * len(OUTCOMES))
+        lines += [
+            f"| {r['reality']} | {r['speed']:g} | {r['verdict']} | "
+            + " | ".join(str(r[o]) for o in OUTCOMES)
+            + " |"
+            for r in study["rows"]
+        ]
     for target, name in (("mock", "mock robot"), ("nao", "NAO")):
         rows = [
             (by_id[cid], str(e.state))
@@ -83,15 +102,17 @@ def candidate_sheet(store: GateStore, c: Candidate, primary_engine: str) -> str:
     for t in store.trials(c.id):
         e = t.episode
         lines.append(
-            f"| {t.engine} (stage {t.stage + 1}) | {t.trial + 1} | {e.fitness:.0f} "
+            f"| {t.engine} (stage {t.stage + 1}) at {t.speed:g} | {t.trial} | {e.fitness:.0f} "
             f"| {e.upright_time:.2f} | {'yes' if e.fell else 'no'} | {e.ball_dx:+.2f} "
             f"| {e.max_tilt:.0f} |"
         )
-    for cid, reality, e in store.studies():
-        if cid == c.id:
+    for row in store.studies():
+        if row.candidate == c.id:
+            e = row.episode
             lines.append(
-                f"| {reality} | - | {e.fitness:.0f} | {e.upright_time:.2f} "
-                f"| {'yes' if e.fell else 'no'} | {e.ball_dx:+.2f} | {e.max_tilt:.0f} |"
+                f"| {row.reality} at {row.speed:g} | {row.repeat + 1} | {e.fitness:.0f} "
+                f"| {e.upright_time:.2f} | {'yes' if e.fell else 'no'} | {e.ball_dx:+.2f} "
+                f"| {e.max_tilt:.0f} |"
             )
     executions = store.executions(c.id)
     if executions:

@@ -20,9 +20,9 @@ from tui.model import Candidates
 from tui.views import put
 
 TRIAL_HEADER = (
-    "stage trial engine    friction mass  latency  fitness upright  ball dx  tilt  result"
+    "stage speed trial engine    friction mass  latency  fitness upright  ball dx  tilt  result"
 )
-COLUMNS = ("candidate", "gen", "state", "fitness", "trials", "verdict", "outcome")
+COLUMNS = ("candidate", "gen", "state", "fitness", "trials", "verdict", "speeds", "outcome")
 
 
 class GateView(Vertical):
@@ -89,6 +89,7 @@ def row(view: CandidateView) -> tuple[Text | str, ...]:
         f"{view.fitness:.0f}",
         fmt.trials(view),
         Text(verdict, style=fmt.STATE_STYLES.get(verdict, "")),
+        fmt.speeds(view),
         fmt.outcome(view),
     )
 
@@ -102,6 +103,11 @@ def describe(view: CandidateView, ticket: str) -> str:
     ]
     if view.reason:
         lines.append(f"Verdict: {view.verdict or '-'}: {escape(view.reason)}")
+    for v in view.speeds:
+        lines.append(
+            f"  at speed {v.speed:g}: {fmt.state(v.verdict)} · {escape(v.reason)} · fitness to "
+            f"hold {v.reference_fitness:.0f} · ball predicted {v.predicted_ball_dx:.2f} m"
+        )
     if ticket:
         lines.append(f"[cyan]Ticket held: {escape(ticket)}[/]")
     if view.trials:
@@ -111,7 +117,7 @@ def describe(view: CandidateView, ticket: str) -> str:
         cause = escape(e.fall_cause or "tilt")
         result = f"[red]fell ({cause})[/]" if e.fell else "stood"
         lines.append(
-            f"{t.stage + 1:>5} {t.trial + 1:>5} {fmt.engine(t.engine):<9} "
+            f"{t.stage + 1:>5} {t.speed:>5g} {t.trial:>5} {fmt.engine(t.engine):<9} "
             f"{s.friction:>8.2f} {s.mass_scale:>5.2f} "
             f"{1000 * s.latency:>5.0f} ms {e.fitness:>8.0f} "
             f"{e.upright_time:>5.2f} s {e.ball_dx:>6.2f} m {e.max_tilt:>4.0f}°  {result}"

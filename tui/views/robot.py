@@ -37,6 +37,8 @@ class Controls:
     speed: float
     max_speed: float
     candidate: CandidateView | None
+    #: The selected candidate's validated speeds this robot may run (what is offered).
+    offered: tuple[float, ...]
     heartbeat: bool  # the console is sending the operator heartbeat
     note: str = ""  # the last refusal or stop, shown until the next execute
 
@@ -155,9 +157,16 @@ def controls(robot: RobotPicture | None, running: Outcome | None, c: Controls) -
         if cand
         else "[dim]none (select one in the Gate view)[/]"
     )
+    if cand is None:
+        offer = ""
+    elif c.offered:
+        offer = f", validated for it: {', '.join(f'{s:g}' for s in c.offered)}"
+    else:
+        offer = ", [b red]none validated for it[/]"
+    speed = f"[b]{c.speed:g}[/]" if not cand or c.speed in c.offered else f"[b red]{c.speed:g}[/]"
     lines = [
-        f"Target [b]{target}[/] [dim](t)[/] · speed [b]{c.speed:.2f}[/] (max "
-        f"{c.max_speed:.2f}) [dim](- +)[/] · candidate {picked} [dim](e executes)[/]"
+        f"Target [b]{target}[/] [dim](t)[/] · speed {speed} (max {c.max_speed:g}{offer}) "
+        f"[dim](- +)[/] · candidate {picked} [dim](e executes)[/]"
     ]
     if running is not None:
         bar = "█" * round(20 * running.progress) + "░" * (20 - round(20 * running.progress))
