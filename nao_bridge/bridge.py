@@ -26,6 +26,7 @@ import numpy as np
 import zenoh
 
 from models.gate.tickets import TicketError, UsedNonces, verify
+from models.motion.speed import Playback
 from models.motion.timeline import Timeline
 from models.robot.joints import JOINT_NAMES
 from models.wire.codec import MessageError
@@ -45,6 +46,7 @@ from models.wire.robot_protocol import (
     Refused,
     RobotState,
 )
+from nao_bridge.deadman import DeadMan
 from nao_bridge.execution import Execution
 from nao_bridge.journal import Journal
 from nao_bridge.naoqi import LinkDown, NaoqiError, NaoqiLink
@@ -54,10 +56,9 @@ from nao_bridge.reader import Reader, Reading
 from nao_bridge.safety import Refusal, check_speed, check_velocity
 from nao_bridge.stopper import Stopper
 from runtime.inbox import Inbox
+from runtime.throttle import Throttle
 
 log = logging.getLogger("bridge")
-#: At most one log line per this many seconds for repeated garbage on a key.
-LOG_EVERY_S = 5.0
 #: How long an execute request waits for an ended execution's final outcome to go out.
 REPORT_WAIT_S = 1.0
 
@@ -98,11 +99,9 @@ class Bridge:
         self._latest: Reading | None = None
         self._current: Execution | None = None
         self._player_thread: threading.Thread | None = None
-        self._heartbeat_at: float | None = None
-        #: Who holds the dead-man now, for the log; None while nobody does.
-        self._operator: str | None = None
+        self.deadman = DeadMan(config.heartbeat_timeout_s)
         self._inbox = Inbox(session, "execute")
-        self._noisy: dict[str, float] = {}
+        self._complain = Throttle(log.warning)
         self._threads = [threading.Thread(target=self._state_loop, name="state", daemon=True)]
         self._declared: list = []
 
@@ -207,7 +206,7 @@ class Bridge:
                 target=cfg.target,
                 speed=request.speed,
                 timeline=timeline,
-                duration_s=cfg.episode_s / request.speed,
+                duration_s=Playback(cfg.episode_s, request.speed).motion_wall_s,
             )
             self.journal.begin(ex)
             self._current = ex
@@ -237,8 +236,7 @@ class Bridge:
                 f"{JOINT_NAMES[weak]} has stiffness {reading.stiffness[weak]:.2f}: "
                 "wake the robot up first",
             )
-        age = self._heartbeat_age()
-        if age is None or age > cfg.heartbeat_timeout_s:
+        if not self.deadman.held():
             raise Refusal(
                 "heartbeat",
                 f"no operator heartbeat in the last {cfg.heartbeat_timeout_s:g} s: "
@@ -311,30 +309,13 @@ class Bridge:
         except MessageError as exc:
             self._complain("heartbeat", f"malformed heartbeat ignored: {exc}")
             return
-        self._heartbeat_at = time.monotonic()
-        if self._operator is None:
-            self._operator = beat.operator or "an operator"
-            log.info("%s holds the dead-man", self._operator)
-
-    def _check_operator(self) -> None:
-        """Log an operator letting go of the dead-man (or vanishing) once."""
-        age = self._heartbeat_age()
-        operator = self._operator
-        if operator is not None and age is not None and age > self.config.heartbeat_timeout_s:
-            self._operator = None
-            log.info("%s let go of the dead-man (no heartbeat for %.1f s)", operator, age)
-
-    def _heartbeat_age(self) -> float | None:
-        at = self._heartbeat_at
-        return None if at is None else time.monotonic() - at
+        self.deadman.beat(beat.operator)
 
     def _watch(self, ex: Execution) -> None:
         """The dead-man: no heartbeat for longer than the timeout ends the execution."""
-        age = self._heartbeat_age()
-        limit = self.config.heartbeat_timeout_s
-        if age is None or age > limit:
-            lost = "none received" if age is None else f"none for {age:.2f} s"
-            self._stop(ex, "aborted", f"operator heartbeat lost ({lost}, timeout {limit:g} s)")
+        lost = self.deadman.lost()
+        if lost:
+            self._stop(ex, "aborted", lost)
 
     # --- state and outcomes ---------------------------------------------------------------
 
@@ -344,7 +325,7 @@ class Bridge:
         while not self._closed.wait(max(0.0, next_t - time.monotonic())):
             reading = self._read()
             self._latest = reading
-            self._check_operator()
+            self.deadman.check()
             with self._lock:
                 ex = self._current
             if ex is not None and not ex.finished:
@@ -375,7 +356,7 @@ class Bridge:
 
     def _state(self, reading: Reading | None, ex: Execution | None, seq: int) -> RobotState:
         running = ex is not None and self._busy()
-        age = self._heartbeat_age()
+        age = self.deadman.age()
         return RobotState(
             robot=self.config.robot,
             target=self.config.target,
@@ -402,9 +383,3 @@ class Bridge:
         if final:
             self.journal.clear()
             ex.reported.set()
-
-    def _complain(self, topic: str, message: str) -> None:
-        now = time.monotonic()
-        if now - self._noisy.get(topic, -LOG_EVERY_S) >= LOG_EVERY_S:
-            self._noisy[topic] = now
-            log.warning(message)

@@ -45,6 +45,7 @@ from models.wire.robot_protocol import (
     RobotState,
 )
 from models.wire.telemetry import Progress, Status
+from runtime.throttle import Throttle
 from tui.messages import (
     CandidateChanged,
     CandidatesListed,
@@ -71,7 +72,6 @@ FRESH_BEAT_S = 0.5
 HEARTBEAT_WAIT_S = 3.0
 REQUEST_TIMEOUT_S = 10.0
 ESTOP_ACK_TIMEOUT_S = 1.0
-LOG_EVERY_S = 5.0
 
 Post = Callable[[Message], object]
 
@@ -95,7 +95,7 @@ class Link:
         self._beat_cond = threading.Condition()
         self._estop_wanted = threading.Event()
         self._estop_reason = ""
-        self._noisy: dict[str, float] = {}
+        self._complain = Throttle(lambda text: self._post(LinkNote(text)))
 
     # --- lifecycle -------------------------------------------------------------------
 
@@ -393,9 +393,3 @@ class Link:
             )
         except zenoh.ZError as exc:
             self._complain("heartbeat", f"heartbeat: {exc}")
-
-    def _complain(self, topic: str, text: str) -> None:
-        now = time.monotonic()
-        if now - self._noisy.get(topic, -LOG_EVERY_S) >= LOG_EVERY_S:
-            self._noisy[topic] = now
-            self._post(LinkNote(text))
