@@ -197,26 +197,20 @@ def _lift_text(lift: float | None) -> str:
 
 def format_table(result: dict[str, Any]) -> str:
     """The study for a terminal: the pooled table first, then each reality."""
+
+    def line(name: str, speed: str, cell: dict[str, Any]) -> str:
+        return (
+            f"  {name:<36}{speed:>6}  {_rate_text(cell['validated']):<28}"
+            f"{_rate_text(cell['rejected']):<28}{_lift_text(cell['lift']):>6}"
+        )
+
+    head = f"  {'':<36}{'speed':>6}  {'validated transfer':<28}{'rejected transfer':<28}{'lift':>6}"
     lines = [result["definition"], ""]
-    head = f"  {'':<36}{'speed':>6}  {'validated transfer':<24}{'rejected transfer':<24}{'lift':>6}"
-    lines.append("pooled over the realities (transfer rate, Wilson 95 % interval)")
-    lines.append(head)
-    for p in result["pooled"]:
-        lines.append(
-            f"  {'all realities':<36}{speed_text(p['speed']):>6}  {_rate_text(p['validated']):<24}"
-            f"{_rate_text(p['rejected']):<24}{_lift_text(p['lift']):>6}"
-        )
-    a = result["all"]
-    lines.append(
-        f"  {'all realities, all speeds':<36}{'':>6}  {_rate_text(a['validated']):<24}"
-        f"{_rate_text(a['rejected']):<24}{_lift_text(a['lift']):>6}"
-    )
+    lines += ["pooled over the realities (transfer rate, Wilson 95 % interval)", head]
+    lines += [line("all realities", speed_text(p["speed"]), p) for p in result["pooled"]]
+    lines.append(line("all realities, all speeds", "", result["all"]))
     lines += ["", "per reality", head]
-    for p in result["per_reality"]:
-        lines.append(
-            f"  {p['reality']:<36}{speed_text(p['speed']):>6}  {_rate_text(p['validated']):<24}"
-            f"{_rate_text(p['rejected']):<24}{_lift_text(p['lift']):>6}"
-        )
+    lines += [line(p["reality"], speed_text(p["speed"]), p) for p in result["per_reality"]]
     lines += ["", "outcomes per reality, speed and verdict"]
     lines.append(
         f"  {'reality':<36}{'speed':>6}  {'verdict':<10}" + "".join(f"{o:>12}" for o in OUTCOMES)
