@@ -34,12 +34,12 @@ from models.wire.keys import (
     ROBOT_ESTOP,
     ROBOT_EXECUTE,
     ROBOT_HEARTBEAT,
+    ROBOT_POSTURE,
     ROBOT_STATE,
     ROBOT_TOKEN,
 )
 from models.wire.robot_protocol import (
     Accepted,
-    Estop,
     EstopAck,
     ExecuteRequest,
     Heartbeat,
@@ -47,11 +47,13 @@ from models.wire.robot_protocol import (
     RobotState,
 )
 from nao_bridge.deadman import DeadMan
+from nao_bridge.estop import EstopKey
 from nao_bridge.execution import Execution
 from nao_bridge.journal import Journal
 from nao_bridge.naoqi import LinkDown, NaoqiError, NaoqiLink
 from nao_bridge.outcome_board import OutcomeBoard
 from nao_bridge.player import PlayConfig, Player
+from nao_bridge.posture import PostureDesk
 from nao_bridge.reader import Reader, Reading
 from nao_bridge.safety import Refusal, check_speed, check_velocity
 from nao_bridge.stopper import Stopper
@@ -80,6 +82,8 @@ class BridgeConfig:
     episode_s: float = 5.0
     fall_tilt_deg: float = 45.0
     min_stiffness: float = 0.5
+    #: Fastest posture command (fraction of the joints' maximum speed).
+    posture_max_speed: float = 0.5
     play: PlayConfig = field(default_factory=PlayConfig)
 
 
@@ -101,7 +105,13 @@ class Bridge:
         self._player_thread: threading.Thread | None = None
         self.deadman = DeadMan(config.heartbeat_timeout_s)
         self._inbox = Inbox(session, "execute")
+        self._posture_inbox = Inbox(session, "posture")
+        self._posture_running = False
+        self.posture = PostureDesk(
+            link, config.robot, config.posture_max_speed, self._admit_posture, self._end_posture
+        )
         self._complain = Throttle(log.warning)
+        self._estop = EstopKey(self.emergency_stop, self._complain)
         self._threads = [threading.Thread(target=self._state_loop, name="state", daemon=True)]
         self._declared: list = []
 
@@ -114,8 +124,8 @@ class Bridge:
         )
         self._declared = [
             self._state_pub,
-            s.declare_subscriber(ROBOT_ESTOP.build(**name), self._on_estop_sample),
-            s.declare_queryable(ROBOT_ESTOP.build(**name), self._on_estop_query),
+            s.declare_subscriber(ROBOT_ESTOP.build(**name), self._estop.on_sample),
+            s.declare_queryable(ROBOT_ESTOP.build(**name), self._estop.on_query),
             s.declare_subscriber(ROBOT_HEARTBEAT.build(**name), self._on_heartbeat),
         ]
         self.outcomes.start()
@@ -129,6 +139,8 @@ class Bridge:
             thread.start()
         self._inbox.add(ROBOT_EXECUTE.build(**name), self.handle_execute)
         self._inbox.start()
+        self._posture_inbox.add(ROBOT_POSTURE.build(**name), self.posture.handle)
+        self._posture_inbox.start()
         self._declared.append(s.liveliness().declare_token(ROBOT_TOKEN.build(**name)))
         log.info("bridge for %s (%s) is up", self.config.robot, self.config.target)
 
@@ -141,6 +153,7 @@ class Bridge:
             thread.join(10)
         self._closed.set()
         self._inbox.close()
+        self._posture_inbox.close()
         for thread in self._threads:
             if thread.is_alive():
                 thread.join(5)
@@ -217,30 +230,46 @@ class Bridge:
         log.info("executing %s (candidate %s) at speed %g", ex.id, ex.candidate, ex.speed)
         return ex
 
-    def _check_ready(self) -> None:
-        """The robot must be free, reachable, up, stiff, and watched by an operator."""
-        cfg = self.config
+    def _check_free(self, what: str) -> None:
+        """No execution, stop or posture command under way; NAOqi reachable; an operator
+        holding the dead-man."""
         if self._busy():
             raise Refusal("busy", f"execution {self._current.id} is still running")
         if self.stopper.pending:
             raise Refusal("busy", "the robot is being stopped")
-        reading = self._latest
-        if not self.link.connected or reading is None:
+        if self._posture_running:
+            raise Refusal("busy", "a posture command is under way")
+        if not self.link.connected or self._latest is None:
             raise Refusal("disconnected", f"not connected to NAOqi at {self.link.url}")
-        if reading.fallen:
+        if not self.deadman.held():
+            raise Refusal(
+                "heartbeat",
+                f"no operator heartbeat in the last {self.config.heartbeat_timeout_s:g} s: "
+                f"the dead-man must be held to {what}",
+            )
+
+    def _admit_posture(self) -> None:
+        with self._lock:
+            self._check_free("command a posture")
+            self._posture_running = True
+
+    def _end_posture(self) -> None:
+        with self._lock:
+            self._posture_running = False
+
+    def _check_ready(self) -> None:
+        """The robot must be free, reachable, up, stiff, and watched by an operator."""
+        cfg = self.config
+        self._check_free("execute")
+        reading = self._latest
+        if reading is not None and reading.fallen:
             raise Refusal("robot", f"the robot is down (torso tilt {reading.tilt:.0f} deg)")
-        weak = int(np.argmin(reading.stiffness))
-        if reading.stiffness[weak] < cfg.min_stiffness:
+        weak = int(np.argmin(reading.stiffness)) if reading is not None else 0
+        if reading is not None and reading.stiffness[weak] < cfg.min_stiffness:
             raise Refusal(
                 "robot",
                 f"{JOINT_NAMES[weak]} has stiffness {reading.stiffness[weak]:.2f}: "
                 "wake the robot up first",
-            )
-        if not self.deadman.held():
-            raise Refusal(
-                "heartbeat",
-                f"no operator heartbeat in the last {cfg.heartbeat_timeout_s:g} s: "
-                "the dead-man must be held to execute",
             )
 
     def _run(self, ex: Execution) -> None:
@@ -279,29 +308,6 @@ class Bridge:
         """An execution runs until its final outcome has gone out."""
         ex = self._current
         return ex is not None and not ex.reported.is_set()
-
-    def _estop_reason(self, payload: bytes | None) -> str:
-        try:
-            stop = Estop.decode(payload)
-        except MessageError as exc:
-            self._complain("estop", f"malformed e-stop, stopping all the same: {exc}")
-            return "malformed e-stop message"
-        return f"{stop.operator or 'someone'}: {stop.reason or 'no reason given'}"
-
-    def _on_estop_sample(self, sample: zenoh.Sample) -> None:
-        self.emergency_stop(self._estop_reason(sample.payload.to_bytes()))
-
-    def _on_estop_query(self, query: zenoh.Query) -> None:
-        """Acknowledged by the stopper thread once the robot has been told to stop."""
-
-        def answer(ack: EstopAck) -> None:
-            try:
-                query.reply(query.key_expr, ack.encode())
-            finally:
-                query.drop()
-
-        payload = query.payload.to_bytes() if query.payload is not None else None
-        self.emergency_stop(self._estop_reason(payload), answer)
 
     def _on_heartbeat(self, sample: zenoh.Sample) -> None:
         try:

@@ -39,6 +39,7 @@ log = logging.getLogger("bridge")
 #: (flag, attribute, lowest, highest) for every numeric setting.
 RANGES = (
     ("--max-speed", "max_speed", 0.01, 1.0),
+    ("--posture-max-speed", "posture_max_speed", 0.01, 1.0),
     ("--max-joint-speed", "max_joint_speed", 0.05, 1.0),
     ("--heartbeat-timeout", "heartbeat_timeout", 0.1, 10.0),
     ("--state-hz", "state_hz", 50.0, 500.0),
@@ -67,6 +68,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--naoqi-user", help="user for an authenticated NAOqi (2.8+)")
     p.add_argument("--naoqi-token-file", metavar="FILE", help="file holding that user's token")
     p.add_argument("--max-speed", type=float, default=0.5, help="highest speed factor (0.5)")
+    p.add_argument(
+        "--posture-max-speed",
+        type=float,
+        default=0.5,
+        help="fastest operator posture command, fraction of the joints' maximum speed (0.5)",
+    )
     p.add_argument(
         "--max-joint-speed",
         type=float,
@@ -130,6 +137,7 @@ def configure(args: argparse.Namespace) -> tuple[BridgeConfig, Credentials | Non
         nonces=state_dir / f"{args.robot}.nonces.json",
         journal=state_dir / f"{args.robot}.running.json",
         max_speed=args.max_speed,
+        posture_max_speed=args.posture_max_speed,
         joint_speed_fraction=args.max_joint_speed,
         heartbeat_timeout_s=args.heartbeat_timeout,
         state_hz=args.state_hz,

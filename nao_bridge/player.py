@@ -105,6 +105,8 @@ class Player:
                     self.link.call(lambda s: s.motion.setStiffnesses(NAMES, 0.0))
             except (LinkDown, NaoqiError) as exc:
                 log.warning("could not stop the robot through NAOqi: %s", exc)
+            except Exception:  # a stop must never end in a crash; say so loudly
+                log.exception("stopping the robot failed")
 
     def _prepare(self, ex: Execution) -> None:
         reading = self.latest()

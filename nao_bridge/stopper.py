@@ -7,12 +7,15 @@ halts under way, so the bridge starts nothing new until they are done.
 
 from __future__ import annotations
 
+import logging
 import queue
 import threading
 from collections.abc import Callable
 
 from nao_bridge.player import Player
 from runtime.inbox import consume
+
+log = logging.getLogger("bridge")
 
 
 class Stopper:
@@ -53,6 +56,8 @@ class Stopper:
         relax, then = request
         try:
             self.player.halt(relax)
+        except Exception:  # the stopper thread must outlive any one stop
+            log.exception("a stop failed")
         finally:
             with self._cond:
                 self._pending -= 1

@@ -36,6 +36,7 @@ from tui.messages import (
     LinkNote,
     NoEvolver,
     OutcomeSeen,
+    PostureAnswered,
     ProgressMade,
     RobotPresence,
     RobotStateSeen,
@@ -71,6 +72,7 @@ class DualsimApp(OperatorActions, App[None]):
         Binding("v", "revalidate", "Revalidate"),
         Binding("e", "execute", "Execute"),
         Binding("t", "target", "Target"),
+        Binding("u", "stand_up", "Stand up"),
         Binding("minus", "speed(-1)", "Slower"),
         Binding("plus,equals_sign", "speed(1)", "Faster"),
         Binding("q", "quit", "Quit"),
@@ -157,7 +159,7 @@ class DualsimApp(OperatorActions, App[None]):
 
     def _pet(self) -> None:
         if self.link is not None:
-            self.link.pet()
+            self.link.heart.pet()
         if self.demo is not None:
             for line in self.demo.problems():
                 self.log_line(line, "error")
@@ -213,8 +215,8 @@ class DualsimApp(OperatorActions, App[None]):
             f"bridge for robot {m.robot} {'is up' if m.present else 'is gone'}",
             "good" if m.present else "error",
         )
-        if not m.present and self.link is not None and self.link.holding == m.robot:
-            self.link.release()  # nobody left to hear it
+        if not m.present and self.link is not None and self.link.heart.holding == m.robot:
+            self.link.heart.release()  # nobody left to hear it
             self.note = f"The bridge for {m.robot} went away during the execution"
         self.refresh_views("robot")
 
@@ -238,7 +240,7 @@ class DualsimApp(OperatorActions, App[None]):
             if o.execution in self.ours:
                 self.note = f"Execution {o.execution}: {o.state}{why}"
                 if self.link is not None and not self.running_ours():
-                    self.link.release()
+                    self.link.heart.release()
         self.refresh_views("controls")
 
     def on_gate_answered(self, m: GateAnswered) -> None:
@@ -269,6 +271,18 @@ class DualsimApp(OperatorActions, App[None]):
         else:
             self.note = f"Refused by {m.robot} ({m.code}): {m.reason}"
             self.log_line(f"{m.robot} refused {m.candidate} ({m.code}): {m.reason}", "error")
+            self.notify(m.reason, title=f"{m.robot} refused ({m.code})", severity="error")
+        self.refresh_views("controls")
+
+    def on_posture_answered(self, m: PostureAnswered) -> None:
+        done = m.done
+        if done is not None:
+            result = "reached" if done.reached else "not reached"
+            self.note = f"{m.robot}: {done.posture or done.command} {result} (now {done.now})"
+            self.log_line(self.note, "good" if done.reached else "warning")
+        else:
+            self.note = f"{m.robot} refused the posture command ({m.code}): {m.reason}"
+            self.log_line(self.note, "error")
             self.notify(m.reason, title=f"{m.robot} refused ({m.code})", severity="error")
         self.refresh_views("controls")
 
@@ -308,7 +322,7 @@ class DualsimApp(OperatorActions, App[None]):
         ``controls`` is the Robot view without its figure, for a quick key."""
         now = self.clock()
         active = self.tabs.active
-        heartbeat = self.link is not None and bool(self.link.holding)
+        heartbeat = self.link is not None and bool(self.link.heart.holding)
         put(self.topbar, status.topbar(self.run_picture, self._robot(), heartbeat, now))
         shown = which or VIEWS
         if "run" in shown and active == "run":
@@ -349,7 +363,7 @@ class DualsimApp(OperatorActions, App[None]):
             max_speed=self._top_speed(),
             candidate=self.candidates.views.get(cid),
             offered=self._offered(cid),
-            heartbeat=self.link is not None and bool(self.link.holding),
+            heartbeat=self.link is not None and bool(self.link.heart.holding),
             note=self.note,
         )
 

@@ -14,6 +14,7 @@ import queue
 import threading
 import time
 from collections.abc import Callable
+from typing import TypeVar
 
 import zenoh
 from textual.message import Message
@@ -24,8 +25,8 @@ from models.wire.evaluation import decode_error
 from models.wire.keys import (
     ROBOT_ESTOP,
     ROBOT_EXECUTE,
-    ROBOT_HEARTBEAT,
     ROBOT_OUTCOME,
+    ROBOT_POSTURE,
     ROBOT_STATE,
     ROBOT_TOKEN,
     RUN_CANDIDATE,
@@ -34,18 +35,19 @@ from models.wire.keys import (
     RUN_STATUS,
     WORKER_TOKEN,
 )
+from models.wire.posture import PostureDone, PostureRequest
 from models.wire.robot_protocol import (
     Accepted,
     Estop,
     EstopAck,
     ExecuteRequest,
-    Heartbeat,
     Outcome,
     Refused,
     RobotState,
 )
 from models.wire.telemetry import Progress, Status
 from runtime.throttle import Throttle
+from tui.heartbeat import Heartbeats
 from tui.messages import (
     CandidateChanged,
     CandidatesListed,
@@ -55,6 +57,7 @@ from tui.messages import (
     LinkNote,
     NoEvolver,
     OutcomeSeen,
+    PostureAnswered,
     ProgressMade,
     RobotPresence,
     RobotStateSeen,
@@ -64,16 +67,11 @@ from tui.messages import (
 
 #: Robot states reach the screen at most this often (each robot).
 STATE_HZ = 10.0
-HEARTBEAT_PERIOD_S = 0.1
-#: The heartbeat stops when the UI has not petted it for this long.
-UI_SILENCE_S = 0.5
-#: A robot state whose heartbeat age is below this shows the bridge hears us.
-FRESH_BEAT_S = 0.5
-HEARTBEAT_WAIT_S = 3.0
 REQUEST_TIMEOUT_S = 10.0
 ESTOP_ACK_TIMEOUT_S = 1.0
 
 Post = Callable[[Message], object]
+T = TypeVar("T")
 
 
 class Link:
@@ -88,19 +86,16 @@ class Link:
         self._closed = threading.Event()
         self._session: zenoh.Session | None = None
         self._declared: list = []
-        self._beat_robot = ""
-        self._petted = 0.0
-        #: When each robot's state last showed a fresh heartbeat (monotonic s).
-        self._beat_seen: dict[str, float] = {}
-        self._beat_cond = threading.Condition()
         self._estop_wanted = threading.Event()
         self._estop_reason = ""
         self._complain = Throttle(lambda text: self._post(LinkNote(text)))
+        #: The operator heartbeat: ``heart.hold(robot)`` while the robot acts for us.
+        self.heart = Heartbeats(operator, self._complain)
 
     # --- lifecycle -------------------------------------------------------------------
 
     def open(self) -> None:
-        s = self._session = zenoh.open(self._config)
+        s = self._session = self.heart.session = zenoh.open(self._config)
 
         def queue_sample(kind: str) -> Callable[[zenoh.Sample], None]:
             return lambda x: self._inbox.put((kind, str(x.key_expr), x.payload.to_bytes()))
@@ -132,7 +127,7 @@ class Link:
         self._declared = []
         if self._session is not None:
             self._session.close()
-            self._session = None
+            self._session = self.heart.session = None
 
     # --- events in (thread worker) -----------------------------------------------------
 
@@ -180,10 +175,7 @@ class Link:
             return CandidateChanged(CandidateView.decode(payload))
         if kind == "state":
             state = RobotState.decode(payload)
-            if 0.0 <= state.heartbeat_age < FRESH_BEAT_S:
-                with self._beat_cond:
-                    self._beat_seen[state.robot] = time.monotonic()
-                    self._beat_cond.notify_all()
+            self.heart.saw(state.robot, state.heartbeat_age)
             return RobotStateSeen(state)
         if kind == "outcome":
             return OutcomeSeen(Outcome.decode(payload))
@@ -284,26 +276,34 @@ class Link:
 
     def execute(self, robot: str, request: ExecuteRequest) -> ExecutionAnswered:
         candidate = request.ticket.candidate
-        if self._session is None:
-            return ExecutionAnswered(robot, candidate, None, "console", "no Zenoh session")
         key = ROBOT_EXECUTE.build(robot=robot)
+        answer = self._ask_robot(key, request.encode(), Accepted.decode, REQUEST_TIMEOUT_S)
+        return ExecutionAnswered(robot, candidate, *answer)
+
+    def posture(self, robot: str, request: PostureRequest) -> PostureAnswered:
+        """A posture command; the bridge answers once the robot has done it."""
+        key = ROBOT_POSTURE.build(robot=robot)
+        return PostureAnswered(robot, *self._ask_robot(key, request.encode(), PostureDone.decode))
+
+    def _ask_robot(
+        self, key: str, payload: bytes, decode: Callable[[bytes], T], timeout: float = 60.0
+    ) -> tuple[T | None, str, str]:
+        """(the decoded reply, "", "") or (None, refusal code, reason)."""
+        if self._session is None:
+            return None, "console", "no Zenoh session"
         try:
-            replies = list(
-                self._session.get(key, payload=request.encode(), timeout=REQUEST_TIMEOUT_S)
-            )
+            replies = list(self._session.get(key, payload=payload, timeout=timeout))
         except zenoh.ZError as exc:
-            return ExecutionAnswered(robot, candidate, None, "console", f"query failed: {exc}")
+            return None, "console", f"query failed: {exc}"
         for reply in replies:
             try:
                 if reply.ok is not None:
-                    accepted = Accepted.decode(reply.ok.payload.to_bytes())
-                    return ExecutionAnswered(robot, candidate, accepted, "", "")
+                    return decode(reply.ok.payload.to_bytes()), "", ""
                 refused = Refused.decode(reply.err.payload.to_bytes())
-                return ExecutionAnswered(robot, candidate, None, refused.code, refused.reason)
+                return None, refused.code, refused.reason
             except InputError as exc:
-                return ExecutionAnswered(robot, candidate, None, "console", str(exc))
-        why = f"no bridge answered on {key} in {REQUEST_TIMEOUT_S:g} s"
-        return ExecutionAnswered(robot, candidate, None, "console", why)
+                return None, "console", str(exc)
+        return None, "console", f"no bridge answered on {key} in {timeout:g} s"
 
     def trigger_estop(self, reason: str) -> None:
         """From the UI thread: :meth:`stopper` sends the e-stop at once."""
@@ -345,51 +345,6 @@ class Link:
             self._complain("estop", f"e-stop: {exc}")
         return EstopAnswered(acks, time.perf_counter() - started)
 
-    # --- the operator heartbeat ------------------------------------------------------------
-
-    def hold(self, robot: str) -> None:
-        """Start the heartbeat for ``robot`` and send the first beat now."""
-        self._beat_robot = robot
-        self.pet()
-        self._send_beat(robot, 0)
-
-    def await_heartbeat(self, robot: str, since: float, timeout: float) -> bool:
-        """Wait until ``robot``'s state shows a fresh heartbeat received after ``since``
-        (monotonic): the bridge refuses to execute without one."""
-        with self._beat_cond:
-            return self._beat_cond.wait_for(
-                lambda: self._beat_seen.get(robot, -1.0) > since, timeout
-            )
-
-    def release(self) -> None:
-        self._beat_robot = ""
-
-    @property
-    def holding(self) -> str:
-        return self._beat_robot
-
-    def pet(self) -> None:
-        """Called by a UI timer: the console's event loop is alive."""
-        self._petted = time.monotonic()
-
     def beat(self) -> None:
-        """Publish the heartbeat while held and petted, until closed (thread worker)."""
-        seq = 1
-        while not self._closed.wait(HEARTBEAT_PERIOD_S):
-            robot = self._beat_robot
-            if robot and time.monotonic() - self._petted < UI_SILENCE_S:
-                self._send_beat(robot, seq)
-                seq += 1
-
-    def _send_beat(self, robot: str, seq: int) -> None:
-        if self._session is None:
-            return
-        try:
-            self._session.put(
-                ROBOT_HEARTBEAT.build(robot=robot),
-                Heartbeat(self.operator, seq).encode(),
-                express=True,
-                priority=zenoh.Priority.INTERACTIVE_HIGH,
-            )
-        except zenoh.ZError as exc:
-            self._complain("heartbeat", f"heartbeat: {exc}")
+        """Publish the operator heartbeat while held, until closed (thread worker)."""
+        self.heart.run(self._closed)

@@ -9,6 +9,7 @@ from __future__ import annotations
 from textual.message import Message
 
 from models.wire.candidates import CandidateView, GateReply
+from models.wire.posture import PostureDone
 from models.wire.robot_protocol import Accepted, EstopAck, Outcome, RobotState
 from models.wire.telemetry import Progress, Status
 
@@ -89,6 +90,14 @@ class ExecutionAnswered(Message):
         super().__init__()
         self.robot, self.candidate, self.accepted = robot, candidate, accepted
         self.code, self.reason = code, reason
+
+
+class PostureAnswered(Message):
+    """The bridge did a posture command (``done``), or refused it (``code``, ``reason``)."""
+
+    def __init__(self, robot: str, done: PostureDone | None, code: str, reason: str) -> None:
+        super().__init__()
+        self.robot, self.done, self.code, self.reason = robot, done, code, reason
 
 
 class EstopAnswered(Message):

@@ -11,10 +11,14 @@ from textual import work
 from models.gate.tickets import Ticket
 from models.motion.keyframes import Motion
 from models.wire.candidates import GateRequest
+from models.wire.posture import PostureRequest
 from models.wire.robot_protocol import ExecuteRequest
 from tui.dialogs import ConfirmNao, RejectReason
-from tui.link import HEARTBEAT_WAIT_S
+from tui.heartbeat import HEARTBEAT_WAIT_S
 from tui.messages import LinkNote
+
+#: How fast the console stands a robot up (fraction of the joints' maximum speed).
+STAND_UP_SPEED = 0.3
 
 
 class OperatorActions:
@@ -25,7 +29,7 @@ class OperatorActions:
             self.note = "E-STOP could not be sent: no Zenoh session!"
             self.log_line(self.note, "error")
         else:
-            self.link.release()
+            self.link.heart.release()
             self.link.trigger_estop(f"e-stop key pressed by {self.options.operator}")
             self.note = "E-STOP sent to every robot ..."
             self.log_line("E-STOP sent", "warning")
@@ -168,12 +172,50 @@ class OperatorActions:
             self.post_message(LinkNote(f"{cid} approved for {kind} at {speed:g}", "info"))
         ticket, motion = held
         holding = time.monotonic()
-        link.hold(robot)
-        if not link.await_heartbeat(robot, holding, HEARTBEAT_WAIT_S):
+        link.heart.hold(robot)
+        if not link.heart.await_fresh(robot, holding, HEARTBEAT_WAIT_S):
             self.post_message(LinkNote(f"{robot} does not show our heartbeat; asking anyway"))
         answer = link.execute(robot, ExecuteRequest(motion, ticket, kind, speed))
         if answer.accepted is None and not self.running_ours():
-            link.release()
+            link.heart.release()
+        self.post_message(answer)
+
+    def action_stand_up(self) -> None:
+        """Go to StandInit (from the floor too: the robot gets up); on a real NAO, asked."""
+        robot, kind = self.target, self._target_kind()
+        if not kind:
+            self.notify("No robot to stand up: no bridge state seen", severity="warning")
+            return
+        if kind == "nao":
+            question = (
+                f"Stand the [b red]real NAO[/] [b]{robot}[/] up (StandInit at speed "
+                f"{STAND_UP_SPEED:g})?\nThe robot will move. Clear the space around it."
+            )
+
+            def confirmed(yes: bool | None) -> None:
+                if yes:
+                    self.posture(robot)
+
+            self.push_screen(ConfirmNao(question), confirmed)
+        else:
+            self.posture(robot)
+
+    @work(thread=True, group="posture", exit_on_error=False)
+    def posture(self, robot: str) -> None:
+        """Hold the heartbeat for the bridge, ask for StandInit, report what it did."""
+        link = self.link
+        if link is None:
+            self.post_message(LinkNote("no Zenoh session for a posture command", "error"))
+            return
+        self.post_message(LinkNote(f"asking {robot} to stand up (StandInit)", "info"))
+        holding = time.monotonic()
+        link.heart.hold(robot)
+        if not link.heart.await_fresh(robot, holding, HEARTBEAT_WAIT_S):
+            self.post_message(LinkNote(f"{robot} does not show our heartbeat; asking anyway"))
+        request = PostureRequest("posture", "StandInit", STAND_UP_SPEED, self._op())
+        answer = link.posture(robot, request)
+        if not self.running_ours():
+            link.heart.release()
         self.post_message(answer)
 
     async def action_quit(self) -> None:

@@ -44,7 +44,7 @@ def _robot(robot: RobotPicture | None, now: float) -> str:
     if not s.connected:
         return f"[b red]● {robot.name}: NAOqi down[/]"
     if s.fallen:
-        return f"[b red]● {robot.name} ({s.target}) FALLEN[/]"
+        return f"[b red]● {robot.name} ({s.target}) FALLEN (u: stand up)[/]"
     doing = f" running {100 * s.progress:.0f}%" if s.busy else " standing"
     return f"[green]●[/] {robot.name} ({s.target}){doing}"
 

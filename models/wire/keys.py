@@ -69,6 +69,7 @@ ROBOT_EXECUTE = KeyFormat(f"{ROOT}/robot/{{robot}}/execute")
 ROBOT_OUTCOME = KeyFormat(f"{ROOT}/robot/{{robot}}/outcome/{{execution}}")
 ROBOT_ESTOP = KeyFormat(f"{ROOT}/robot/{{robot}}/estop")
 ROBOT_HEARTBEAT = KeyFormat(f"{ROOT}/robot/{{robot}}/heartbeat")
+ROBOT_POSTURE = KeyFormat(f"{ROOT}/robot/{{robot}}/posture")
 ROBOT_TOKEN = KeyFormat(f"{ROOT}/robot/{{robot}}")
 
 ALL_KEYS = (
@@ -83,5 +84,6 @@ ALL_KEYS = (
     ROBOT_OUTCOME,
     ROBOT_ESTOP,
     ROBOT_HEARTBEAT,
+    ROBOT_POSTURE,
     ROBOT_TOKEN,
 )

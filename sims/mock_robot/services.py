@@ -7,8 +7,11 @@ Bad arguments raise before anything moves; qi hands the message to the caller.
 
 Differences from NAOqi, on purpose: the hands are not modelled; ``stopMove`` has no
 walk to stop; the fall manager ends every task and reports ``robotHasFallen`` the tick
-the fall rule fires (no protective reflex); ``goToPosture`` from the floor puts the
-robot back on its feet at once (in place of NAOqi's stand-up routine); and ALMemory
+the fall rule fires (no protective reflex); ``goToPosture`` from the floor lets the
+robot settle for a second, then restarts it standing at StandInit and moves it to the
+posture (in place of NAOqi's stand-up routine: no get-up motion is simulated, and it
+always succeeds); a NAOqi posture it has no joint values for (Sit, SitRelax, the lying
+ones) is answered False, as a NAO answers one it cannot reach; and ALMemory
 carries a few ``Dualsim/`` keys that only the mock has.
 """
 
@@ -26,6 +29,10 @@ from sims.mock_robot import naoqi_args as args
 from sims.mock_robot.world import RealWorld
 
 POSTURES = ("StandInit", "Stand", "StandZero", "Crouch")
+#: NAOqi's other predefined postures: known names, but no joint values to go to.
+UNREACHABLE = ("Sit", "SitRelax", "LyingBelly", "LyingBack")
+#: How long a fallen robot lies still before the mock's get-up (s).
+SETTLE_BEFORE_GET_UP_S = 1.0
 #: getPosture names a predefined posture when every joint is this close to it (rad).
 POSTURE_TOLERANCE = 0.1
 _DEVICE = "Device/SubDeviceList"
@@ -178,15 +185,22 @@ class ALRobotPosture:
         self.world = world
 
     def goToPosture(self, postureName: Any, maxSpeedFraction: Any) -> bool:
+        if postureName in UNREACHABLE:
+            return False
         if postureName not in POSTURES:
             raise RuntimeError(f"ALRobotPosture: unknown posture {postureName!r}")
         speed = _checked(lambda: args.fraction("maxSpeedFraction", maxSpeedFraction))
         if self.world.snapshot.fallen:
+            time.sleep(SETTLE_BEFORE_GET_UP_S)
             self.world.reset()
         gen = self.world.generator
         joints = list(range(len(JOINT_NAMES)))
         gen.move_with_speed(joints, posture(postureName), speed, time.monotonic()).done.wait()
         return not self.world.snapshot.fallen
+
+    def stopMove(self) -> None:
+        """Stop a goToPosture under way (the joints hold where they are)."""
+        self.world.generator.kill_all()
 
     def getPosture(self) -> str:
         snap = self.world.snapshot

@@ -14,6 +14,7 @@ import shlex
 import signal
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -29,11 +30,20 @@ from models.gate.tickets import load_or_create_key
 from models.motion.keyframes import Motion, sample_kick
 from models.motion.timeline import Timeline
 from models.robot.joints import JOINT_NAMES, LOWER, STAND_INIT, UPPER
-from models.wire.keys import ROBOT_ESTOP, ROBOT_EXECUTE, ROBOT_HEARTBEAT, ROBOT_OUTCOME, ROBOT_STATE
+from models.wire.keys import (
+    ROBOT_ESTOP,
+    ROBOT_EXECUTE,
+    ROBOT_HEARTBEAT,
+    ROBOT_OUTCOME,
+    ROBOT_POSTURE,
+    ROBOT_STATE,
+)
+from models.wire.posture import PostureDone, PostureRequest
 from models.wire.robot_protocol import Accepted, EstopAck, ExecuteRequest, Outcome, Refused
 from nao_bridge.execution import Execution
 from nao_bridge.naoqi import Credentials, LinkDown, NaoqiLink
 from nao_bridge.safety import Refusal, check_speed, check_velocity, chunk, clamp, tilt_deg
+from nao_bridge.stopper import Stopper
 from tools.doubles.robot_stack import RobotStack, arm_swing, stop_timing, wait_for
 
 J = {n: i for i, n in enumerate(JOINT_NAMES)}
@@ -302,6 +312,56 @@ def test_a_fall_is_reported_and_the_fallen_robot_refuses_work(robot):
     assert isinstance(refused, Refused) and refused.code == "robot" and "down" in refused.reason
 
 
+def test_a_fallen_robot_stands_up_on_one_posture_command_and_runs_the_next_motion(robot):
+    reply = robot.execute(bow(), 0.5)
+    assert robot.final_outcome(reply.execution).state == "fell"
+    robot.wait_state(lambda s: s.fallen, "the state to show the fall")
+    done = robot.posture(PostureRequest("posture", "StandInit", 0.3, "tester"))
+    assert isinstance(done, PostureDone), done
+    assert (done.reached, done.now, done.command) == (True, "StandInit", "posture")
+    robot.wait_state(lambda s: not s.fallen and s.tilt < 15, "the robot back up")
+    again = robot.execute(sample_kick(), 0.5)
+    assert isinstance(again, Accepted), again
+    assert robot.final_outcome(again.execution).state == "transferred"
+
+
+def test_posture_commands_need_the_dead_man_a_free_robot_and_a_gentle_speed(robot):
+    before = still(robot)
+    fast = robot.posture(PostureRequest("posture", "Crouch", 0.9))
+    assert (
+        isinstance(fast, Refused)
+        and fast.code == "speed"
+        and "above the bridge's 0.5" in (fast.reason)
+    )
+    ok, raw = robot.ask(ROBOT_POSTURE.build(robot=robot.robot), b"\x93garbage")
+    assert not ok and Refused.decode(raw).code == "malformed"
+    unknown = msgpack.packb({"v": 1, "kind": "posture_request", "command": "dance"})
+    ok, raw = robot.ask(ROBOT_POSTURE.build(robot=robot.robot), unknown)
+    assert not ok and "posture.command: 'dance'" in Refused.decode(raw).reason
+    assert still(robot) == before
+    # during an execution
+    running = robot.execute(sample_kick(), 0.5)
+    robot.wait_running(running.execution)
+    busy = robot.posture(PostureRequest("posture", "Crouch", 0.3))
+    assert isinstance(busy, Refused) and busy.code == "busy" and running.execution in busy.reason
+    assert robot.final_outcome(running.execution).state == "transferred"
+    # during a posture command, an execution is refused
+    slow = threading.Thread(target=robot.posture, args=(PostureRequest("posture", "Crouch", 0.05),))
+    n = robot.motion_commands()
+    slow.start()
+    robot.wait(lambda: robot.motion_commands() > n, "the posture move to start")
+    refused = robot.execute(sample_kick(), 0.5)
+    assert isinstance(refused, Refused) and refused.code == "busy" and "posture" in refused.reason
+    slow.join(60)
+    # without an operator holding the dead-man
+    robot.heartbeats(False)
+    robot.wait_state(lambda s: s.heartbeat_age > 1.0, "the heartbeat to age")
+    moved = robot.motion_commands()
+    alone = robot.posture(PostureRequest("wake"))
+    assert isinstance(alone, Refused) and alone.code == "heartbeat"
+    assert robot.motion_commands() == moved
+
+
 def test_a_robot_away_from_stand_init_is_brought_there_first(robot):
     robot.naoqi("ALMotion").angleInterpolation(
         ["HeadYaw", "LShoulderPitch"], [0.8, 0.5], [0.3, 0.3], True
@@ -311,6 +371,37 @@ def test_a_robot_away_from_stand_init_is_brought_there_first(robot):
     assert outcome.state == "transferred" and outcome.summary.rms_error < 0.03
     first = np.array(outcome.summary.trajectory.measured[0])
     assert np.max(np.abs(first - STAND_INIT)) < 0.1, "the motion began at StandInit"
+
+
+def test_an_e_stop_during_the_lead_in_stops_it_and_the_next_e_stop_is_acknowledged(robot):
+    robot.naoqi("ALMotion").angleInterpolation(
+        ["HeadYaw", "LShoulderPitch"], [1.2, -0.8], [0.5, 0.5], True
+    )
+    reply = robot.execute(sample_kick(), 0.5)  # a slow lead-in to StandInit first
+    time.sleep(0.3)
+    robot.estop("during the lead-in")
+    assert robot.final_outcome(reply.execution).state == "aborted"
+    held = robot.commanded()
+    time.sleep(0.3)
+    assert np.array_equal(robot.commanded(), held), "the lead-in (goToPosture) was stopped"
+    ok, ack = robot.ask(ROBOT_ESTOP.build(robot=robot.robot), b"")
+    assert ok and EstopAck.decode(ack).robot == robot.robot, "the stopper still answers"
+
+
+def test_the_stopper_outlives_a_stop_that_fails():
+    class Broken:
+        def halt(self, relax: bool) -> None:
+            raise AttributeError("no such NAOqi method")
+
+    stopper = Stopper(Broken())  # type: ignore[arg-type]
+    stopper.start()
+    acked = []
+    try:
+        for n in range(2):
+            stopper.request(False, lambda n=n: acked.append(n))
+        assert stopper.wait_idle(5) and acked == [0, 1]
+    finally:
+        stopper.close()
 
 
 def test_outcomes_are_answered_to_late_queries(robot):
@@ -342,7 +433,9 @@ def test_fuzz_on_every_key_gets_answers_and_never_moves_the_robot(stack, payload
         assert isinstance(reply, Refused) and reply.code == "malformed"
         ok, ack = stack.ask(ROBOT_ESTOP.build(**name), payload)
         assert ok and not EstopAck.decode(ack).stopped
-        for key in (ROBOT_HEARTBEAT, ROBOT_ESTOP, ROBOT_STATE, ROBOT_EXECUTE):
+        ok, raw = stack.ask(ROBOT_POSTURE.build(**name), payload)
+        assert not ok and Refused.decode(raw).code == "malformed"
+        for key in (ROBOT_HEARTBEAT, ROBOT_ESTOP, ROBOT_STATE, ROBOT_EXECUTE, ROBOT_POSTURE):
             stack.session.put(key.build(**name), payload)
         stack.session.put(ROBOT_OUTCOME.build(execution="x", **name), payload)
         list(

@@ -255,7 +255,9 @@ def test_a_fall_is_detected_and_reported_as_naoqi_does(nao):
     assert took < 2.9, "the fall manager ended the motion early"
     assert memory.getData("Dualsim/FallCause")
     assert posture_service.getPosture() in ("LyingBelly", "LyingBack")
-    assert posture_service.goToPosture("StandInit", 0.5) is True
+    t0 = time.monotonic()
+    assert posture_service.goToPosture("StandInit", 0.5) is True  # from the floor: gets up
+    assert time.monotonic() - t0 >= 1.0, "it lies still a second before it gets up"
     assert memory.getData("robotHasFallen") is False
     assert posture_service.getPosture() == "StandInit"
 
@@ -269,6 +271,8 @@ def test_go_to_posture_moves_within_the_speed_fraction(nao):
     assert posture_service.getPosture() in ("Stand", "StandInit")
     with pytest.raises(RuntimeError, match="unknown posture 'Sitting'"):
         posture_service.goToPosture("Sitting", 0.5)
+    # a NAOqi posture the mock has no joint values for: not reached, as a NAO answers
+    assert posture_service.goToPosture("Sit", 0.5) is False
     assert np.max(np.abs(posture("Stand") - STAND_INIT)) > 0.1
 
 

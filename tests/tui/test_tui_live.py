@@ -219,7 +219,7 @@ async def test_approve_execute_on_the_mock_robot_and_see_the_outcome(stack):
         # Any end is shown with the bridge's reason (under heavy load the bridge may abort).
         assert f"Execution {execution}: {outcome.state}" in plain(app, "#robot-controls")
         assert outcome.reason in plain(app, "#robot-controls")
-        assert not app.link.holding  # the heartbeat stopped with the execution
+        assert not app.link.heart.holding  # the heartbeat stopped with the execution
         await until(
             pilot,
             lambda: any(x.id == execution for x in app.candidates.views[cid].executions),
@@ -272,7 +272,7 @@ async def test_estop_from_another_view_stops_the_mock_robot(stack):
         assert still < max(0.05, 0.5 * moving), (
             f"a joint moved {still:.3f} rad in 0.5 s after the e-stop ({moving:.3f} before)"
         )
-        assert not robot.state.busy and not app.link.holding
+        assert not robot.state.busy and not app.link.heart.holding
         assert "E-STOP sent" in log_text(app)
 
 
@@ -296,7 +296,7 @@ async def test_only_validated_speeds_within_the_bridge_are_offered_and_a_refusal
         await pilot.press("2")
         await pilot.press("e")
         await until(pilot, lambda: "not validated at speed 0.3" in app.note, "the refusal")
-        assert not app.link.holding and cid not in app.tickets  # nothing asked of the gate
+        assert not app.link.heart.holding and cid not in app.tickets  # nothing asked of the gate
         app.speed = within[0]
         with naoqi_service(stack, "ALMotion") as motion:
             motion.setStiffnesses("HeadYaw", 0.3)  # a weak joint: the bridge must refuse
@@ -313,10 +313,10 @@ async def test_only_validated_speeds_within_the_bridge_are_offered_and_a_refusal
         assert "Refused by mock (robot)" in plain(app, "#robot-controls")
         assert reason in plain(app, "#robot-controls")
         assert reason in log_text(app)
-        assert not app.link.holding  # no heartbeat for a refused execution
+        assert not app.link.heart.holding  # no heartbeat for a refused execution
 
 
-async def test_the_robot_falling_is_shown_and_a_fallen_robot_refuses(stack):
+async def test_a_fall_is_shown_refused_and_one_key_stands_the_robot_up_for_the_next_run(stack):
     app = console(stack)
     async with app.run_test(size=SIZE) as pilot:
         cid = await ready(pilot, app)
@@ -328,7 +328,7 @@ async def test_the_robot_falling_is_shown_and_a_fallen_robot_refuses(stack):
             robot = app.robots.robots["mock"]
             await until(pilot, lambda: robot.state.fallen, "the fall", timeout=20)
             await until(pilot, lambda: "FALLEN" in plain(app, "#topbar"), "the top bar")
-            assert "FALLEN" in plain(app, "#robot-summary")
+            assert "FALLEN — press u to stand up" in plain(app, "#robot-summary")
             assert app.query_one("#figure-front").has_class("fallen")
             assert "robot mock is down" in log_text(app)
             await select(pilot, app, cid)
@@ -336,11 +336,14 @@ async def test_the_robot_falling_is_shown_and_a_fallen_robot_refuses(stack):
             await until(pilot, lambda: "Refused by mock (robot)" in app.note, "the refusal")
             assert "the robot is down" in app.note
         finally:
-            naoqi.service("ALMotion").wakeUp()
-            naoqi.service("ALRobotPosture").goToPosture("StandInit", 0.5)
             naoqi.close()
+        await pilot.press("u")
+        await until(pilot, lambda: "StandInit reached" in app.note, "the stand-up", timeout=40)
         await until(pilot, lambda: not robot.state.fallen, "the robot up again", timeout=20)
         await until(pilot, lambda: "robot mock is up again" in log_text(app), "the log")
+        assert not app.link.heart.holding  # the heartbeat ended with the posture command
+        execution = await execute(pilot, app, cid)  # and the next validated run goes
+        await until(pilot, lambda: ended(app, execution), "the end", timeout=60)
 
 
 async def test_reject_and_revalidate_keys(stack):

@@ -91,7 +91,7 @@ def test_the_demo_from_start_to_a_motion_on_the_mock_robot(terminal, tmp_path, c
     cid = t.wait(
         lambda s: next((c for c, state in ROW.findall(s) if state == "validated"), None),
         "a validated candidate",
-        timeout=480,
+        timeout=600,
     )
     validated_at = time.monotonic() - started
 

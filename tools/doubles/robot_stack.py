@@ -31,9 +31,11 @@ from models.wire.keys import (
     ROBOT_EXECUTE,
     ROBOT_HEARTBEAT,
     ROBOT_OUTCOME,
+    ROBOT_POSTURE,
     ROBOT_STATE,
     ROBOT_TOKEN,
 )
+from models.wire.posture import PostureDone, PostureRequest
 from models.wire.robot_protocol import (
     Accepted,
     Estop,
@@ -284,6 +286,10 @@ class RobotStack:
     ) -> Accepted | Refused:
         ticket = ticket or self.ticket(motion, speed)
         return self.execute_raw(ExecuteRequest(motion, ticket, target, speed).encode())
+
+    def posture(self, request: PostureRequest, timeout: float = 30.0) -> PostureDone | Refused:
+        ok, reply = self.ask(ROBOT_POSTURE.build(robot=self.robot), request.encode(), timeout)
+        return PostureDone.decode(reply) if ok else Refused.decode(reply)
 
     def estop(self, reason: str = "test") -> None:
         """The console's e-stop: an express put at top priority."""

@@ -137,7 +137,7 @@ def summary(robot: RobotPicture | None, now: float) -> str:
         parts.append("[b red]NAOqi link down[/]")
         return " · ".join(parts)
     parts.append("NAOqi connected")
-    parts.append("[b red]FALLEN[/]" if s.fallen else "[green]standing[/]")
+    parts.append("[b red]FALLEN — press u to stand up[/]" if s.fallen else "[green]standing[/]")
     imu = f"IMU x {_deg(s.imu[0]):+.1f}° y {_deg(s.imu[1]):+.1f}°" if len(s.imu) == 2 else "no IMU"
     parts.append(f"tilt {s.tilt:.1f}° · {imu}")
     if s.stiffness:
