@@ -230,16 +230,18 @@ class Bridge:
         log.info("executing %s (candidate %s) at speed %g", ex.id, ex.candidate, ex.speed)
         return ex
 
-    def _check_free(self, what: str) -> None:
-        """No execution, stop or posture command under way; NAOqi reachable; an operator
-        holding the dead-man."""
+    def _check_free(self, what: str) -> Reading:
+        """No execution, stop or posture command under way; NAOqi reachable (the reading
+        checked is returned, so later checks judge the same one); an operator holding the
+        dead-man."""
         if self._busy():
             raise Refusal("busy", f"execution {self._current.id} is still running")
         if self.stopper.pending:
             raise Refusal("busy", "the robot is being stopped")
         if self._posture_running:
             raise Refusal("busy", "a posture command is under way")
-        if not self.link.connected or self._latest is None:
+        reading = self._latest
+        if not self.link.connected or reading is None:
             raise Refusal("disconnected", f"not connected to NAOqi at {self.link.url}")
         if not self.deadman.held():
             raise Refusal(
@@ -247,6 +249,7 @@ class Bridge:
                 f"no operator heartbeat in the last {self.config.heartbeat_timeout_s:g} s: "
                 f"the dead-man must be held to {what}",
             )
+        return reading
 
     def _admit_posture(self) -> None:
         with self._lock:
@@ -260,12 +263,11 @@ class Bridge:
     def _check_ready(self) -> None:
         """The robot must be free, reachable, up, stiff, and watched by an operator."""
         cfg = self.config
-        self._check_free("execute")
-        reading = self._latest
-        if reading is not None and reading.fallen:
+        reading = self._check_free("execute")
+        if reading.fallen:
             raise Refusal("robot", f"the robot is down (torso tilt {reading.tilt:.0f} deg)")
-        weak = int(np.argmin(reading.stiffness)) if reading is not None else 0
-        if reading is not None and reading.stiffness[weak] < cfg.min_stiffness:
+        weak = int(np.argmin(reading.stiffness))
+        if reading.stiffness[weak] < cfg.min_stiffness:
             raise Refusal(
                 "robot",
                 f"{JOINT_NAMES[weak]} has stiffness {reading.stiffness[weak]:.2f}: "
