@@ -89,12 +89,27 @@ def _per_joint(what: str, data: Any, n: int) -> list[list[float]]:
     return out
 
 
+def _shared(time_lists: Any, angles: list[list[float]]) -> bool:
+    """A flat list of times with as many entries as every joint has angles."""
+    return (
+        isinstance(time_lists, list | tuple)
+        and all(is_number(t) for t in time_lists)
+        and all(len(a) == len(time_lists) for a in angles)
+        and not all(len(a) == 1 for a in angles)
+    )
+
+
 def trajectories(
     angle_lists: Any, time_lists: Any, n: int
 ) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """angleInterpolation's ``angleLists`` and ``timeLists`` for ``n`` joints: per joint a
-    number or a list, as many times as angles, each time after 0 and the one before."""
+    number or a list, as many times as angles, each time after 0 and the one before. As in
+    NAOqi, one time (or one list of times) may serve every joint."""
     angles = _per_joint("angleLists", angle_lists, n)
+    if n > 1 and is_number(time_lists):
+        time_lists = [time_lists] * n
+    elif n > 1 and _shared(time_lists, angles):
+        time_lists = [list(time_lists)] * n
     times = _per_joint("timeLists", time_lists, n)
     for i, (a, t) in enumerate(zip(angles, times, strict=True)):
         if len(a) != len(t):

@@ -17,6 +17,7 @@ carries a few ``Dualsim/`` keys that only the mock has.
 
 from __future__ import annotations
 
+import functools
 import time
 from typing import Any
 
@@ -57,6 +58,29 @@ def memory_keys() -> dict[str, Any]:
     return keys
 
 
+def naoqi_errors(cls: type) -> type:
+    """Every public method answers an error as NAOqi does: the message alone. (qi would
+    send a Python exception with its traceback and this server's file paths; a failed
+    future carries just the text.)"""
+
+    def plain(method: Any) -> Any:
+        @functools.wraps(method)
+        def call(*a: Any, **kw: Any) -> Any:
+            try:
+                return method(*a, **kw)
+            except (RuntimeError, InputError) as exc:
+                failed = qi.Promise()
+                failed.setError(str(exc))
+                return failed.future()
+
+        return call
+
+    for name, value in list(vars(cls).items()):
+        if callable(value) and not name.startswith("_"):
+            setattr(cls, name, plain(value))
+    return cls
+
+
 def _checked(call: Any) -> Any:
     """Turn bad input into the error qi passes to the caller, with NAOqi's wording."""
     try:
@@ -66,6 +90,7 @@ def _checked(call: Any) -> Any:
 
 
 @qi.multiThreaded()
+@naoqi_errors
 class ALMotion:
     def __init__(self, world: RealWorld) -> None:
         self.world = world
@@ -158,6 +183,7 @@ class ALMotion:
 
 
 @qi.multiThreaded()
+@naoqi_errors
 class ALMemory:
     def __init__(self, world: RealWorld) -> None:
         self.world = world
@@ -180,6 +206,7 @@ class ALMemory:
 
 
 @qi.multiThreaded()
+@naoqi_errors
 class ALRobotPosture:
     def __init__(self, world: RealWorld) -> None:
         self.world = world

@@ -78,6 +78,12 @@ def test_angle_and_time_lists_follow_naoqi():
     assert times[0].tolist() == [1.0] and angles[0].tolist() == [0.5]
     times, angles = naoqi_args.trajectories([[0.1, 0.2], 0.3], [[1.0, 2.0], 1.5], 2)
     assert times[1].tolist() == [1.5] and angles[1].tolist() == [0.3]
+    times, _ = naoqi_args.trajectories([0.1, 0.2, 0.3], 1.5, 3)  # one time for all joints
+    assert [t.tolist() for t in times] == [[1.5]] * 3
+    times, _ = naoqi_args.trajectories([[0.1, 0.2], [0.3, 0.4]], [1.0, 2.0], 2)  # shared list
+    assert [t.tolist() for t in times] == [[1.0, 2.0]] * 2
+    times, _ = naoqi_args.trajectories([0.1, 0.2], [1.0, 2.0], 2)  # a time per joint
+    assert [t.tolist() for t in times] == [[1.0], [2.0]]
     for a, t, message in [
         ([0.1, 0.2], [1.0], "2 angles but 1 times"),
         ([0.1], [0.0], "positive and increasing"),
@@ -221,9 +227,11 @@ def test_calls_are_answered_during_a_motion_and_kill_all_ends_it_at_once(nao):
 def test_bad_arguments_are_refused_by_name_and_nothing_moves(nao, call, message):
     motion, memory, _ = nao
     before = memory.getData("Dualsim/MotionCommands"), motion.getAngles("Body", False)
-    with pytest.raises(RuntimeError, match=message):
+    with pytest.raises(RuntimeError, match=message) as refused:
         call(motion)
     assert (memory.getData("Dualsim/MotionCommands"), motion.getAngles("Body", False)) == before
+    # as NAOqi answers: the message, no Python traceback and none of the server's paths
+    assert "At:" not in str(refused.value) and ".py" not in str(refused.value)
 
 
 def test_memory_refuses_unknown_keys(nao):
