@@ -1,5 +1,5 @@
-"""The mock robot: a standalone ``qi`` session serving ALMotion, ALMemory and
-ALRobotPosture over one :class:`~sims.mock_robot.world.RealWorld`."""
+"""The mock robot: a standalone ``qi`` session serving ALMotion, ALMemory, ALRobotPosture
+and ALAutonomousLife over one :class:`~sims.mock_robot.world.RealWorld`."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ import qi
 
 from models.task.reality import Reality
 from sims.engines.quiet import stdout_to_stderr
+from sims.mock_robot.life import ALAutonomousLife
 from sims.mock_robot.services import ALMemory, ALMotion, ALRobotPosture
 from sims.mock_robot.world import RealWorld
 
@@ -29,6 +30,7 @@ class MockRobot:
                 ("ALMotion", ALMotion(self.world)),
                 ("ALMemory", ALMemory(self.world)),
                 ("ALRobotPosture", ALRobotPosture(self.world)),
+                ("ALAutonomousLife", ALAutonomousLife()),
             ):
                 self._session.registerService(name, service)
         except Exception:

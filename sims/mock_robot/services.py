@@ -5,7 +5,9 @@ as on a NAO. Every class is ``qi.multiThreaded``: a blocking ``angleInterpolatio
 must not hold up ``getAngles`` or ``killAll`` (qi runs single-threaded by default).
 Bad arguments raise before anything moves; qi hands the message to the caller.
 
-Differences from NAOqi, on purpose: the hands are not modelled; ``stopMove`` has no
+Differences from NAOqi, on purpose: the hands are not modelled; the start-up switches
+and ALAutonomousLife (:mod:`sims.mock_robot.life`) only remember what they were told; the
+walk API is refused; ``stopMove`` has no
 walk to stop; the fall manager ends every task and reports ``robotHasFallen`` the tick
 the fall rule fires (no protective reflex); ``goToPosture`` from the floor lets the
 robot settle for a second, then restarts it standing at StandInit and moves it to the
@@ -27,6 +29,7 @@ import qi
 from models.errors import InputError
 from models.robot.joints import JOINT_NAMES, posture
 from sims.mock_robot import naoqi_args as args
+from sims.mock_robot.life import WALK_METHODS, Switches, failed, refuse_walking
 from sims.mock_robot.world import RealWorld
 
 POSTURES = ("StandInit", "Stand", "StandZero", "Crouch")
@@ -69,9 +72,7 @@ def naoqi_errors(cls: type) -> type:
             try:
                 return method(*a, **kw)
             except (RuntimeError, InputError) as exc:
-                failed = qi.Promise()
-                failed.setError(str(exc))
-                return failed.future()
+                return failed(str(exc))
 
         return call
 
@@ -94,6 +95,44 @@ def _checked(call: Any) -> Any:
 class ALMotion:
     def __init__(self, world: RealWorld) -> None:
         self.world = world
+        self.switches = Switches()
+
+    def moveIsActive(self) -> bool:
+        return False
+
+    def waitUntilMoveIsFinished(self) -> None:
+        """Nothing walks on the mock."""
+
+    def setBreathEnabled(self, pChain: Any, pIsEnabled: Any) -> None:
+        self.switches.set("breath", pChain, pIsEnabled)
+
+    def getBreathEnabled(self, pChain: Any) -> bool:
+        return self.switches.get("breath", pChain, False)
+
+    def setIdlePostureEnabled(self, pChain: Any, pIsEnabled: Any) -> None:
+        self.switches.set("idle posture", pChain, pIsEnabled)
+
+    def getIdlePostureEnabled(self, pChain: Any) -> bool:
+        return self.switches.get("idle posture", pChain, False)
+
+    def setExternalCollisionProtectionEnabled(self, pName: Any, pEnable: Any) -> None:
+        self.switches.set("external collision protection", pName, pEnable)
+
+    def getExternalCollisionProtectionEnabled(self, pName: Any) -> bool:
+        return self.switches.get("external collision protection", pName, True)
+
+    def setSmartStiffnessEnabled(self, pEnable: Any) -> None:
+        self.switches.set("smart stiffness", "Body", pEnable)
+
+    def getSmartStiffnessEnabled(self) -> bool:
+        return self.switches.get("smart stiffness", "Body", True)
+
+    def setMotionConfig(self, config: Any) -> None:
+        if not isinstance(config, list) or not all(
+            isinstance(p, list) and len(p) == 2 and isinstance(p[0], str) for p in config
+        ):
+            raise RuntimeError(f"config must be a list of [name, value] pairs, got {config!r}")
+        self.switches.motion_config = config
 
     def wakeUp(self) -> None:
         self.world.generator.kill_all()
@@ -180,6 +219,10 @@ class ALMotion:
         lines.append(f"Tasks: {'running' if self.world.generator.busy() else 'none'}")
         lines.append(f"Fallen: {snap.fallen} {snap.fall_cause}".rstrip())
         return "\n".join(lines)
+
+
+for _walk in WALK_METHODS:
+    setattr(ALMotion, _walk, refuse_walking(_walk))
 
 
 @qi.multiThreaded()

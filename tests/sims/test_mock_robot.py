@@ -348,3 +348,34 @@ def test_the_command_serves_naoqi_and_refuses_bad_options(tmp_path):
             [sys.executable, "-m", "sims.mock_robot.cli", *args], capture_output=True, text=True
         )
         assert done.returncode == 2 and message in done.stderr
+
+
+def test_a_naoqi_users_start_up_script_runs_unchanged(nao, client):
+    """The first lines of many NAO scripts (Choregraphe exports, lab init scripts): life
+    off, breathing and idle posture off, protections and smart stiffness switched, the
+    motion config set; each read back as set; walking says plainly it is not there."""
+    motion, _, posture_service = nao
+    life = client.service("ALAutonomousLife")
+    life.setState("disabled")
+    assert life.getState() == "disabled"
+    with pytest.raises(RuntimeError, match="'asleep' is not one of") as refused:
+        life.setState("asleep")
+    assert "At:" not in str(refused.value)
+    motion.setBreathEnabled("Body", False)
+    motion.setIdlePostureEnabled("Arms", 0)  # NAOqi takes an int for a bool
+    motion.setExternalCollisionProtectionEnabled("All", False)
+    motion.setSmartStiffnessEnabled(True)
+    motion.setMotionConfig([["SMART_STIFFNESS_ENABLED", True]])
+    assert motion.getBreathEnabled("Body") is False
+    assert motion.getIdlePostureEnabled("Arms") is False
+    assert motion.getExternalCollisionProtectionEnabled("All") is False
+    assert motion.getSmartStiffnessEnabled() is True
+    motion.wakeUp()
+    assert posture_service.goToPosture("StandInit", 0.5) is True
+    motion.angleInterpolation(["HeadYaw", "HeadPitch"], [0.2, -0.1], 0.5, True)  # one time
+    assert motion.getAngles("HeadYaw", True)[0] == pytest.approx(0.2, abs=0.05)
+    with pytest.raises(RuntimeError, match="walking is not supported by the mock robot"):
+        motion.moveTo(0.2, 0.0, 0.0)
+    assert motion.moveIsActive() is False
+    with pytest.raises(RuntimeError, match="must be true or false"):
+        motion.setBreathEnabled("Body", "no")
