@@ -29,7 +29,6 @@ class Switches:
 
     def __init__(self) -> None:
         self._on: dict[tuple[str, str], bool] = {}
-        self.motion_config: list[Any] = []
 
     def set(self, switch: str, name: str, value: Any) -> None:
         if not isinstance(name, str):

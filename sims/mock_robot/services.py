@@ -128,11 +128,11 @@ class ALMotion:
         return self.switches.get("smart stiffness", "Body", True)
 
     def setMotionConfig(self, config: Any) -> None:
+        """Checked, then nothing to change: the mock has none of NAOqi's motion settings."""
         if not isinstance(config, list) or not all(
             isinstance(p, list) and len(p) == 2 and isinstance(p[0], str) for p in config
         ):
             raise RuntimeError(f"config must be a list of [name, value] pairs, got {config!r}")
-        self.switches.motion_config = config
 
     def wakeUp(self) -> None:
         self.world.generator.kill_all()
