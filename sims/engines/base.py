@@ -6,15 +6,16 @@ it, steps it and exposes named read-outs; it knows nothing of falls or fitness.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Protocol
 
 import numpy as np
 
 from models.errors import InputError
-from models.robot.actuators import joint_inertias, servo_model, unstable_joints
+from models.robot.actuators import ServoModel, joint_inertias, servo_model, unstable_joints
 from models.robot.body import Contacts, StartPose, World
 from models.task.scenario import Scenario
-from models.task.settings import SimSettings, default_settings
+from models.task.settings import Servo, SimSettings, default_settings
 
 #: The side camera both engines render from: it looks at the kicking (right) side.
 CAMERA = {
@@ -79,6 +80,28 @@ class Engine(Protocol):
         """An RGB image (height, width, 3) from the side camera (:data:`CAMERA`)."""
 
     def close(self) -> None: ...
+
+
+class Applied:
+    """What of a scenario an engine has applied, so that a reset redoes only what changed:
+    the model's changes (masses, friction, floor, gravity: ``apply``) when the scenario's
+    model key differs, and the servo model when the servo in effect does."""
+
+    def __init__(self, servo: Servo) -> None:
+        self._servo_settings = self._servo_of = servo
+        self._key: tuple | None = None
+        self.servo = servo_model(servo)
+
+    def take(self, scenario: Scenario, apply: Callable[[Scenario], None]) -> ServoModel:
+        """Bring the engine to ``scenario``; returns the servo model to use."""
+        key = scenario.model_key()
+        if key != self._key:
+            apply(scenario)
+            self._key = key
+        servo = scenario.servo(self._servo_settings)
+        if servo != self._servo_of:
+            self.servo, self._servo_of = servo_model(servo), servo
+        return self.servo
 
 
 def setup(

@@ -20,13 +20,13 @@ import numpy as np
 import pybullet
 
 from models.errors import InputError
-from models.robot.actuators import servo_model, with_rotor_discs
+from models.robot.actuators import with_rotor_discs
 from models.robot.body import FOOT_LINKS, Contacts, World
 from models.robot.joints import JOINT_NAMES
 from models.robot.urdf import world_urdfs
 from models.task.scenario import Scenario
 from models.task.settings import SimSettings
-from sims.engines.base import CAMERA, setup
+from sims.engines.base import CAMERA, Applied, setup
 
 #: Height (m) the bodies are parked at between episodes, far from each other and the floor.
 PARK_Z = 1000.0
@@ -58,7 +58,8 @@ class BulletEngine:
             enableConeFriction=int(self.settings.friction_cone != "pyramidal"),
         )
         p.setGravity(0, 0, -9.81)
-        self.servo = servo_model(self.settings.servo)
+        self._applied = Applied(self.settings.servo)
+        self.servo = self._applied.servo
         self._substeps = self.settings.substeps
         # PyBullet has no joint armature: the rotor inertia rides on the child links.
         with_rotors = with_rotor_discs(self.world, self.servo.armature)
@@ -106,8 +107,6 @@ class BulletEngine:
         }
         masses = np.array([m for m, _ in self._base_dynamics.values()])
         self._mass_weights = masses / masses.sum()
-        self._applied: tuple | None = None
-        self._servo_of = self.settings.servo
         for link in self._link_names:
             p.changeDynamics(self._robot, link, linearDamping=0.0, angularDamping=0.0)
         for j in self._joints:  # damping is in the servo's torque, as in every engine
@@ -130,13 +129,7 @@ class BulletEngine:
         p.resetBasePositionAndOrientation(self._ball, [0.0, 0.0, 2 * PARK_Z], [0, 0, 0, 1])
         p.performCollisionDetection()
         p.restoreState(self._saved)
-        key = scenario.model_key()
-        if key != self._applied:  # else the dynamics are as they were
-            self._apply(scenario)
-            self._applied = key
-        servo = scenario.servo(self.settings.servo)
-        if servo != self._servo_of:
-            self.servo, self._servo_of = servo_model(servo), servo
+        self.servo = self._applied.take(scenario, self._apply)
         ball = self._start.ball + np.array([*scenario.ball_offset, 0.0])
         p.resetBasePositionAndOrientation(self._ball, ball.tolist(), [0, 0, 0, 1])
         self._motors_off()

@@ -7,7 +7,6 @@ import time
 import mujoco
 import numpy as np
 
-from models.robot.actuators import servo_model
 from models.robot.body import FOOT_LINKS, Contacts, World
 from models.robot.joints import JOINT_NAMES
 from models.robot.mjcf import (
@@ -19,7 +18,7 @@ from models.robot.mjcf import (
 )
 from models.task.scenario import Scenario
 from models.task.settings import SimSettings
-from sims.engines.base import CAMERA, setup
+from sims.engines.base import CAMERA, Applied, setup
 
 
 class MujocoEngine:
@@ -50,7 +49,8 @@ class MujocoEngine:
         first = m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, "ground/robot")]
         self._ground_counts = self.data.sensordata[first : first + 3]
         self._up_z = self.data.xmat[self._torso, 8:9]  # a view: the torso z axis's world z
-        self.servo = servo_model(self.settings.servo)
+        self._applied = Applied(self.settings.servo)
+        self.servo = self._applied.servo
         self._substeps = self.settings.substeps
         actuators = [name(mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in range(m.nu)]
         if actuators != list(JOINT_NAMES):
@@ -63,21 +63,13 @@ class MujocoEngine:
         self._base_mass = m.body_mass.copy()
         self._base_inertia = m.body_inertia.copy()
         self._base_ipos = m.body_ipos.copy()
-        self._applied: tuple | None = None
-        self._servo_of = self.settings.servo
         self.steps = 0
         self.physics_s = 0.0
         self._renderer: mujoco.Renderer | None = None
 
     def reset(self, scenario: Scenario) -> None:
         m, d = self.model, self.data
-        key = scenario.model_key()
-        if key != self._applied:  # else the model is as it was
-            self._apply(scenario)
-            self._applied = key
-        servo = scenario.servo(self.settings.servo)
-        if servo != self._servo_of:
-            self.servo, self._servo_of = servo_model(servo), servo
+        self.servo = self._applied.take(scenario, self._apply)
         mujoco.mj_resetDataKeyframe(m, d, self._key)
         d.qpos[self._ball_qpos : self._ball_qpos + 2] += scenario.ball_offset
         mujoco.mj_forward(m, d)
