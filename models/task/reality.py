@@ -55,10 +55,9 @@ from typing import Any
 
 from models.errors import InputError
 from models.files import load_toml
-from models.robot.body import Contacts
 from models.tables import typed
 from models.task.scenario import Scenario
-from models.task.settings import Servo, SimSettings, default_settings
+from models.task.settings import SimSettings, default_settings
 from models.vocab import ENGINES
 
 FORMAT = "dualsim.reality/1"
@@ -146,20 +145,11 @@ class Reality:
         servo, contacts, floor, mass, sensors = (
             s["servo"], s["contacts"], s["floor"], s["mass"], s["sensors"]
         )  # fmt: skip
+        friction = ("robot_ground", "ball_ground", "ball_rolling")
         settings = base.with_(
             **(PHYSICS[engine] | s["physics"]),
-            servo=Servo(
-                stiffness_scale=servo.get("stiffness_scale", 1.0),
-                damping_scale=servo.get("damping_scale", 1.0),
-                torque_scale=servo.get("torque_scale", 1.0),
-                armature_scale=servo.get("armature_scale", 1.0),
-                backlash=servo.get("backlash", 0.0),
-            ),
-            contacts=Contacts(
-                robot_ground=contacts.get("robot_ground", base.contacts.robot_ground),
-                ball_ground=contacts.get("ball_ground", base.contacts.ball_ground),
-                ball_rolling=contacts.get("ball_rolling", base.contacts.ball_rolling),
-            ),
+            servo=replace(base.servo, **{k: v for k, v in servo.items() if k != "latency"}),
+            contacts=replace(base.contacts, **{k: contacts[k] for k in friction if k in contacts}),
         )
         scenario = Scenario(
             mass_scale=mass.get("scale", 1.0),
