@@ -55,6 +55,17 @@ def deploy_commands() -> list[tuple[str, list[str]]]:
     return out
 
 
+def stop_all(procs: list[subprocess.Popen]) -> None:
+    """Terminate the machines' processes, the last started first; kill what lingers."""
+    for proc in reversed(procs):
+        proc.terminate()
+    for proc in procs:
+        try:
+            proc.wait(15)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+
+
 def test_the_readme_deploy_commands_alone_give_a_working_secure_deployment(tmp_path, monkeypatch):
     port, naoqi = free_port(), f"tcp://127.0.0.1:{free_port()}"
     local = {"lab-pc": "localhost", ":7447": f":{port}", "tcp://nao.local:9559": naoqi}
@@ -150,13 +161,7 @@ def test_the_readme_deploy_commands_alone_give_a_working_secure_deployment(tmp_p
         if terminal is not None:
             terminal.keys("q")
             terminal.close()
-        for proc in reversed(procs):
-            proc.terminate()
-        for proc in procs:
-            try:
-                proc.wait(15)
-            except subprocess.TimeoutExpired:
-                proc.kill()
+        stop_all(procs)
 
 
 def test_four_remote_workers_through_the_router_are_kept_busy(tmp_path, monkeypatch):
@@ -211,10 +216,4 @@ def test_four_remote_workers_through_the_router_are_kept_busy(tmp_path, monkeypa
         assert len(busy) == 4, busy
         assert sum(busy.values()) / 4 >= 0.95 and min(busy.values()) >= 0.92, busy
     finally:
-        for proc in reversed(procs):
-            proc.terminate()
-        for proc in procs:
-            try:
-                proc.wait(15)
-            except subprocess.TimeoutExpired:
-                proc.kill()
+        stop_all(procs)

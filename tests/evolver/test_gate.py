@@ -203,6 +203,23 @@ def listed_json(db: Path) -> list[dict]:
     return json.loads(listed.stdout)
 
 
+def studied_json(db: Path, *args: str) -> dict:
+    """``dualsim-gate study --json`` at speed 0.25 on one local worker per family."""
+    study = subprocess.run(
+        [
+            str(BIN / "dualsim-gate"),
+            *("study", "--db", str(db), "--json", "--speed", "0.25", *args),
+            *("--local-workers", "1", "-l", "tcp/127.0.0.1:17765"),
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=300,
+    )
+    assert study.returncode == 0, study.stderr
+    return json.loads(study.stdout)
+
+
 def test_gate_cli_offline_and_the_study(tmp_path, served_run):
     db, _session, _ = served_run
     candidates = listed_json(db)
@@ -212,20 +229,7 @@ def test_gate_cli_offline_and_the_study(tmp_path, served_run):
         'format = "dualsim.reality/1"\nname = "my-nao"\nengine = "mujoco"\n'
         "[servo]\nstiffness_scale = 0.8\n[contacts]\nrobot_ground = 0.6\n"
     )
-    study = subprocess.run(
-        [
-            str(BIN / "dualsim-gate"),
-            *("study", "--db", str(db), "--json", "--repeats", "2", "--speed", "0.25"),
-            *("--reality", str(own), "--reality", "soft-foam-mat", "--local-workers", "1"),
-            *("-l", "tcp/127.0.0.1:17765"),
-        ],
-        capture_output=True,
-        text=True,
-        check=False,
-        timeout=300,
-    )
-    assert study.returncode == 0, study.stderr
-    result = json.loads(study.stdout)
+    result = studied_json(db, "--repeats", "2", "--reality", str(own), "--reality", "soft-foam-mat")
     rows = result["rows"]
     names = ("my-nao", "soft-foam-mat")
     assert {(r["reality"], r["speed"]) for r in rows} == {(n, 0.25) for n in names}
@@ -250,19 +254,7 @@ def test_gate_cli_offline_and_the_study(tmp_path, served_run):
 
     # Again on one reality, once each: the table is that study's, its plays replace the
     # two earlier ones of each candidate there.
-    again = subprocess.run(
-        [
-            str(BIN / "dualsim-gate"),
-            *("study", "--db", str(db), "--json", "--repeats", "1", "--speed", "0.25"),
-            *("--reality", "soft-foam-mat", "--local-workers", "1", "-l", "tcp/127.0.0.1:17765"),
-        ],
-        capture_output=True,
-        text=True,
-        check=False,
-        timeout=300,
-    )
-    assert again.returncode == 0, again.stderr
-    rows = json.loads(again.stdout)["rows"]
+    rows = studied_json(db, "--repeats", "1", "--reality", "soft-foam-mat")["rows"]
     assert {r["reality"] for r in rows} == {"soft-foam-mat"}
     last = listed_json(db)
     assert judged[0] <= sum(r[o] for r in rows for o in outcomes) <= len(last)
