@@ -82,6 +82,7 @@ def run_study(
     reality's seed, then the next ones: other mass draws), and store the episodes.
     Returns the number of episodes played."""
     candidates = gate.candidates.all()
+    motions = {c.id: gate.motion_of(c.genome) for c in candidates}
     episode_s = gate.config.sim_settings().episode_s
     settle = gate.config.gate.settle_s
     total, done = len(candidates) * len(realities) * len(speeds) * repeats, 0
@@ -90,7 +91,7 @@ def run_study(
         items = [
             EvalItem(
                 n,
-                motion=gate.motion_of(c.genome),
+                motion=motions[c.id],
                 scenario=r.with_seed(r.scenario.seed + k).scenario,
                 speed=s,
                 settle_s=settle,
