@@ -5,12 +5,14 @@ the running evolver over Zenoh when it answers, so it stays the only writer;
 with no evolver running they act on the store directly (``revalidate`` then
 starts local validator workers). ``study`` plays every candidate on reality profiles
 (the shipped fleet, or your own files) at each speed, and prints the paper's validation
-table with intervals.
+table with intervals. ``predictor`` fits the transfer predictor on the stored outcomes
+of one or more run stores, cross-validates it and keeps it, versioned, in the first.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import logging
 import os
@@ -21,8 +23,11 @@ from typing import Any
 import zenoh
 
 from evolver.gate.api import GateAPI
+from evolver.gate.predictor import calibration_text, figures_text
+from evolver.gate.predictor_store import predictions, train
 from evolver.gate.service import Gate
 from evolver.gate.study import format_table, run_study, study_table
+from evolver.gate.tables import GateStore
 from evolver.pool.local import WorkerStartError, local_pools
 from evolver.progress_bar import StudyProgress
 from evolver.store import RunStore
@@ -98,6 +103,23 @@ def build_parser() -> argparse.ArgumentParser:
         default=os.cpu_count() or 1,
         help="local workers per engine family (default: one per core)",
     )
+    text = (
+        "fit the transfer predictor on every stored study play and robot execution, print "
+        "its figures cross-validated by reality (and by run), keep it in the first store"
+    )
+    predictor = sub.add_parser("predictor", help=text, description=text)
+    predictor.add_argument(
+        "--db", type=Path, action="append", required=True, help="a run store (repeatable)"
+    )
+    predictor.add_argument(
+        "--hold-out",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="a reality to judge the predictor on after training without it (repeatable)",
+    )
+    predictor.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    predictor.add_argument("-v", "--verbose", action="store_true")
     return parser
 
 
@@ -121,17 +143,36 @@ def _ask_evolver(
     return None
 
 
-def _print_list(views: list[CandidateView], as_json: bool) -> None:
+def _predicted(
+    v: CandidateView, predicted: tuple[int, dict[tuple[str, float], float]]
+) -> dict[str, Any]:
+    version, p = predicted
+    speeds = [{"speed": s.speed, "probability": p.get((v.id, s.speed))} for s in v.speeds]
+    return {"predicted_transfer": {"model_version": version, "speeds": speeds}}
+
+
+def _print_list(
+    views: list[CandidateView],
+    as_json: bool,
+    predicted: tuple[int, dict[tuple[str, float], float]] | None,
+) -> None:
+    """The listing; with a stored predictor, each judged speed's P(transfer) too (in
+    JSON as ``predicted_transfer`` beside the candidate view's own keys)."""
     if as_json:
-        print(json.dumps([v.to_dict() for v in views]))
+        extra = (lambda v: _predicted(v, predicted)) if predicted is not None else lambda v: {}
+        print(json.dumps([v.to_dict() | extra(v) for v in views]))
         return
+    version, p = predicted if predicted is not None else (0, {})
     head = f"{'candidate':<16} {'gen':>4} {'primary':>8} {'state':<11} {'verdict':<10}"
-    print(f"{head} per speed: verdict (falls in its trials)")
+    said = "; p = predicted transfer, model v" + str(version) if predicted is not None else ""
+    print(f"{head} per speed: verdict (falls in its trials{said})")
     for v in views:
         per_speed = "  ".join(
             f"{speed_text(s.speed)}: {s.verdict}"
             f" ({sum(t.episode.fell for t in v.trials if t.speed == s.speed)}"
-            f"/{sum(t.speed == s.speed for t in v.trials)} fell)"
+            f"/{sum(t.speed == s.speed for t in v.trials)} fell"
+            + ("" if (v.id, s.speed) not in p else f"; p {p[(v.id, s.speed)]:.2f}")
+            + ")"
             for s in v.speeds
         )
         print(
@@ -172,7 +213,36 @@ def _study(gate: Gate, args: argparse.Namespace, pools_at: Any) -> int:
     return 0
 
 
+def _predictor(args: argparse.Namespace) -> int:
+    for db in args.db:
+        if not db.exists():
+            raise InputError(f"{db}: no such file")
+    with contextlib.ExitStack() as opened:
+        named = [(str(db), GateStore(opened.enter_context(RunStore(db)))) for db in args.db]
+        version, report = train(named, args.hold_out)
+    if args.json:
+        print(json.dumps(report))
+        return 0
+    t, m = report["trained_on"], report["metrics"]
+    print(
+        f"predictor v{version} in {args.db[0]}: {t['rows']} outcomes of {t['candidates']} "
+        f"candidates on {len(t['realities'])} realities, from {len(t['stores'])} store(s)"
+    )
+    print(f"by reality: {figures_text(m['by_reality'])}")
+    if "by_run" in m:
+        print(f"by run (candidates of the training runs left out): {figures_text(m['by_run'])}")
+    if "held_out_realities" in m:
+        print(
+            f"trained without {', '.join(args.hold_out)}: {figures_text(m['held_out_realities'])}"
+        )
+    print("calibration by reality (held-out p, observed transfer rate):")
+    print("\n".join(calibration_text(m["by_reality"])))
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.command == "predictor":
+        return _predictor(args)
     if not args.db.exists():
         raise InputError(f"{args.db}: no such file")
     # Reach a running evolver, and be reachable by local workers of our own.
@@ -182,7 +252,7 @@ def run(args: argparse.Namespace) -> int:
     with RunStore(args.db) as store:
         gate = _offline_gate(store, args)
         if args.command == "list":
-            _print_list(gate.listing(), args.json)
+            _print_list(gate.listing(), args.json, predictions(gate.candidates))
             return 0
         with zenoh.open(zenoh_options(args).apply(zenoh.Config)) as session:
 

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from evolver.gate.ceiling import ceiling_text, ceilings
+from evolver.gate.features import samples
+from evolver.gate.predictor import by_reality, figures_text
 from evolver.gate.service import Gate
 from evolver.gate.tables import GateStore, StudyRow
 from evolver.pool.scheduler import Batch, WorkerPool
@@ -174,8 +176,10 @@ def study_table(
     store: GateStore, only: Collection[tuple[str, float]] | None = None
 ) -> dict[str, Any]:
     """The study as evidence: the rows, the transfer rates with Wilson intervals and the
-    lift per reality and speed, pooled per speed over the realities, and over all.
-    ``only``: the (reality, speed) pairs to report (default: every stored one)."""
+    lift per reality and speed, pooled per speed over the realities, and over all; and
+    the transfer predictor cross-validated by reality on every stored outcome (the more
+    realities it learns from, the better it is judged). ``only``: the (reality, speed)
+    pairs to report (default: every stored one)."""
     plays, unjudged = judged_plays(store, only)
     rows = study_rows(plays)
     cells = sorted({_cell(r) for r in rows})
@@ -193,6 +197,7 @@ def study_table(
         "pooled": [{"speed": s, **_rates([r for r in rows if r["speed"] == s])} for s in speeds],
         "all": _rates(rows),
         "ceiling": ceilings([(p.candidate, p.speed, p.outcome) for p in plays]),
+        "predictor": by_reality(samples(store, "this run")),
         "unjudged_episodes": unjudged,
         "definition": (
             f"transferred = no fall and the ball at least {TRANSFER_SHARE:.0%} as far forward "
@@ -225,6 +230,11 @@ def format_table(result: dict[str, Any]) -> str:
     lines.append(line("all realities, all speeds", "", result["all"]))
     lines += ["", "what no gate could beat (each candidate's own transfer rate over the realities)"]
     lines += [f"  speed {speed_text(c['speed'])}: {ceiling_text(c)}" for c in result["ceiling"]]
+    lines += [
+        "",
+        "the transfer predictor, each reality held out in turn (dualsim-gate predictor)",
+        f"  {figures_text(result['predictor'])}",
+    ]
     lines += ["", "per reality", head]
     lines += [line(p["reality"], speed_text(p["speed"]), p) for p in result["per_reality"]]
     lines += ["", "outcomes per reality, speed and verdict"]

@@ -1,0 +1,176 @@
+"""What the transfer predictor learns from: features per (candidate, speed) taken only
+from what the gate measured and stored (its trials, its verdict's reference and
+predicted ball travel, the primary engine's own play), never from a reality; and the
+labelled rows, one per outcome "reality" gave: a study play (transferred or not, by
+the one definition in :func:`models.gate.rules.outcome`) or a robot's execution
+(transferred = 1, fell = 0, the robot's name as the reality)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from evolver.gate.tables import Candidate, GateStore
+from evolver.search.evolution import nominal_key
+from models.errors import InputError
+from models.gate.rules import MIN_KICK_M, outcome
+from models.runconfig import RunConfig
+from models.task.episode import Episode
+from models.vocab import ExecutionState, Verdict
+from models.wire.candidates import Trial
+
+#: The features, in the order of a feature vector. ``nan`` where one is not measured
+#: (the primary's play is stored only at the speed evolution played); the model fills
+#: such a gap with its training mean.
+FEATURES = (
+    "speed",
+    "fitness_median_rel",  # median perturbed trial fitness / the verdict's reference
+    "fitness_min_rel",
+    "fitness_std_rel",
+    "fall_fraction",  # over every trial at this speed, the nominal one included
+    "tilt_median_deg",
+    "tilt_max_deg",
+    "nominal_ball_dx",  # the validating engine's unperturbed ball travel (m)
+    "ball_median_rel",  # median perturbed ball travel / the nominal's
+    "ball_iqr_rel",  # its interquartile spread / the nominal's
+    "ball_dy_median_abs",  # how far sideways the ball goes (m)
+    "envelope_transfer",  # share of perturbed trials that meet the transfer definition
+    "engines_ball_ratio",  # validating / primary engine ball travel, at evolution's speed
+    "engines_fitness_ratio",  # validating / primary engine fitness, at evolution's speed
+)
+#: Ratios are clipped: a nominal kick of a few millimetres makes them meaningless beyond.
+RATIO_CLIP = 5.0
+
+
+@dataclass(frozen=True)
+class Sample:
+    """One labelled outcome: where it comes from, what the gate measured, what happened."""
+
+    store: str
+    candidate: str
+    motion_hash: str
+    speed: float
+    reality: str
+    features: tuple[float, ...]
+    transferred: bool
+    #: The fixed rule's prediction: the gate's verdict at this speed is ``validated``.
+    validated: bool
+
+
+def _ratio(top: float, bottom: float) -> float:
+    return float(np.clip(top / max(abs(bottom), MIN_KICK_M), -RATIO_CLIP, RATIO_CLIP))
+
+
+def _primary_nominal(store: GateStore, config: RunConfig | None, c: Candidate) -> Episode | None:
+    """The primary engine's unperturbed play of the candidate, when evolution stored one
+    with the gate's settle (as :meth:`evolver.gate.service.Gate._primary_kick` reads it)."""
+    if config is None or config.settle_s != config.gate.settle_s:
+        return None
+    key = nominal_key(config, c.motion_hash)
+    return store.store.cached({key}).get(key)
+
+
+def speed_features(
+    speed: float,
+    trials: list[Trial],
+    reference_fitness: float,
+    predicted_ball_dx: float,
+    engines: tuple[float, float],
+) -> tuple[float, ...]:
+    """The feature vector of one speed from its trials (trial 0 of each stage is the
+    unperturbed one) and the engines' (ball, fitness) ratios."""
+    episodes = [t.episode for t in trials]
+    perturbed = [t.episode for t in trials if t.trial > 0] or episodes
+    fitness = np.array([e.fitness for e in perturbed]) / max(abs(reference_fitness), 1e-9)
+    ball = np.array([e.ball_dx for e in perturbed])
+    q25, q75 = np.percentile(ball, [25, 75])
+    tilts = [e.max_tilt for e in episodes]
+    kicked = [outcome(e, predicted_ball_dx) == "transferred" for e in perturbed]
+    return (
+        speed,
+        float(np.median(fitness)),
+        float(fitness.min()),
+        float(fitness.std()),
+        float(np.mean([e.fell for e in episodes])),
+        float(np.median(tilts)),
+        float(max(tilts)),
+        predicted_ball_dx,
+        _ratio(float(np.median(ball)), predicted_ball_dx),
+        _ratio(float(q75 - q25), predicted_ball_dx),
+        float(np.median([abs(e.ball_dy) for e in perturbed])),
+        float(np.mean(kicked)),
+        *engines,
+    )
+
+
+def _engines(store: GateStore, config: RunConfig | None, c: Candidate) -> tuple[float, float]:
+    """The two engines' agreement where both played the motion unperturbed: evolution's
+    speed, the gate's first stage against the primary's stored play."""
+    primary = _primary_nominal(store, config, c)
+    if config is None or primary is None:
+        return math.nan, math.nan
+    first = [
+        t.episode
+        for t in store.trials(c.id)
+        if t.stage == 0 and t.trial == 0 and t.speed == config.speed
+    ]
+    if not first:
+        return math.nan, math.nan
+    return (
+        _ratio(first[0].ball_dx, primary.ball_dx),
+        float(np.clip(first[0].fitness / max(primary.fitness, 1e-9), 0.0, RATIO_CLIP)),
+    )
+
+
+def _config(store: GateStore) -> RunConfig | None:
+    record = store.store.run()
+    if record is None:
+        return None
+    try:
+        return RunConfig.from_dict(record.config)
+    except InputError:  # a store of an older layout: no primary features, the rest stand
+        return None
+
+
+def candidate_features(
+    store: GateStore,
+) -> dict[tuple[str, float], tuple[tuple[float, ...], bool]]:
+    """Per (candidate, speed the gate judged): its features and whether it was validated."""
+    config = _config(store)
+    out: dict[tuple[str, float], tuple[tuple[float, ...], bool]] = {}
+    for c in store.all():
+        trials = store.trials(c.id)
+        engines = _engines(store, config, c)
+        for v in store.speeds(c.id):
+            at = [t for t in trials if t.speed == v.speed]
+            if not at or v.verdict is None:
+                continue
+            row = speed_features(v.speed, at, v.reference_fitness, v.predicted_ball_dx, engines)
+            out[(c.id, v.speed)] = (row, v.verdict == Verdict.VALIDATED)
+    return out
+
+
+def samples(store: GateStore, name: str) -> list[Sample]:
+    """Every labelled outcome of a store: its study plays and its robots' finished
+    executions (an aborted one says nothing of transfer and is left out)."""
+    features = candidate_features(store)
+    hashes = {c.id: c.motion_hash for c in store.all()}
+    verdicts = {(cid, v.speed): v for cid in hashes for v in store.speeds(cid)}
+    labelled: list[tuple[str, float, str, bool]] = []
+    for row in store.studies():
+        v = verdicts.get((row.candidate, row.speed))
+        if v is not None:
+            won = outcome(row.episode, v.predicted_ball_dx) == "transferred"
+            labelled.append((row.candidate, row.speed, row.reality, won))
+    for cid in hashes:
+        for x in store.executions(cid):
+            if x.state in (ExecutionState.TRANSFERRED, ExecutionState.FELL):
+                labelled.append((cid, x.speed, x.robot, x.state == ExecutionState.TRANSFERRED))
+    out = []
+    for cid, speed, reality, won in labelled:
+        known = features.get((cid, speed))
+        if known is not None:
+            out.append(Sample(name, cid, hashes[cid], speed, reality, known[0], won, known[1]))
+    return out

@@ -1,0 +1,209 @@
+"""The transfer predictor (Koos et al. 2013, the transferability approach): the
+probability that a candidate transfers at a speed, learned from every outcome stored
+(study plays, robot executions) on the features the gate measured
+(:mod:`evolver.gate.features`), against the fixed rule "validated transfers".
+
+The model is scikit-learn's L2-regularised logistic regression on standardised
+features (gaps filled with the training mean). Why: the data are few distinct feature
+rows (one per candidate and speed, a few dozen per run) repeated over many realities,
+so a model with one weight per feature is what they can support, where trees or
+boosting would memorise the candidates; its probabilities are calibrated by
+construction (the loss is the log-likelihood), so ``p`` can be read as a transfer rate;
+and it is a handful of numbers, stored as JSON and evaluated without scikit-learn.
+The classes are not reweighted (that would trade the calibration for the 0.5 cut).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+from sklearn.linear_model import LogisticRegression
+from sklearn.metrics import balanced_accuracy_score, roc_auc_score
+
+from evolver.gate.features import FEATURES, Sample
+from models.errors import InputError
+
+#: The regularisation strength: scikit-learn's default, not tuned on any study.
+C = 1.0
+#: Fewer labelled rows than this give no figures (a fold's AUC would be noise).
+MIN_ROWS = 20
+#: The calibration table's bins of predicted probability.
+BINS = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
+
+
+@dataclass(frozen=True)
+class Model:
+    """A fitted predictor: standardise (gaps to the mean), then the logistic."""
+
+    feature_names: tuple[str, ...]
+    means: tuple[float, ...]
+    scales: tuple[float, ...]
+    coefficients: tuple[float, ...]
+    intercept: float
+
+    def probability(self, rows: np.ndarray) -> np.ndarray:
+        """P(transfer) of each feature row."""
+        x = np.array(rows, dtype=float).reshape(-1, len(self.feature_names))
+        means = np.array(self.means)
+        x = np.where(np.isnan(x), means, x)
+        z = (x - means) / np.array(self.scales) @ np.array(self.coefficients) + self.intercept
+        return 1.0 / (1.0 + np.exp(-z))
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Model:
+        try:
+            names = tuple(str(n) for n in data["feature_names"])
+            vectors = [
+                tuple(float(v) for v in data[k]) for k in ("means", "scales", "coefficients")
+            ]
+            intercept = float(data["intercept"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InputError(f"predictor model: unreadable ({exc})") from None
+        if any(len(v) != len(names) for v in vectors):
+            raise InputError("predictor model: vectors and feature names differ in length")
+        return cls(names, *vectors, intercept)
+
+
+def _matrix(samples: Sequence[Sample]) -> tuple[np.ndarray, np.ndarray]:
+    x = np.array([s.features for s in samples], dtype=float).reshape(-1, len(FEATURES))
+    return x, np.array([s.transferred for s in samples], dtype=int)
+
+
+def fit(samples: Sequence[Sample]) -> Model:
+    """The predictor fitted on these outcomes. With one class only there is nothing to
+    separate: every row then gets the observed rate (Laplace-smoothed)."""
+    if not samples:
+        raise InputError("predictor: no labelled outcomes to train on")
+    x, y = _matrix(samples)
+    known = ~np.isnan(x)
+    means = np.nansum(x, axis=0) / np.maximum(known.sum(axis=0), 1)  # 0 where none known
+    x = np.where(np.isnan(x), means, x)
+    scales = x.std(axis=0)
+    scales[scales == 0] = 1.0
+    if len(set(y.tolist())) < 2:
+        rate = (y.sum() + 0.5) / (len(y) + 1.0)
+        coef, intercept = np.zeros(len(FEATURES)), math.log(rate / (1 - rate))
+    else:
+        lr = LogisticRegression(C=C, max_iter=5000).fit((x - means) / scales, y)
+        coef, intercept = lr.coef_[0], float(lr.intercept_[0])
+    return Model(
+        FEATURES,
+        tuple(means.tolist()),
+        tuple(scales.tolist()),
+        tuple(float(c) for c in coef),
+        float(intercept),
+    )
+
+
+def calibration(p: np.ndarray, y: np.ndarray) -> list[dict[str, Any]]:
+    """Per bin of predicted probability: rows, mean prediction, observed transfer rate."""
+    out = []
+    for k, (lo, hi) in enumerate(itertools.pairwise(BINS)):
+        inside = (p >= lo) & ((p < hi) if k < len(BINS) - 2 else (p <= hi))
+        n = int(inside.sum())
+        out.append(
+            {
+                "low": lo,
+                "high": hi,
+                "count": n,
+                "mean_predicted": float(p[inside].mean()) if n else None,
+                "observed_rate": float(y[inside].mean()) if n else None,
+            }
+        )
+    return out
+
+
+def metrics(p: np.ndarray, y: np.ndarray, rule: np.ndarray) -> dict[str, Any]:
+    """The predictor's AUC and balanced accuracy at p >= 0.5 and the fixed rule's
+    balanced accuracy, on the same rows; figures are null (with the reason) when the
+    rows cannot give them."""
+    out: dict[str, Any] = {
+        "rows": len(y),
+        "transfer_rate": float(y.mean()) if len(y) else None,
+        "auc": None,
+        "predictor_balanced_accuracy": None,
+        "rule_balanced_accuracy": None,
+        "calibration": calibration(p, y) if len(y) else [],
+    }
+    if len(y) < MIN_ROWS:
+        return out | {"reason": f"{len(y)} held-out outcomes, fewer than {MIN_ROWS}"}
+    if len(set(y.tolist())) < 2:
+        return out | {"reason": "the held-out outcomes are all of one class"}
+    return out | {
+        "auc": float(roc_auc_score(y, p)),
+        "predictor_balanced_accuracy": float(balanced_accuracy_score(y, p >= 0.5)),
+        "rule_balanced_accuracy": float(balanced_accuracy_score(y, rule)),
+    }
+
+
+def split(train: Sequence[Sample], test: Sequence[Sample]) -> dict[str, Any]:
+    """Fit on ``train``, judge on ``test``."""
+    if not train or not test:
+        return metrics(np.array([]), np.array([]), np.array([]))
+    x, y = _matrix(test)
+    rule = np.array([s.validated for s in test], dtype=int)
+    return metrics(fit(train).probability(x), y, rule)
+
+
+def cross_validate(
+    samples: Sequence[Sample], group: Callable[[Sample], str], unseen_candidates: bool = False
+) -> dict[str, Any]:
+    """Hold out each group in turn (a reality, a run), train on the others, and judge the
+    pooled held-out predictions. ``unseen_candidates``: leave out held-out rows of a motion
+    the training rows hold (runs of one seed share candidates)."""
+    groups = sorted({group(s) for s in samples})
+    if len(groups) < 2:
+        out = metrics(np.array([]), np.array([]), np.array([]))
+        return out | {"groups": groups, "reason": f"{len(groups)} group: nothing to hold out"}
+    p: list[float] = []
+    held: list[Sample] = []
+    dropped = 0
+    for g in groups:
+        train = [s for s in samples if group(s) != g]
+        seen = {s.motion_hash for s in train} if unseen_candidates else set()
+        test = [s for s in samples if group(s) == g and s.motion_hash not in seen]
+        dropped += sum(1 for s in samples if group(s) == g) - len(test)
+        if train and test:
+            p += fit(train).probability(_matrix(test)[0]).tolist()
+            held += test
+    y = _matrix(held)[1] if held else np.array([])
+    rule = np.array([s.validated for s in held], dtype=int)
+    out = metrics(np.array(p), y, rule) | {"groups": groups}
+    return out | ({"left_out_seen_candidates": dropped} if unseen_candidates else {})
+
+
+def by_reality(samples: Sequence[Sample]) -> dict[str, Any]:
+    return cross_validate(samples, lambda s: s.reality)
+
+
+def by_run(samples: Sequence[Sample]) -> dict[str, Any]:
+    return cross_validate(samples, lambda s: s.store, unseen_candidates=True)
+
+
+def figures_text(m: dict[str, Any]) -> str:
+    """One line of a cross-validation's figures."""
+    if m["auc"] is None:
+        return f"no figures: {m.get('reason', 'too few outcomes')}"
+    return (
+        f"AUC {m['auc']:.2f} over {m['rows']} held-out outcomes "
+        f"({m['transfer_rate']:.0%} transferred); balanced accuracy "
+        f"{m['predictor_balanced_accuracy']:.2f} at p >= 0.5, the fixed rule's "
+        f"{m['rule_balanced_accuracy']:.2f} on the same rows"
+    )
+
+
+def calibration_text(m: dict[str, Any]) -> list[str]:
+    return [
+        f"  p {b['low']:.1f}-{b['high']:.1f}: {b['count']:>5} outcomes, "
+        f"predicted {b['mean_predicted']:.2f}, observed {b['observed_rate']:.2f}"
+        for b in m["calibration"]
+        if b["count"]
+    ]

@@ -1,0 +1,118 @@
+"""The transfer predictor's models in the run store, versioned: each fit is kept with
+what it was trained on (rows, stores, realities, candidates) and its cross-validated
+figures, as JSON (a model is a few numbers; no pickle, so a store never runs code).
+Its own table, created here: the gate's tables do not depend on it."""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Collection, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from evolver.gate.features import FEATURES, candidate_features, samples
+from evolver.gate.predictor import Model, by_reality, by_run, fit, split
+from evolver.gate.tables import GateStore
+from evolver.store import RunStore
+
+SCHEMA = """
+CREATE TABLE IF NOT EXISTS predictor_models (
+    version INTEGER PRIMARY KEY AUTOINCREMENT, created REAL NOT NULL,
+    feature_names TEXT NOT NULL, model TEXT NOT NULL, trained_on TEXT NOT NULL,
+    metrics TEXT NOT NULL)
+"""
+
+
+@dataclass(frozen=True)
+class StoredModel:
+    version: int
+    created: float
+    model: Model
+    trained_on: dict[str, Any]
+    metrics: dict[str, Any]
+
+
+class ModelStore:
+    def __init__(self, store: RunStore) -> None:
+        self.store = store
+        with store._tx() as db:
+            db.execute(SCHEMA)
+
+    def put(self, model: Model, trained_on: dict[str, Any], metrics: dict[str, Any]) -> int:
+        """Store a new version; returns its number."""
+        with self.store._tx() as db:
+            cur = db.execute(
+                "INSERT INTO predictor_models (created, feature_names, model, trained_on, metrics)"
+                " VALUES (?,?,?,?,?)",
+                (
+                    time.time(),
+                    json.dumps(list(model.feature_names)),
+                    json.dumps(model.to_dict()),
+                    json.dumps(trained_on),
+                    json.dumps(metrics),
+                ),
+            )
+            return int(cur.lastrowid or 0)
+
+    def latest(self) -> StoredModel | None:
+        with self.store._tx() as db:
+            row = db.execute(
+                "SELECT version, created, model, trained_on, metrics FROM predictor_models"
+                " ORDER BY version DESC LIMIT 1"
+            ).fetchone()
+        if row is None:
+            return None
+        v, created, model, trained_on, metrics = row
+        return StoredModel(
+            v,
+            created,
+            Model.from_dict(json.loads(model)),
+            json.loads(trained_on),
+            json.loads(metrics),
+        )
+
+
+def predictions(store: GateStore) -> tuple[int, dict[tuple[str, float], float]] | None:
+    """The latest model's version and P(transfer) per (candidate, judged speed), or None
+    when the store holds no model, or only one fitted on other features (fit it again)."""
+    stored = ModelStore(store.store).latest()
+    if stored is None or stored.model.feature_names != FEATURES:
+        return None
+    rows = candidate_features(store)
+    keys = list(rows)
+    if not keys:
+        return stored.version, {}
+    p = stored.model.probability(np.array([rows[k][0] for k in keys]))
+    return stored.version, {k: float(q) for k, q in zip(keys, p, strict=True)}
+
+
+def train(
+    named: Sequence[tuple[str, GateStore]], held_out: Collection[str] = ()
+) -> tuple[int, dict[str, Any]]:
+    """Fit the predictor on every outcome of the named stores, cross-validate it by
+    reality (and by run, given two stores or more; and trained without the ``held_out``
+    realities, judged on them, when some are named), and keep it, versioned, in the
+    first store. Returns the version and the report."""
+    rows = [s for name, store in named for s in samples(store, name)]
+    model = fit(rows)
+    realities = sorted({s.reality for s in rows})
+    trained_on = {
+        "rows": len(rows),
+        "stores": [name for name, _ in named],
+        "realities": realities,
+        "candidates": len({(s.store, s.candidate) for s in rows}),
+    }
+    metrics: dict[str, Any] = {"by_reality": by_reality(rows)}
+    if len(named) >= 2:
+        metrics["by_run"] = by_run(rows)
+    if held_out:
+        metrics["held_out_realities"] = split(
+            [s for s in rows if s.reality not in held_out],
+            [s for s in rows if s.reality in held_out],
+        ) | {"realities": sorted(set(held_out) & set(realities))}
+    version = ModelStore(named[0][1].store).put(model, trained_on, metrics)
+    report = {"version": version, "trained_on": trained_on, "metrics": metrics}
+    return version, report | {"model": model.to_dict()}

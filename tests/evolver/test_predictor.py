@@ -1,0 +1,234 @@
+"""The transfer predictor: features from what the gate stored, labels from study plays
+and robot executions, cross-validation by reality and by run, the versioned model in
+the store, and the CLI. Every store is a real SQLite run store in tmp_path, written
+through the gate's own store API."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from sklearn.linear_model import LogisticRegression
+from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import StandardScaler
+
+from evolver.gate.cli import main as gate_main
+from evolver.gate.features import FEATURES, candidate_features, samples
+from evolver.gate.predictor import by_reality, by_run, fit
+from evolver.gate.predictor_store import ModelStore, predictions, train
+from evolver.gate.study import format_table, study_table
+from evolver.gate.tables import GateStore, StudyRow
+from evolver.search.evolution import nominal_key
+from evolver.store import RunStore
+from models.gate.speeds import SpeedVerdict
+from models.runconfig import RunConfig
+from models.task.episode import Episode
+from models.task.scenario import Scenario
+from models.vocab import Verdict
+
+BIN = Path(sys.executable).parent
+CONFIG = RunConfig(speed=0.5, settle_s=1.0)
+SPEEDS = (0.25, 1.0)
+REALITIES = tuple(f"reality-{k}" for k in range(6))
+
+
+def episode(ball_dx: float, fell: bool = False, tilt: float = 12.0, fitness: float = 500.0):
+    return Episode(
+        engine="mujoco",
+        fitness=fitness,
+        upright_time=2.0 if fell else 21.0,
+        fell=fell,
+        fall_cause="tilt" if fell else "",
+        ball_dx=ball_dx,
+        ball_dy=0.02,
+        max_tilt=tilt,
+        steps=4200,
+        wall_s=0.1,
+        speed=0.25,
+        motion_time=5.0,
+    )
+
+
+def build(path: Path, quality: list[float], transfers, seed: int = 0) -> Path:
+    """A run store of candidates of the given qualities (0..1): the gate's trials at each
+    speed move the ball and tilt the torso by it, and each study play's outcome is
+    ``transfers(quality, rng)``: True for a transfer, False for a fall."""
+    rng = np.random.default_rng(seed)
+    with RunStore(path) as store:
+        store.create_run(path.stem, CONFIG.to_file_dict(), "cfg", {}, "set")
+        gate = GateStore(store)
+        for n, q in enumerate(quality):
+            cid, motion = f"c{n:04d}-{path.stem}", f"{n:02x}{path.stem}".ljust(64, "0")
+            gate.add(cid, f"{n:04x}{path.stem}", motion, n, 600.0)
+            nominal = episode(0.4, fitness=600.0)
+            store.put_evaluations([(nominal_key(CONFIG, motion), None, nominal, "w")])
+            for speed in (*SPEEDS, 0.5):
+                trials = [episode(0.3)] + [
+                    episode(0.3 * (0.2 + q) * rng.uniform(0.8, 1.2), tilt=40 - 30 * q)
+                    for _ in range(5)
+                ]
+                gate.put_trials(
+                    cid, 0, speed, "mujoco", [(Scenario().to_dict(), e) for e in trials]
+                )
+                verdict = Verdict.VALIDATED if q > 0.3 else Verdict.MARGINAL
+                gate.put_speed(cid, SpeedVerdict(speed, verdict, "", 500.0, 0.3))
+            gate.put_study(
+                [
+                    StudyRow(cid, r, s, k, episode(0.3, False) if won else episode(0.0, True))
+                    for r in REALITIES
+                    for s in SPEEDS
+                    for k in range(2)
+                    for won in [transfers(q, rng)]
+                ]
+            )
+    return path
+
+
+QUALITY = [k / 19 for k in range(20)]
+
+
+@pytest.fixture
+def separable(tmp_path) -> Path:
+    return build(tmp_path / "sep.db", QUALITY, lambda q, rng: q > 0.5)
+
+
+def read(path: Path):
+    with RunStore(path) as store:
+        return samples(GateStore(store), str(path))
+
+
+def test_features_come_from_the_gates_trials_and_the_primarys_own_play(separable):
+    with RunStore(separable) as store:
+        rows = candidate_features(GateStore(store))
+    assert len(rows) == 20 * 3  # every judged speed, studied or not
+    named = dict(zip(FEATURES, rows[("c0019-sep", 0.25)][0], strict=True))
+    assert named["speed"] == 0.25 and named["nominal_ball_dx"] == 0.3
+    assert named["fall_fraction"] == 0.0 and named["tilt_max_deg"] == 12.0
+    # The first stage's unperturbed play at evolution's speed (0.3 m) against the primary's
+    # stored nominal play (0.4 m, fitness 600 against 500).
+    assert named["engines_ball_ratio"] == pytest.approx(0.75)
+    assert named["engines_fitness_ratio"] == pytest.approx(500 / 600)
+
+
+def test_labels_are_the_studys_outcomes_and_the_robots_finished_executions(separable):
+    with RunStore(separable) as store:
+        gate = GateStore(store)
+        for eid, state in (("x1", "transferred"), ("x2", "fell"), ("x3", "aborted")):
+            gate.put_execution(eid, "c0019-sep", "nao-7", "nao", 0.25, state, {})
+        rows = samples(gate, "sep")
+    assert len(rows) == 20 * len(REALITIES) * len(SPEEDS) * 2 + 2
+    robot = [s for s in rows if s.reality == "nao-7"]
+    assert sorted(s.transferred for s in robot) == [False, True]
+    assert all(s.transferred == (int(s.candidate[1:5]) / 19 > 0.5) for s in rows if s not in robot)
+
+
+def test_the_predictor_learns_a_separable_signal_on_held_out_realities(separable):
+    m = by_reality(read(separable))
+    assert m["rows"] == 20 * 6 * 2 * 2 and m["groups"] == list(REALITIES)
+    assert m["auc"] > 0.95
+    assert m["predictor_balanced_accuracy"] > m["rule_balanced_accuracy"]
+    assert sum(b["count"] for b in m["calibration"]) == m["rows"]
+
+
+def test_random_outcomes_give_an_auc_near_one_half(tmp_path):
+    path = build(tmp_path / "coin.db", QUALITY, lambda q, rng: bool(rng.random() < 0.5), seed=3)
+    m = by_reality(read(path))
+    assert m["rows"] == 480
+    assert abs(m["auc"] - 0.5) < 0.12
+    assert abs(m["predictor_balanced_accuracy"] - 0.5) < 0.12
+
+
+def test_by_run_holds_out_candidates_the_training_run_already_has(tmp_path):
+    a = build(tmp_path / "a.db", QUALITY, lambda q, rng: q > 0.5)
+    b = build(tmp_path / "b.db", QUALITY[::2], lambda q, rng: q > 0.5)
+    m = by_run(read(a) + read(b))
+    assert m["groups"] == sorted([str(a), str(b)])
+    assert m["auc"] > 0.95 and m["rows"] == (20 + 10) * 24
+    assert m["left_out_seen_candidates"] == 0  # another run, other motions
+
+
+def test_one_reality_or_one_class_gives_no_figures_and_says_why(tmp_path):
+    rows = read(build(tmp_path / "one.db", QUALITY, lambda q, rng: True))
+    assert by_reality(rows)["auc"] is None
+    assert "one class" in by_reality(rows)["reason"]
+    alone = [s for s in rows if s.reality == REALITIES[0]]
+    assert "nothing to hold out" in by_reality(alone)["reason"]
+
+
+def test_the_model_is_the_standardised_logistic_regression_of_scikit_learn(tmp_path):
+    rows = read(build(tmp_path / "coin.db", QUALITY, lambda q, rng: bool(rng.random() < q)))
+    x = np.array([s.features for s in rows])
+    y = np.array([s.transferred for s in rows])
+    reference = make_pipeline(StandardScaler(), LogisticRegression(C=1.0, max_iter=5000))
+    np.testing.assert_allclose(
+        fit(rows).probability(x), reference.fit(x, y).predict_proba(x)[:, 1], atol=1e-3
+    )
+
+
+def test_the_model_is_versioned_in_the_store_and_predicts_the_same_after(separable):
+    with RunStore(separable) as store:
+        gate = GateStore(store)
+        assert predictions(gate) is None  # no model yet: list shows none
+        first, report = train([("sep", gate)])
+        second, _ = train([("sep", gate)])
+        stored = ModelStore(store).latest()
+        version, p = predictions(gate)
+    assert (first, second, version) == (1, 2, 2)
+    assert stored is not None and stored.version == 2
+    assert stored.model.to_dict() == report["model"]
+    assert stored.trained_on == report["trained_on"] and stored.trained_on["rows"] == 480
+    assert stored.metrics["by_reality"]["auc"] > 0.95
+    assert len(p) == 20 * 3 and p[("c0019-sep", 0.25)] > 0.9 > 0.1 > p[("c0000-sep", 0.25)]
+
+
+def test_the_study_table_carries_the_predictor(separable):
+    with RunStore(separable) as store:
+        table = study_table(GateStore(store))
+    figures = table["predictor"]
+    assert {"auc", "predictor_balanced_accuracy", "rule_balanced_accuracy", "rows"} <= set(figures)
+    assert figures["rows"] == 480 and figures["auc"] > 0.95
+    assert "transfer predictor" in format_table(table)
+
+
+def gate_cli(*args: str) -> str:
+    done = subprocess.run(
+        [str(BIN / "dualsim-gate"), *args], capture_output=True, text=True, check=False
+    )
+    assert done.returncode == 0, done.stderr
+    return done.stdout
+
+
+def listing(capsys, *args: str) -> str:
+    capsys.readouterr()
+    assert gate_main(["list", *args]) == 0
+    return capsys.readouterr().out
+
+
+def test_predictor_and_list_from_the_command_line(tmp_path, separable, capsys):
+    other = build(tmp_path / "other.db", QUALITY[1::2], lambda q, rng: q > 0.5)
+    report = json.loads(
+        gate_cli(
+            "predictor",
+            "--db",
+            str(separable),
+            "--db",
+            str(other),
+            "--json",
+            "--hold-out",
+            REALITIES[0],
+        )
+    )
+    assert report["version"] == 1 and report["trained_on"]["rows"] == 480 + 240
+    metrics = report["metrics"]
+    assert metrics["by_reality"]["auc"] > 0.95 and metrics["by_run"]["auc"] > 0.95
+    assert metrics["held_out_realities"]["rows"] == 120
+    # The listing in this process: the same entry point, without another start-up.
+    listed = json.loads(listing(capsys, "--db", str(separable), "--json"))
+    speeds = listed[-1]["predicted_transfer"]["speeds"]
+    assert [s["speed"] for s in speeds] == [0.25, 0.5, 1.0] and speeds[0]["probability"] > 0.9
+    assert "; p 0." in listing(capsys, "--db", str(separable))
+    assert "predicted_transfer" not in json.loads(listing(capsys, "--db", str(other), "--json"))[0]
