@@ -44,6 +44,7 @@
     max_speed = 1.0         # fastest speed factor a ticket may carry
     speeds = [0.25, 0.5, 1.0]   # validated one by one; a ticket only for a validated one
     settle_s = 1.0          # s the robot must stay up after the motion
+    ramp = [0.25, 0.5, 1.0]     # per robot: the next speed only after a transfer at the last
 
     [[gate.stages]]         # the chain after the primary engine, in order
     engine = "mujoco"
@@ -225,16 +226,18 @@ class RunConfig:
 
 def gate_from_dict(section: dict[str, Any]) -> GateConfig:
     """The ``[gate]`` section, with its ``[[gate.stages]]`` and their ``perturb`` tables."""
-    plain = {k: v for k, v in section.items() if k not in ("stages", "speeds")}
-    types = {k: v for k, v in (_types(GateConfig) | _types(Thresholds)).items() if k != "speeds"}
+    lists = ("speeds", "ramp")
+    plain = {k: v for k, v in section.items() if k not in ("stages", *lists)}
+    types = {k: v for k, v in (_types(GateConfig) | _types(Thresholds)).items() if k not in lists}
     top = typed(plain, "gate", types)
-    if "speeds" in section:
-        speeds = section["speeds"]
-        if not isinstance(speeds, list) or not all(
-            isinstance(s, int | float) and not isinstance(s, bool) for s in speeds
-        ):
-            raise InputError(f"gate.speeds: must be a list of numbers, got {speeds!r}")
-        top["speeds"] = tuple(float(s) for s in speeds)
+    for name in lists:
+        if name in section:
+            values = section[name]
+            if not isinstance(values, list) or not all(
+                isinstance(s, int | float) and not isinstance(s, bool) for s in values
+            ):
+                raise InputError(f"gate.{name}: must be a list of numbers, got {values!r}")
+            top[name] = tuple(float(s) for s in values)
     thresholds = Thresholds(**{k: top.pop(k) for k in list(top) if k in _types(Thresholds)})
     stages = []
     raw = section.get("stages", [asdict(Stage())])

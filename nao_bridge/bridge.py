@@ -183,7 +183,7 @@ class Bridge:
         check_speed(request.speed, cfg.max_speed)
         motion_hash = request.motion.content_hash()
         try:
-            verify(cfg.key, request.ticket, motion_hash, cfg.target, request.speed)
+            verify(cfg.key, request.ticket, motion_hash, cfg.target, request.speed, robot=cfg.robot)
         except TicketError as exc:
             raise Refusal("ticket", str(exc)) from None
         timeline = Timeline(request.motion, request.speed)

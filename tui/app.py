@@ -350,10 +350,21 @@ class DualsimApp(OperatorActions, App[None]):
         return min(self.run_picture.max_speed, bridge)
 
     def _offered(self, cid: str) -> tuple[float, ...]:
-        """The speeds the candidate may be run at here: validated, and within the maxima."""
+        """The speeds the candidate may be run at here: validated, open on this robot's
+        speed ramp, and within the maxima."""
         view = self.candidates.views.get(cid)
+        if view is None:
+            return ()
         top = self._top_speed()
-        return tuple(s for s in view.validated_speeds() if s <= top) if view else ()
+        ramp = view.ramp_position(self.run_picture.ramp, self.target)
+        return tuple(
+            s for s in view.validated_speeds() if s <= top and (ramp is None or ramp.allows(s))
+        )
+
+    def _ramp_text(self, cid: str) -> str:
+        view = self.candidates.views.get(cid)
+        ramp = view.ramp_position(self.run_picture.ramp, self.target) if view else None
+        return "" if ramp is None or not self.target else f"ramp on {self.target}: {ramp.text()}"
 
     def _controls(self) -> Controls:
         cid = self.gate_view.selected
@@ -363,6 +374,7 @@ class DualsimApp(OperatorActions, App[None]):
             max_speed=self._top_speed(),
             candidate=self.candidates.views.get(cid),
             offered=self._offered(cid),
+            ramp=self._ramp_text(cid),
             heartbeat=self.link is not None and bool(self.link.heart.holding),
             note=self.note,
         )

@@ -78,6 +78,12 @@ class RunPicture:
         return tuple(sorted(float(s) for s in given)) if given else GateConfig().speeds
 
     @property
+    def ramp(self) -> tuple[float, ...]:
+        """The gate's speed ramp per robot (its default until it says; empty: none)."""
+        given = self.config.get("gate", {}).get("ramp")
+        return tuple(sorted(float(s) for s in given)) if given is not None else GateConfig().ramp
+
+    @property
     def engine(self) -> str:
         return str(self.config.get("engine", ""))
 

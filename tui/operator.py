@@ -76,16 +76,24 @@ class OperatorActions:
         if cid and not kind:
             self.notify("No robot to approve for: no bridge state seen", severity="warning")
         elif cid and self._speed_offered(cid):
-            self.gate(GateRequest("approve", cid, kind, self.speed, operator=self._op()))
+            self.gate(
+                GateRequest(
+                    "approve", cid, kind, self.speed, operator=self._op(), robot=self.target
+                )
+            )
 
     def _speed_offered(self, cid: str) -> bool:
-        """Whether the chosen speed is one the gate validated for ``cid`` (else say so)."""
+        """Whether the chosen speed is offered for ``cid``: validated by the gate and open on
+        the robot's speed ramp (else say which it is not)."""
         offered = self._offered(cid)
         if self.speed in offered:
             return True
+        view = self.candidates.views.get(cid)
+        validated = view is not None and self.speed in view.validated_speeds()
+        why = "not open on this robot's speed ramp" if validated else "not validated"
         if offered:
             text = ", ".join(f"{s:g}" for s in offered)
-            self.note = f"{cid} is not validated at speed {self.speed:g}: choose {text} (- +)"
+            self.note = f"{cid} is {why} at speed {self.speed:g}: choose {text} (- +)"
         else:
             self.note = (
                 f"{cid} is validated at no speed this robot may run (maximum {self._top_speed():g})"
@@ -166,7 +174,9 @@ class OperatorActions:
             self.post_message(LinkNote("no Zenoh session to execute with", "error"))
             return
         if held is None:
-            answer = link.gate(GateRequest("approve", cid, kind, speed, operator=self._op()))
+            answer = link.gate(
+                GateRequest("approve", cid, kind, speed, operator=self._op(), robot=robot)
+            )
             if not answer.ok:
                 self.post_message(answer)
                 return

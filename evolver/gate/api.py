@@ -13,7 +13,7 @@ import zenoh
 
 from evolver.gate.service import Gate
 from models.errors import InputError
-from models.wire.candidates import GATE_VERBS, ApproveRequest, GateReply, GateRequest
+from models.wire.candidates import GATE_VERBS, GateReply, GateRequest
 from models.wire.evaluation import encode_error
 from models.wire.keys import RUN_GATE
 from runtime.inbox import Inbox
@@ -48,9 +48,7 @@ class GateAPI:
                     views = [v for v in views if v.id == r.candidate]
                 return True, GateReply(candidates=tuple(views)).encode()
             if r.verb == "approve":
-                ticket, motion, view = gate.approve(
-                    ApproveRequest(r.candidate, r.target, r.speed, r.operator)
-                )
+                ticket, motion, view = gate.approve(r.approval())
                 log.info(
                     "%s approved for %s at %.2f by %s", r.candidate, r.target, r.speed, r.operator
                 )

@@ -72,6 +72,12 @@ def build_parser() -> argparse.ArgumentParser:
     approve = command("approve", "approve a validated candidate and print its execution ticket")
     approve.add_argument("--target", choices=TARGETS, required=True)
     approve.add_argument("--speed", type=float, required=True, help="speed factor, e.g. 0.25")
+    approve.add_argument(
+        "--robot",
+        default="",
+        help="the robot (its bridge's --robot) the ticket is for: its speed ramp decides "
+        "speeds above the ramp's first step (default: any robot, first step only)",
+    )
     reject = command("reject", "take a candidate out of the running")
     reject.add_argument("--reason", default="", help="why (recorded)")
     command("revalidate", "run the validation chain again")
@@ -269,6 +275,7 @@ def run(args: argparse.Namespace) -> int:
                 getattr(args, "speed", 0.0),
                 getattr(args, "reason", ""),
                 args.operator,
+                getattr(args, "robot", ""),
             )
             answer = _ask_evolver(session, gate.run_id, request)
             if answer is None:

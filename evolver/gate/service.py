@@ -15,6 +15,7 @@ from evolver.gate.tables import Candidate, GateStore
 from evolver.pool.scheduler import PoolStopped, WorkerPool
 from evolver.search.evolution import nominal_key
 from evolver.store import RunStore
+from models.gate import ramp
 from models.gate.lifecycle import GateError
 from models.gate.rules import classify
 from models.gate.speeds import SpeedVerdict, refuse_speed, summary
@@ -240,10 +241,14 @@ class Gate:
         if c is None:
             raise GateError(f"no candidate {request.candidate!r}")
         refuse_speed(self.candidates.speeds(c.id), request.speed)
+        why = ramp.refusal(self.ramp(c.id, request.robot), request.speed, request.robot)
+        if why is not None:
+            raise GateError(why)
+        on = f" ({request.robot})" if request.robot else ""
         c = self._move(
             c.id,
             "approved",
-            f"approved for {request.target} at speed {request.speed}",
+            f"approved for {request.target}{on} at speed {request.speed}",
             request.operator,
         )
         ticket = sign(
@@ -253,11 +258,17 @@ class Gate:
             request.target,
             request.speed,
             self.config.gate.ticket_ttl_s,
+            robot=request.robot,
         )
         self.candidates.put_ticket(
             c.id, ticket.nonce, ticket.target, ticket.speed, ticket.expires, request.operator
         )
         return ticket, self.motion_of(c.genome), self.view(c)
+
+    def ramp(self, cid: str, robot: str) -> ramp.RampPosition | None:
+        """Where ``cid`` stands on ``robot``'s speed ramp ("": a robot it never ran on)."""
+        view = self.view(self.candidates.get(cid))  # type: ignore[arg-type]
+        return view.ramp_position(self.config.gate.ramp, robot)
 
     def reject(self, cid: str, reason: str, actor: str) -> Candidate:
         return self._move(cid, "rejected", reason or "rejected by the operator", actor)

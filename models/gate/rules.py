@@ -169,6 +169,8 @@ class GateConfig:
     #: operator is offered, and a ticket signed, only for a speed validated here.
     speeds: tuple[float, ...] = (0.25, 0.5, 1.0)
     settle_s: float = SETTLE_S
+    #: The speed ramp per robot (models.gate.ramp); empty: every validated speed at once.
+    ramp: tuple[float, ...] = (0.25, 0.5, 1.0)
 
     def __post_init__(self) -> None:
         number("gate.threshold", self.threshold, 0.0, 1e9)
@@ -176,6 +178,8 @@ class GateConfig:
         if not speeds:
             raise InputError("gate.speeds: at least one speed is needed")
         object.__setattr__(self, "speeds", speeds)
+        ramp = tuple(sorted({number("gate.ramp", s, 0.01, 1.0) for s in self.ramp}))
+        object.__setattr__(self, "ramp", ramp)
         number("gate.settle_s", self.settle_s, 0.0, 60.0)
         integer("gate.validator_workers", self.validator_workers, 0, 256)
         number("gate.ticket_ttl_s", self.ticket_ttl_s, 1.0, 86_400.0)

@@ -1,9 +1,11 @@
 """Execution tickets: the evolver's signed permission to run one motion once.
 
 A ticket is an HMAC-SHA256, under a key only the evolver and the bridge hold,
-over ``dualsim.ticket/1|motion hash|candidate|target|speed|expiry|nonce``.
-:func:`verify` checks everything a ticket says except single use, which needs
-memory: the bridge keeps the nonces it has accepted (:class:`UsedNonces`).
+over the JSON array ``["dualsim.ticket/2", motion hash, candidate, target, robot, speed,
+expiry, nonce]``; the robot is the one whose speed ramp allowed the speed ("" only for a
+ramp's first step, or without a ramp: any robot of the target). :func:`verify` checks
+everything a ticket says except single use, which needs memory: the bridge keeps the
+nonces it has accepted (:class:`UsedNonces`).
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import json
 import os
 import secrets
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +25,7 @@ from models.errors import InputError
 from models.files import write_atomic
 from models.vocab import TARGETS
 
-PREFIX = "dualsim.ticket/1"
+PREFIX = "dualsim.ticket/2"
 KEY_BYTES = 32
 DEFAULT_TTL_S = 600.0
 
@@ -41,6 +43,7 @@ class Ticket:
     expires: float
     nonce: str
     signature: str
+    robot: str = ""
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -49,7 +52,16 @@ class Ticket:
     def from_dict(cls, data: Any) -> Ticket:
         if not isinstance(data, dict):
             raise TicketError("ticket: must be a map")
-        names = {"motion_hash", "candidate", "target", "speed", "expires", "nonce", "signature"}
+        names = {
+            "motion_hash",
+            "candidate",
+            "target",
+            "robot",
+            "speed",
+            "expires",
+            "nonce",
+            "signature",
+        }
         if set(data) != names:
             got = sorted(map(repr, data))  # keys may be of any type: compare their text
             raise TicketError(f"ticket: fields must be {sorted(names)}, got {got}")
@@ -58,6 +70,7 @@ class Ticket:
                 motion_hash=text("ticket motion_hash", data["motion_hash"], 64),
                 candidate=text("ticket candidate", data["candidate"], 200),
                 target=text("ticket target", data["target"], 10),
+                robot=text("ticket robot", data["robot"], 200),
                 speed=number("ticket speed", data["speed"], 0.0, 1.0),
                 expires=number("ticket expires", data["expires"], 0.0, 1e11),
                 nonce=text("ticket nonce", data["nonce"], 64),
@@ -69,10 +82,10 @@ class Ticket:
             raise TicketError(str(exc)) from None
 
 
-def _message(
-    motion_hash: str, candidate: str, target: str, speed: float, expires: float, nonce: str
-) -> bytes:
-    return f"{PREFIX}|{motion_hash}|{candidate}|{target}|{speed:.6f}|{expires:.3f}|{nonce}".encode()
+def _message(t: Ticket) -> bytes:
+    """What the HMAC covers, as a JSON array: no field can borrow another's text."""
+    fields = (t.motion_hash, t.candidate, t.target, t.robot, f"{t.speed:.6f}", f"{t.expires:.3f}")
+    return json.dumps([PREFIX, *fields, t.nonce]).encode()
 
 
 def sign(
@@ -83,6 +96,7 @@ def sign(
     speed: float,
     ttl_s: float = DEFAULT_TTL_S,
     now: float | None = None,
+    robot: str = "",
 ) -> Ticket:
     if target not in TARGETS:
         raise InputError(f"target must be one of {', '.join(TARGETS)}, got {target!r}")
@@ -90,11 +104,11 @@ def sign(
         raise InputError(f"speed must be in (0, 1], got {speed}")
     expires = round((time.time() if now is None else now) + ttl_s, 3)
     speed = round(speed, 6)
-    nonce = secrets.token_hex(16)
-    mac = hmac.new(
-        key, _message(motion_hash, candidate, target, speed, expires, nonce), hashlib.sha256
+    unsigned = Ticket(
+        motion_hash, candidate, target, speed, expires, secrets.token_hex(16), "", robot
     )
-    return Ticket(motion_hash, candidate, target, speed, expires, nonce, mac.hexdigest())
+    mac = hmac.new(key, _message(unsigned), hashlib.sha256)
+    return replace(unsigned, signature=mac.hexdigest())
 
 
 def verify(
@@ -104,18 +118,11 @@ def verify(
     target: str,
     speed: float,
     now: float | None = None,
+    robot: str = "",
 ) -> None:
     """Raise TicketError unless ``ticket`` was signed with ``key`` for exactly this motion,
-    this target and this speed, and has not expired."""
-    message = _message(
-        ticket.motion_hash,
-        ticket.candidate,
-        ticket.target,
-        ticket.speed,
-        ticket.expires,
-        ticket.nonce,
-    )
-    expected = hmac.new(key, message, hashlib.sha256).hexdigest()
+    this target, this speed and this robot (or any robot), and has not expired."""
+    expected = hmac.new(key, _message(ticket), hashlib.sha256).hexdigest()
     if not hmac.compare_digest(expected, ticket.signature):
         raise TicketError("ticket signature does not verify (wrong key or altered ticket)")
     if (time.time() if now is None else now) >= ticket.expires:
@@ -126,6 +133,10 @@ def verify(
         raise TicketError(f"ticket is for target {ticket.target!r}, not {target!r}")
     if abs(ticket.speed - speed) > 1e-6:
         raise TicketError(f"ticket is for speed {ticket.speed}, not {speed}")
+    if ticket.robot and ticket.robot != robot:
+        raise TicketError(
+            f"ticket is for robot {ticket.robot!r}, not {robot!r}: its speed ramp is that robot's"
+        )
 
 
 class UsedNonces:

@@ -22,12 +22,14 @@ Decoding checks every field and names the one that is wrong.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any, TypeVar
 
-from models.checks import number
+from models.checks import number, text
 from models.errors import InputError
+from models.gate.ramp import RampPosition
+from models.gate.ramp import position as ramp_position
 from models.gate.speeds import SpeedVerdict
 from models.gate.tickets import Ticket
 from models.motion.keyframes import Motion
@@ -61,6 +63,8 @@ class ApproveRequest:
     target: str
     speed: float
     operator: str = "operator"
+    #: The robot the ticket is for ("": any robot of the target, at the ramp's first step).
+    robot: str = ""
 
     def __post_init__(self) -> None:
         if self.target not in TARGETS:
@@ -68,6 +72,7 @@ class ApproveRequest:
                 f"approve: target must be one of {', '.join(TARGETS)}, got {brief(self.target)}"
             )
         number("approve speed", self.speed, 1e-3, 1.0)
+        text("approve robot", self.robot, 200)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -76,7 +81,8 @@ class ApproveRequest:
 @dataclass(frozen=True)
 class GateRequest:
     """A gate verb's query payload: ``{"v": 1, "kind": "gate", "verb": ..., ...}``;
-    ``candidate`` for all but list, ``target``/``speed`` for approve, ``reason`` for reject."""
+    ``candidate`` for all but list, ``target``/``speed`` (and ``robot``, whose speed ramp
+    decides) for approve, ``reason`` for reject."""
 
     verb: str
     candidate: str = ""
@@ -84,9 +90,14 @@ class GateRequest:
     speed: float = 0.0
     reason: str = ""
     operator: str = "operator"
+    robot: str = ""
 
     def encode(self) -> bytes:
         return pack("gate", asdict(self))
+
+    def approval(self) -> ApproveRequest:
+        """This request as an approval (checked: target and speed)."""
+        return ApproveRequest(self.candidate, self.target, self.speed, self.operator, self.robot)
 
     @classmethod
     def decode(cls, payload: bytes | None, verb: str) -> GateRequest:
@@ -105,11 +116,12 @@ class GateRequest:
             speed=get("speed", "float") or 0.0,
             reason=get("reason", "str") or "",
             operator=get("operator", "str") or "operator",
+            robot=get("robot", "str") or "",
         )
         if verb != "list" and not request.candidate:
             raise MessageError(f"gate {verb}: missing field 'candidate'")
         if verb == "approve":
-            ApproveRequest(request.candidate, request.target, request.speed, request.operator)
+            request.approval()
         return request
 
 
@@ -277,6 +289,16 @@ class CandidateView:
     def validated_speeds(self) -> tuple[float, ...]:
         """The speeds a ticket may be asked for, slowest first."""
         return tuple(sorted(s.speed for s in self.speeds if s.verdict == Verdict.VALIDATED))
+
+    def ramp_position(self, steps: Sequence[float], robot: str) -> RampPosition | None:
+        """Where this candidate stands on ``robot``'s speed ramp: from its executions
+        there, oldest first (the evolver's refusals and the console's offer agree)."""
+        done = [
+            (x.speed, str(x.state))
+            for x in sorted(self.executions, key=lambda x: x.started)
+            if robot and x.robot == robot
+        ]
+        return ramp_position(steps, self.validated_speeds(), done)
 
     def at_speed(self, speed: float) -> SpeedVerdict | None:
         return next((s for s in self.speeds if abs(s.speed - speed) < 1e-9), None)

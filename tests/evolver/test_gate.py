@@ -36,6 +36,8 @@ threshold = 50.0
 trials = 3
 validator_workers = 0
 max_speed = 0.5
+speeds = [0.25, 0.3, 0.5, 1.0]
+ramp = [0.25, 0.3, 0.5, 1.0]
 """
 
 
@@ -118,7 +120,7 @@ def test_candidates_get_verdicts_in_the_store_and_on_zenoh(served_run):
         assert c["verdict"] in ("validated", "marginal", "unstable")
         assert c["state"] == c["verdict"]
         speeds = {v["speed"]: v["verdict"] for v in c["speeds"]}
-        assert sorted(speeds) == [0.25, 0.5, 1.0]  # the default [gate] speeds, each judged
+        assert sorted(speeds) == [0.25, 0.3, 0.5, 1.0]  # the run's [gate] speeds, each judged
         best = next(v for v in ("validated", "marginal", "unstable") if v in speeds.values())
         assert c["verdict"] == best  # the candidate's verdict is its best speed's
         for speed in speeds:  # one stage: the unperturbed play, then the 3 trials, per speed
@@ -151,8 +153,8 @@ def test_approve_reject_revalidate_over_zenoh(served_run):
         if other not in passed[cid]:
             ok, why = ask(session, "approve", candidate=cid, target="mock", speed=other)
             assert not ok and f"speed {other:g} is " in why and "validated at" in why
-    ok, why = ask(session, "approve", candidate=cid, target="mock", speed=0.3)
-    assert not ok and "speed 0.3 was not validated" in why
+    ok, why = ask(session, "approve", candidate=cid, target="mock", speed=0.4)
+    assert not ok and "speed 0.4 was not validated" in why
     ok, body = ask(session, "approve", candidate=cid, target="mock", speed=speed)
     assert ok, body
     ticket = Ticket.from_dict(body["ticket"])
@@ -372,3 +374,49 @@ def test_outcomes_kept_by_a_bridge_reach_the_store_when_it_comes_up(served_run):
         token.undeclare()
         queryable.undeclare()
     assert row == (cid, "aborted")
+
+
+def test_the_speed_ramp_opens_per_robot_on_transfers_through_the_gate_verbs(served_run):
+    """Through the real verbs and the outcome key: a robot's next speed only after a
+    transfer at the previous one there; another robot starts at the bottom; a fall on
+    the robot closes the step again; a ticket names the robot it is for."""
+    from models.wire.keys import ROBOT_OUTCOME
+    from models.wire.robot_protocol import Outcome, Summary
+
+    db, session, updates = served_run
+    cid = next(
+        c
+        for c, v in _latest(updates).items()
+        if {s["speed"] for s in v["speeds"] if s["verdict"] == "validated"} >= {0.25, 0.3}
+    )
+    ok, why = ask(session, "approve", candidate=cid, target="mock", speed=0.3, robot="r1")
+    assert not ok and "not yet open on r1's ramp" in why and "run it at 0.25 first" in why
+    ok, why = ask(session, "approve", candidate=cid, target="mock", speed=0.3)
+    assert not ok and "name the robot" in why
+    ok, body = ask(session, "approve", candidate=cid, target="mock", speed=0.25, robot="r1")
+    assert ok, body
+    assert body["ticket"]["robot"] == "r1"
+    motion_hash = body["ticket"]["motion_hash"]
+
+    def report(execution: str, speed: float, state: str) -> None:
+        out = Outcome(
+            execution, "r1", cid, motion_hash, "mock", speed, state, 1.0, "", 1.0, Summary()
+        )
+        session.put(ROBOT_OUTCOME.build(robot="r1", execution=execution), out.encode())
+        deadline = time.monotonic() + 30
+        while True:
+            with sqlite3.connect(db) as con:
+                row = con.execute("SELECT state FROM executions WHERE id = ?", (execution,))
+                if row.fetchone() == (state,):
+                    return
+            assert time.monotonic() < deadline, f"{execution} never reached the store"
+            time.sleep(0.05)
+
+    report("r1-a", 0.25, "transferred")
+    ok, body = ask(session, "approve", candidate=cid, target="mock", speed=0.3, robot="r1")
+    assert ok, body
+    ok, why = ask(session, "approve", candidate=cid, target="mock", speed=0.3, robot="r2")
+    assert not ok and "not yet open on r2's ramp" in why
+    report("r1-b", 0.3, "fell")
+    ok, why = ask(session, "approve", candidate=cid, target="mock", speed=0.3, robot="r1")
+    assert not ok and "fell at 0.3" in why

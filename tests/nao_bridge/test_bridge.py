@@ -172,6 +172,7 @@ def _requests(stack: RobotStack) -> list[tuple[str, bytes, str, str]]:
         ("other key", ExecuteRequest(m, replace(good, signature="0" * 64), "mock", 0.5).encode(), "ticket", "does not verify"),
         ("for the nao", ExecuteRequest(m, stack.ticket(m, 0.5, target="nao"), "mock", 0.5).encode(), "ticket", "target 'nao'"),
         ("wrong target", ExecuteRequest(m, good, "nao", 0.5).encode(), "target", "drives the 'mock' robot"),
+        ("other robot", ExecuteRequest(m, stack.ticket(m, 0.5, robot="nao-7"), "mock", 0.5).encode(), "ticket", "for robot 'nao-7'"),
         ("other speed", ExecuteRequest(m, good, "mock", 0.4).encode(), "ticket", "for speed 0.5, not 0.4"),
         ("too fast", ExecuteRequest(m, stack.ticket(m, 0.8), "mock", 0.8).encode(), "speed", "maximum of 0.5"),
         ("joint too fast", ExecuteRequest(fast_kick(), stack.ticket(fast_kick(), 0.5), "mock", 0.5).encode(), "velocity", "RHipPitch would reach"),

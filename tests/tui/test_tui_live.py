@@ -291,7 +291,7 @@ async def test_only_validated_speeds_within_the_bridge_are_offered_and_a_refusal
         await pilot.press("3")
         controls = plain(app, "#robot-controls")
         assert "max 0.4," in controls
-        assert f"validated for it: {', '.join(f'{s:g}' for s in within)}" in controls
+        assert f"offered: {', '.join(f'{s:g}' for s in within)}" in controls
         app.speed = 0.3  # as if started with --speed 0.3: the gate validated no such speed
         await pilot.press("2")
         await pilot.press("e")

@@ -20,7 +20,7 @@ from terminal import Terminal
 BIN = Path(sys.executable).parent
 pytestmark = pytest.mark.skipif(shutil.which("tmux") is None, reason="needs tmux")
 ROW = re.compile(r"^ ?(c\d{4}-[0-9a-f]{8})\s+\d+\s+(\w+)", re.M)
-OFFERED = re.compile(r"validated for it: ([\d., ]+)\)")
+OFFERED = re.compile(r"offered: ([\d., ]+)\)")
 GATE_HEADER = re.compile(r"candidate\s+gen\s+state\s+fitness")
 
 

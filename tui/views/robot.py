@@ -41,6 +41,8 @@ class Controls:
     offered: tuple[float, ...]
     heartbeat: bool  # the console is sending the operator heartbeat
     note: str = ""  # the last refusal or stop, shown until the next execute
+    #: Where the selected candidate stands on the target robot's speed ramp ("": no ramp).
+    ramp: str = ""
 
 
 class Figure(Widget):
@@ -160,14 +162,16 @@ def controls(robot: RobotPicture | None, running: Outcome | None, c: Controls) -
     if cand is None:
         offer = ""
     elif c.offered:
-        offer = f", validated for it: {', '.join(f'{s:g}' for s in c.offered)}"
+        offer = f", offered: {', '.join(f'{s:g}' for s in c.offered)}"
     else:
-        offer = ", [b red]none validated for it[/]"
+        offer = ", [b red]none offered for it[/]"
     speed = f"[b]{c.speed:g}[/]" if not cand or c.speed in c.offered else f"[b red]{c.speed:g}[/]"
     lines = [
         f"Target [b]{target}[/] [dim](t)[/] · speed {speed} (max {c.max_speed:g}{offer}) "
         f"[dim](- +)[/] · candidate {picked} [dim](e executes)[/]"
     ]
+    if cand is not None and c.ramp:
+        lines.append(f"[dim]{c.ramp}[/]")
     if running is not None:
         bar = "█" * round(20 * running.progress) + "░" * (20 - round(20 * running.progress))
         lines.append(
