@@ -49,6 +49,8 @@ from nao_bridge.config import BridgeConfig
 from nao_bridge.deadman import DeadMan
 from nao_bridge.estop import EstopKey
 from nao_bridge.execution import Execution
+from nao_bridge.health import FallLog, hottest
+from nao_bridge.health import refusal as health_refusal
 from nao_bridge.journal import Journal
 from nao_bridge.naoqi import LinkDown, NaoqiError, NaoqiLink
 from nao_bridge.outcome_board import OutcomeBoard
@@ -79,6 +81,10 @@ class Bridge:
         self.nonces = UsedNonces(config.nonces)
         self.outcomes = OutcomeBoard(session, config.robot)
         self.journal = Journal(config.journal)
+        self.falls = FallLog(config.falls)
+        #: Whether the last reading was fallen (None before the first: a robot found
+        #: lying at start is not a new fall).
+        self._was_fallen: bool | None = None
         self._lock = threading.Lock()
         self.stopper = Stopper(self.player)
         self._closed = threading.Event()
@@ -204,6 +210,7 @@ class Bridge:
                 speed=request.speed,
                 timeline=timeline,
                 duration_s=Playback(cfg.episode_s, request.speed).motion_wall_s,
+                ticket=request.ticket.nonce,
             )
             self.journal.begin(ex)
             self._current = ex
@@ -266,6 +273,18 @@ class Bridge:
                 f"{JOINT_NAMES[weak]} has stiffness {reading.stiffness[weak]:.2f}: "
                 "wake the robot up first",
             )
+        why = self._health(reading)
+        if why:
+            raise Refusal("health", why)
+
+    def _health(self, reading: Reading) -> str:
+        return health_refusal(self.config.health, reading.temperature, self.falls.last_hour())
+
+    def _count_fall(self, reading: Reading) -> None:
+        if reading.fallen and self._was_fallen is False:
+            self.falls.add()
+            log.warning("the robot fell (%d in the last hour)", self.falls.last_hour())
+        self._was_fallen = reading.fallen
 
     def _run(self, ex: Execution) -> None:
         """The execution's thread: play it, stop the robot unless it transferred, wait
@@ -326,6 +345,8 @@ class Bridge:
         while not self._closed.wait(max(0.0, next_t - time.monotonic())):
             reading = self._read()
             self._latest = reading
+            if reading is not None:
+                self._count_fall(reading)
             self.deadman.check()
             with self._lock:
                 ex = self._current
@@ -333,7 +354,13 @@ class Bridge:
                 if reading is None:
                     self._stop(ex, "aborted", f"lost the NAOqi link to {self.link.url}")
                 else:
-                    ex.record(reading.time, reading.joints, reading.tilt)
+                    ex.record(
+                        reading.time,
+                        reading.joints,
+                        reading.tilt,
+                        reading.temperature,
+                        reading.current,
+                    )
                     if reading.fallen:
                         self._stop(
                             ex, "fell", f"the robot fell (torso tilt {reading.tilt:.0f} deg)"
@@ -374,7 +401,19 @@ class Bridge:
             progress=ex.progress() if running and ex is not None else 0.0,
             heartbeat_age=-1.0 if age is None else age,
             max_speed=self.config.max_speed,
+            **self._health_fields(reading),
         )
+
+    def _health_fields(self, reading: Reading | None) -> dict:
+        if reading is None:
+            return {}
+        joint, temperature = hottest(reading.temperature)
+        return {
+            "hottest_joint": joint,
+            "max_temperature": temperature,
+            "falls_last_hour": self.falls.last_hour(),
+            "health": self._health(reading),
+        }
 
     def _report(self, ex: Execution, final: bool) -> None:
         payload = ex.outcome(final).encode()

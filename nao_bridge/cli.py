@@ -6,7 +6,9 @@ evolver.key`` drives the mock robot; a NAO 2.8+ wants ``--naoqi tcps://<ip>:9503
 ``<state-dir>/<robot>.nonces.json`` (the key's folder unless ``--state-dir``), so a
 restarted bridge cannot honour a ticket twice; the execution under way is kept in
 ``<robot>.running.json`` there, so one cut short by a killed bridge is reported as
-aborted when it restarts.
+aborted when it restarts, and every fall it saw in ``<robot>.falls``: executions are
+refused while a joint is hotter than ``--max-joint-temperature`` or after
+``--max-falls-per-hour`` falls in the last hour.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from models.vocab import TARGETS
 from models.wire.keys import ROBOT_TOKEN
 from nao_bridge.bridge import Bridge
 from nao_bridge.config import BridgeConfig
+from nao_bridge.health import HealthLimits
 from nao_bridge.naoqi import Credentials, NaoqiLink
 from nao_bridge.player import PlayConfig
 from runtime.cli import run_command
@@ -48,6 +51,8 @@ RANGES = (
     ("--lead", "lead", 0.02, 0.5),
     ("--settle", "settle", 0.0, 30.0),
     ("--fall-tilt", "fall_tilt", 5.0, 90.0),
+    ("--max-joint-temperature", "max_joint_temperature", 20.0, 100.0),
+    ("--max-falls-per-hour", "max_falls_per_hour", 1, 1000),
 )
 
 
@@ -111,6 +116,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--fall-tilt", type=float, default=45.0, help="torso tilt counted as a fall, deg (45)"
     )
+    p.add_argument(
+        "--max-joint-temperature",
+        type=float,
+        default=HealthLimits.max_temperature_c,
+        help="refuse executions while a joint's motor is hotter, deg C "
+        f"({HealthLimits.max_temperature_c:g}, estimated: below the motors' 85)",
+    )
+    p.add_argument(
+        "--max-falls-per-hour",
+        type=int,
+        default=HealthLimits.max_falls_per_hour,
+        help="refuse executions after this many falls in the last hour "
+        f"({HealthLimits.max_falls_per_hour})",
+    )
     add_exit_with_parent(p)
     p.add_argument("-v", "--verbose", action="store_true", help="debug logging")
     add_zenoh_arguments(p)
@@ -138,6 +157,8 @@ def configure(args: argparse.Namespace) -> tuple[BridgeConfig, Credentials | Non
         key=key,
         nonces=state_dir / f"{args.robot}.nonces.json",
         journal=state_dir / f"{args.robot}.running.json",
+        falls=state_dir / f"{args.robot}.falls",
+        health=HealthLimits(args.max_joint_temperature, args.max_falls_per_hour),
         max_speed=args.max_speed,
         posture_max_speed=args.posture_max_speed,
         joint_speed_fraction=args.max_joint_speed,

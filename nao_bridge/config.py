@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from nao_bridge.health import HealthLimits
 from nao_bridge.player import PlayConfig
 
 
@@ -29,3 +30,6 @@ class BridgeConfig:
     #: Fastest posture command (fraction of the joints' maximum speed).
     posture_max_speed: float = 0.5
     play: PlayConfig = field(default_factory=PlayConfig)
+    health: HealthLimits = field(default_factory=HealthLimits)
+    #: Where the falls the bridge saw are kept (see nao_bridge.health); None: in memory.
+    falls: Path | None = None

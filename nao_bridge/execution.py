@@ -31,6 +31,8 @@ class Execution:
     speed: float
     timeline: Timeline
     duration_s: float
+    #: The nonce of the ticket it runs on (the ledger finds the operator by it).
+    ticket: str = ""
     #: Monotonic time the motion starts (after any lead-in to StandInit); None before.
     t0: float | None = None
     state: str = "running"
@@ -44,6 +46,12 @@ class Execution:
     _measured: list[np.ndarray] = field(default_factory=list)
     _tilt: list[float] = field(default_factory=list)
     _max_tilt: float = 0.0
+    #: Per joint, over every sample while it runs: hottest motor, largest current, and
+    #: the current's integral (A s).
+    _peak_temperature: np.ndarray | None = None
+    _peak_current: np.ndarray | None = None
+    _load: np.ndarray | None = None
+    _last_when: float | None = None
 
     def finish(self, state: str, reason: str = "") -> bool:
         """Settle the result once: the first cause wins. True if this call settled it."""
@@ -66,15 +74,41 @@ class Execution:
         elapsed = min(now, self.ended_at or now) - self.t0
         return float(min(max(elapsed / self.duration_s, 0.0), 1.0))
 
-    def record(self, when: float, measured: np.ndarray, tilt: float) -> None:
-        """One state sample; kept while the motion plays (from t0 to its end)."""
+    def record(
+        self,
+        when: float,
+        measured: np.ndarray,
+        tilt: float,
+        temperature: np.ndarray,
+        current: np.ndarray,
+    ) -> None:
+        """One state sample: its tilt, heat and current count from the first; its angles
+        are kept while the motion plays (from t0 to its end)."""
         with self._lock:
             self._max_tilt = max(self._max_tilt, tilt)
+            self._wear(when, temperature, current)
             if self.t0 is None or not 0.0 <= when - self.t0 <= self.duration_s:
                 return
             self._t.append(when - self.t0)
             self._measured.append(np.array(measured, dtype=float))
             self._tilt.append(tilt)
+
+    def _wear(self, when: float, temperature: np.ndarray, current: np.ndarray) -> None:
+        if self._peak_temperature is None or self._peak_current is None or self._load is None:
+            self._peak_temperature, self._peak_current = temperature.copy(), current.copy()
+            self._load = np.zeros_like(current)
+        else:
+            self._peak_temperature = np.maximum(self._peak_temperature, temperature)
+            self._peak_current = np.maximum(self._peak_current, current)
+            self._load += current * max(0.0, when - (self._last_when or when))
+        self._last_when = when
+
+    def _wear_lists(self) -> dict[str, list[float]]:
+        peaks = (self._peak_temperature, self._peak_current, self._load)
+        names = ("peak_temperature", "peak_current", "joint_load")
+        return {
+            n: [] if v is None else [float(x) for x in v] for n, v in zip(names, peaks, strict=True)
+        }
 
     def summary(self, with_trajectory: bool) -> Summary:
         with self._lock:
@@ -82,9 +116,10 @@ class Execution:
             measured = np.array(self._measured).reshape(-1, 24)
             tilt = list(self._tilt)
             max_tilt = self._max_tilt
+            wear = self._wear_lists()
         played = float(t[-1]) if len(t) else 0.0
         if not len(t):
-            return Summary(max_tilt_deg=max_tilt)
+            return Summary(max_tilt_deg=max_tilt, **wear)
         commanded = clamp(self.timeline.sample(t))
         error = measured - commanded
         trajectory = None
@@ -105,6 +140,7 @@ class Execution:
             joint_rms=[float(v) for v in np.sqrt(np.mean(error**2, axis=0))],
             max_tilt_deg=max_tilt,
             trajectory=trajectory,
+            **wear,
         )
 
     def outcome(self, final: bool) -> Outcome:
@@ -121,4 +157,5 @@ class Execution:
             reason=self.reason if final else "",
             time=time.time(),
             summary=self.summary(with_trajectory=final),
+            ticket=self.ticket,
         )

@@ -35,6 +35,7 @@ class Journal:
             "motion_hash": ex.motion_hash,
             "target": ex.target,
             "speed": ex.speed,
+            "ticket": ex.ticket,
             "started": time.time(),
         }
         write_atomic(self.path, json.dumps(record))
@@ -71,6 +72,7 @@ class Journal:
                     "reported when it restarted",
                     time=time.time(),
                     summary=Summary(),
+                    ticket=str(record.get("ticket", "")),
                 ).encode()
             )
         except (KeyError, TypeError, ValueError, OverflowError, OSError, MessageError) as exc:

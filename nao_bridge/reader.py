@@ -1,5 +1,6 @@
 """One look at the robot per state tick: a single ALMemory ``getListData`` call for the
-joint encoders, the stiffness, the torso IMU and NAOqi's fall report.
+joint encoders, the stiffness, the torso IMU, the motors' temperatures and currents, and
+NAOqi's fall report.
 
 The fall keys (``robotHasFallen``, ``ALMotion/RobotIsFalling``) are probed once per
 connection and left out where the robot has none, so the same reader serves a NAO with
@@ -24,6 +25,9 @@ _DEVICE = "Device/SubDeviceList"
 JOINT_KEYS = [f"{_DEVICE}/{n}/Position/Sensor/Value" for n in JOINT_NAMES]
 STIFFNESS_KEYS = [f"{_DEVICE}/{n}/Hardness/Actuator/Value" for n in JOINT_NAMES]
 IMU_KEYS = [f"{_DEVICE}/InertialSensor/Angle{a}/Sensor/Value" for a in "XY"]
+TEMPERATURE_KEYS = [f"{_DEVICE}/{n}/Temperature/Sensor/Value" for n in JOINT_NAMES]
+CURRENT_KEYS = [f"{_DEVICE}/{n}/ElectricCurrent/Sensor/Value" for n in JOINT_NAMES]
+_SENSOR_KEYS = JOINT_KEYS + STIFFNESS_KEYS + IMU_KEYS + TEMPERATURE_KEYS + CURRENT_KEYS
 FALL_KEYS = ["robotHasFallen", "ALMotion/RobotIsFalling"]
 
 
@@ -35,6 +39,9 @@ class Reading:
     imu: np.ndarray
     tilt: float
     fallen: bool
+    #: Each joint's motor temperature (deg C) and current (A).
+    temperature: np.ndarray
+    current: np.ndarray
 
 
 class Reader:
@@ -48,16 +55,16 @@ class Reader:
         """Raises LinkDown or NaoqiError; never returns stale values."""
         values = self.link.call(self._fetch)
         now = time.monotonic()
-        n = N_JOINTS
+        n, count = N_JOINTS, len(_SENSOR_KEYS)
         try:
-            numbers = np.array(values[: 2 * n + 2], dtype=float)
+            numbers = np.array(values[:count], dtype=float)
         except (TypeError, ValueError):
             raise NaoqiError("ALMemory returned a non-number for a sensor key") from None
-        if numbers.shape != (2 * n + 2,) or not np.all(np.isfinite(numbers)):
+        if numbers.shape != (count,) or not np.all(np.isfinite(numbers)):
             raise NaoqiError("ALMemory returned too few or non-finite sensor values")
-        imu = numbers[2 * n :]
+        imu = numbers[2 * n : 2 * n + 2]
         tilt = tilt_deg(float(imu[0]), float(imu[1]))
-        reported = any(bool(v) for v in values[2 * n + 2 :])
+        reported = any(bool(v) for v in values[count:])
         return Reading(
             time=now,
             joints=numbers[:n],
@@ -65,11 +72,13 @@ class Reader:
             imu=imu,
             tilt=tilt,
             fallen=reported or tilt > self.fall_tilt_deg,
+            temperature=numbers[2 * n + 2 : 3 * n + 2],
+            current=numbers[3 * n + 2 :],
         )
 
     def _fetch(self, services: Services) -> list:
         if services.generation != self._generation:
-            self._keys = JOINT_KEYS + STIFFNESS_KEYS + IMU_KEYS + self._probe(services)
+            self._keys = _SENSOR_KEYS + self._probe(services)
             self._generation = services.generation
         return services.memory.getListData(self._keys)
 

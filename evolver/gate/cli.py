@@ -1,6 +1,7 @@
 """``dualsim-gate``: the gate from a shell.
 
-``list`` reads the run store. ``approve``, ``reject`` and ``revalidate`` go to
+``list`` and ``ledger`` (a robot's executions, falls and joint load) read the run
+store. ``approve``, ``reject`` and ``revalidate`` go to
 the running evolver over Zenoh when it answers, so it stays the only writer;
 with no evolver running they act on the store directly (``revalidate`` then
 starts local validator workers). ``study`` plays every candidate on reality profiles
@@ -23,6 +24,7 @@ from typing import Any
 import zenoh
 
 from evolver.gate.api import GateAPI
+from evolver.gate.ledger import format_ledger, ledger
 from evolver.gate.predictor import calibration_text, figures_text
 from evolver.gate.predictor_store import predictions, train
 from evolver.gate.service import Gate
@@ -78,6 +80,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="the robot (its bridge's --robot) the ticket is for: its speed ramp decides "
         "speeds above the ramp's first step (default: any robot, first step only)",
     )
+    ledger = command(
+        "ledger",
+        "a robot's history: every execution (candidate, speed, operator, outcome, tracking "
+        "error, tilt, hottest motor, largest current), falls per day, each joint's load",
+        False,
+    )
+    ledger.add_argument("--robot", help="the robot (its bridge's --robot); default: list them")
+    ledger.add_argument("--json", action="store_true", help="one JSON object on stdout")
     reject = command("reject", "take a candidate out of the running")
     reject.add_argument("--reason", default="", help="why (recorded)")
     command("revalidate", "run the validation chain again")
@@ -246,6 +256,16 @@ def _predictor(args: argparse.Namespace) -> int:
     return 0
 
 
+def _ledger(store: GateStore, args: argparse.Namespace) -> int:
+    if args.robot is None:
+        robots = store.robots()
+        print(json.dumps(robots) if args.json else "\n".join(robots) or "no executions stored")
+        return 0
+    result = ledger(store, args.robot)
+    print(json.dumps(result) if args.json else format_ledger(result))
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     if args.command == "predictor":
         return _predictor(args)
@@ -260,6 +280,8 @@ def run(args: argparse.Namespace) -> int:
         if args.command == "list":
             _print_list(gate.listing(), args.json, predictions(gate.candidates))
             return 0
+        if args.command == "ledger":
+            return _ledger(gate.candidates, args)
         with zenoh.open(zenoh_options(args).apply(zenoh.Config)) as session:
 
             def pools_at(engines: list[str], workers: int, suffix: str):

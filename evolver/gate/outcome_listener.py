@@ -81,7 +81,11 @@ class OutcomeListener:
     def _record(self, payload: bytes) -> None:
         try:
             o = Outcome.decode(payload)
-            summary = o.summary.to_dict() | {"reason": o.reason, "progress": o.progress}
+            summary = o.summary.to_dict() | {
+                "reason": o.reason,
+                "progress": o.progress,
+                "ticket": o.ticket,
+            }
             self.gate.record_outcome(
                 o.execution, o.robot, o.candidate, o.target, o.speed, o.state, summary
             )

@@ -328,6 +328,39 @@ class GateStore:
             )
         return tuple(out)
 
+    def robot_executions(self, robot: str) -> list[dict[str, Any]]:
+        """Every execution on ``robot``, oldest first, its summary as stored (with the
+        reason, progress and ticket nonce) and the operator whose ticket it ran on."""
+        with self.store._tx() as db:
+            rows = db.execute(
+                "SELECT id, candidate, target, speed, state, summary, started FROM executions"
+                " WHERE robot = ? ORDER BY started, id",
+                (robot,),
+            ).fetchall()
+            operators = dict(db.execute("SELECT nonce, operator FROM tickets").fetchall())
+        out = []
+        for i, c, t, sp, st, su, sa in rows:
+            summary = json.loads(su)
+            operator = operators.get(summary.get("ticket", ""), "")
+            out.append(
+                dict(
+                    execution=i,
+                    candidate=c,
+                    target=t,
+                    speed=sp,
+                    state=st,
+                    started=sa,
+                    operator=operator,
+                    summary=summary,
+                )
+            )
+        return out
+
+    def robots(self) -> list[str]:
+        """The robots with executions stored."""
+        with self.store._tx() as db:
+            return [r[0] for r in db.execute("SELECT DISTINCT robot FROM executions ORDER BY 1")]
+
     def put_study(self, rows: list[StudyRow]) -> None:
         """Store a study's plays; they replace every earlier play of the same candidate on
         the same reality at the same speed (a study run again with fewer repeats leaves

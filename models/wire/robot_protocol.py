@@ -10,7 +10,11 @@ are the 24 modelled joints in genome order (:data:`models.robot.joints.JOINT_NAM
      "joints": [24], "stiffness": [24 in 0..1], "imu": [AngleX, AngleY],
      "tilt": deg,                  # torso from vertical, from the IMU angles
      "fallen": bool, "busy": bool, "execution": str ("" when idle), "progress": 0..1,
-     "heartbeat_age": s since the operator's last heartbeat (-1: none yet)}
+     "heartbeat_age": s since the operator's last heartbeat (-1: none yet),
+     "max_speed": the bridge's highest speed factor,
+     "hottest_joint": str, "max_temperature": deg C (its temperature; 0 unread),
+     "falls_last_hour": int,       # falls the bridge saw in the last hour
+     "health": str}                # why the bridge would refuse work for heat or falls ("" none)
 
 ``execute`` — the query payload on ``.../execute``::
 
@@ -28,7 +32,8 @@ on that key with the latest one::
     {"execution", "robot", "candidate", "motion_hash", "target", "speed",
      "state": "running"|"transferred"|"fell"|"aborted", "progress": 0..1,
      "reason": str,                # why it fell or was aborted ("" otherwise)
-     "time": unix s, "summary": Summary}
+     "time": unix s, "summary": Summary,
+     "ticket": str}                # the nonce of the ticket it ran on
 
 ``transferred``: the motion played to its end and the robot stayed up through the
 settling time after it; ``fell``: the robot fell (NAOqi's fall report or the torso past
@@ -71,6 +76,7 @@ REFUSAL_CODES = (
     "disconnected",  # no NAOqi link
     "robot",  # the robot is not ready: fallen, or its stiffness is off
     "heartbeat",  # no operator heartbeat: nobody holds the dead-man
+    "health",  # a joint is too hot, or the robot fell too often in the last hour
     "internal",  # the bridge failed; nothing moved
 )
 MAX_TRAJECTORY = 100_000
@@ -128,6 +134,11 @@ class RobotState:
     heartbeat_age: float
     #: The bridge's highest speed factor: the console offers no more.
     max_speed: float
+    hottest_joint: str = ""
+    max_temperature: float = 0.0
+    falls_last_hour: int = 0
+    #: Why the bridge would refuse an execution for the robot's health ("" if it would not).
+    health: str = ""
 
     def encode(self) -> bytes:
         return pack("state", asdict(self))
@@ -154,6 +165,12 @@ class RobotState:
             progress=f.float("progress", 0.0, 1.0),
             heartbeat_age=f.float("heartbeat_age", -1.0),
             max_speed=f.float("max_speed", 0.0, 1.0),
+            hottest_joint=f.str("hottest_joint", 50) if f.optional("hottest_joint") else "",
+            max_temperature=f.float("max_temperature", -100.0, 500.0)
+            if f.optional("max_temperature")
+            else 0.0,
+            falls_last_hour=f.int("falls_last_hour", 0) if f.optional("falls_last_hour") else 0,
+            health=f.str("health", MAX_REASON) if f.optional("health") else "",
         )
 
 
@@ -268,7 +285,10 @@ class Trajectory:
 @dataclass(frozen=True)
 class Summary:
     """How well the robot followed the motion: RMS and largest tracking error (rad) over
-    every joint and sample, each joint's RMS, the wall time played, the largest tilt."""
+    every joint and sample, each joint's RMS, the wall time played, the largest tilt; and
+    what it cost the robot, per joint: the hottest its motor got (deg C), its largest
+    motor current (A: NAOqi measures currents, not torques) and the current's integral
+    (A s, the joint's load, which the ledger sums). Empty lists: not measured."""
 
     duration_s: float = 0.0
     samples: int = 0
@@ -277,6 +297,9 @@ class Summary:
     joint_rms: list[float] = field(default_factory=list)
     max_tilt_deg: float = 0.0
     trajectory: Trajectory | None = None
+    peak_temperature: list[float] = field(default_factory=list)
+    peak_current: list[float] = field(default_factory=list)
+    joint_load: list[float] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -294,6 +317,10 @@ class Summary:
             joint_rms=_angles(f, "joint_rms", allow_empty=True),
             max_tilt_deg=f.float("max_tilt_deg", 0.0, 180.0),
             trajectory=None if trajectory is None else Trajectory.from_fields(f.map("trajectory")),
+            **{
+                name: _angles(f, name, allow_empty=True) if f.optional(name) else []
+                for name in ("peak_temperature", "peak_current", "joint_load")
+            },
         )
 
 
@@ -310,6 +337,7 @@ class Outcome:
     reason: str
     time: float
     summary: Summary
+    ticket: str = ""
 
     @property
     def final(self) -> bool:
@@ -335,6 +363,7 @@ class Outcome:
             reason=f.str("reason"),
             time=f.float("time", 0.0),
             summary=Summary.from_fields(f.map("summary")),
+            ticket=f.str("ticket", 64) if f.optional("ticket") else "",
         )
 
 

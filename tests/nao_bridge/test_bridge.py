@@ -104,14 +104,19 @@ def test_tilt_comes_from_both_imu_angles():
 def test_the_summary_compares_the_timeline_with_the_measurements():
     tl = Timeline(sample_kick(), 0.5)
     ex = Execution("e", "r", "c", "h", "mock", 0.5, tl, duration_s=2.0, t0=100.0)
+    amps = np.zeros(24)
+    amps[3] = 2.0
     for i in range(201):
         t = i * 0.01
-        ex.record(100.0 + t, clamp(tl.sample([t]))[0] + 0.01, tilt=5.0 + t)
-    ex.record(103.0, STAND_INIT, tilt=40.0)  # after the end: only the tilt counts
+        ex.record(100.0 + t, clamp(tl.sample([t]))[0] + 0.01, 5.0 + t, np.full(24, 30 + t), amps)
+    # After the end only the tilt, the heat and the current count.
+    ex.record(103.0, STAND_INIT, 40.0, np.full(24, 35.0), np.zeros(24))
     s = ex.summary(with_trajectory=True)
     assert s.samples == 201 and s.duration_s == pytest.approx(2.0)
     assert s.rms_error == pytest.approx(0.01) and s.max_error == pytest.approx(0.01)
     assert s.max_tilt_deg == 40.0 and len(s.joint_rms) == 24
+    assert s.peak_temperature == [35.0] * 24 and s.peak_current == amps.tolist()
+    assert s.joint_load[3] == pytest.approx(4.0) and sum(s.joint_load) == pytest.approx(4.0)
     assert 19 <= len(s.trajectory.t) <= 22, "decimated to about 10 Hz"
     ex.finish("fell", "tilt")
     assert (ex.outcome(final=False).state, ex.outcome(final=False).reason) == ("running", "")
@@ -665,3 +670,54 @@ def test_the_journal_reports_a_left_execution_and_drops_a_broken_record(tmp_path
     assert kept is not None and (kept.execution, kept.state) == ("e1", "transferred")
     journal.clear()
     assert not path.exists()
+
+
+def test_an_execution_reports_what_it_cost_the_robot_per_joint(robot):
+    reply = robot.execute(arm_swing(), 0.5)
+    s = robot.final_outcome(reply.execution).summary
+    assert len(s.peak_temperature) == len(s.peak_current) == len(s.joint_load) == 24
+    assert min(s.peak_temperature) >= 25.0  # the mock's motors start at its 30 deg C ambient
+    shoulder = JOINT_NAMES.index("LShoulderPitch")
+    assert s.peak_current[shoulder] > 0 and s.joint_load[shoulder] > 0
+    # The load is the current's integral: at most the peak over the time it ran.
+    assert all(
+        load <= peak * (s.duration_s + 1.5)
+        for load, peak in zip(s.joint_load, s.peak_current, strict=True)
+    )
+
+
+def test_a_hot_joint_refuses_executions_with_its_name_and_the_state_says_so(tmp_path):
+    """The mock's motors sit at 30 deg C: with a limit of 25 every joint is too hot."""
+    args = (*BRIDGE, "--max-joint-temperature", "25")
+    with RobotStack(tmp_path, bridge_args=args) as stack:
+        stack.heartbeats(True)
+        state = stack.wait_state(lambda s: s if s.health else None, "the state's health")
+        assert state.hottest_joint in JOINT_NAMES and state.max_temperature >= 29.0
+        assert "above the limit of 25" in state.health
+        before = still(stack)
+        refused = stack.execute(sample_kick(), 0.5)
+        assert isinstance(refused, Refused) and refused.code == "health"
+        assert f"{state.hottest_joint} is at" in refused.reason and "cool down" in refused.reason
+        assert still(stack) == before
+
+
+def test_falls_in_the_last_hour_refuse_executions_and_survive_a_killed_bridge(tmp_path):
+    args = (*BRIDGE, "--max-falls-per-hour", "1")
+    with RobotStack(tmp_path, bridge_args=args) as stack:
+        stack.heartbeats(True)
+        reply = stack.execute(bow(), 0.5)
+        assert stack.final_outcome(reply.execution).state == "fell"
+        fallen = stack.wait_state(lambda s: s if s.falls_last_hour else None, "the fall counted")
+        assert "fell 1 time in the last hour (limit 1)" in fallen.health
+        done = stack.posture(PostureRequest("posture", "StandInit", 0.3, "tester"))
+        assert isinstance(done, PostureDone) and done.reached  # standing up stays allowed
+        stack.wait_state(lambda s: not s.fallen and s.tilt < 15, "the robot back up")
+        refused = stack.execute(sample_kick(), 0.5)
+        assert isinstance(refused, Refused) and refused.code == "health", refused
+        assert "check it and its floor" in refused.reason
+        stack.kill_bridge()  # kill -9: the count is on disk
+        stack.start_bridge()
+        stack.heartbeats(True)
+        again = stack.execute(sample_kick(), 0.5)
+        assert isinstance(again, Refused) and again.code == "health", again
+        assert (stack.workdir / "mock1.falls").read_text().count("\n") == 1

@@ -27,6 +27,7 @@ from models.wire.keys import ROBOT_OUTCOME, RUN_GATE, RUN_STATUS
 from models.wire.robot_protocol import Outcome
 from models.wire.telemetry import Status
 from runtime.zenoh_cli import ZenohOptions
+from tools.doubles.robot_stack import wait_for
 from tui.cli import DualsimApp, make_app
 from tui.demo import DemoSettings, DemoStack
 from tui.dialogs import ConfirmNao
@@ -38,6 +39,9 @@ pytestmark = pytest.mark.asyncio
 #: A run that has validated candidates within seconds; a bridge whose maximum speed is
 #: below the gate's (so the console must offer the bridge's), whose motion lasts 1.5 s, and whose
 #: dead-man allows 3 s, so a loaded test machine does not abort a motion under test.
+#: The bridge's falls per hour before it refuses executions: above what the tests before
+#: the last one may cause, which then falls the robot that often.
+FALL_LIMIT = 5
 SETTINGS = DemoSettings(
     population=12,
     generations=10,
@@ -48,6 +52,7 @@ SETTINGS = DemoSettings(
     bridge_args=(
         *("--max-speed", "0.4", "--episode", "1.5", "--settle", "0.5"),
         *("--heartbeat-timeout", "3"),
+        *("--max-falls-per-hour", str(FALL_LIMIT)),
     ),
 )
 SIZE = (120, 40)
@@ -540,3 +545,28 @@ async def test_quitting_during_an_execution_stops_the_robot(stack, peer_session)
     ]
     assert outcomes and outcomes[-1].state == "aborted"
     assert "console quit" in outcomes[-1].reason or "heartbeat" in outcomes[-1].reason
+
+
+async def test_falls_past_the_bridges_limit_refuse_executions_and_the_console_says_why(stack):
+    """Last in the module: the bridge then refuses executions for the rest of the hour."""
+    for _ in range(FALL_LIMIT):  # the robot collapses, is stood up, collapses again, ...
+        with naoqi_service(stack, "ALMotion") as motion, naoqi_service(stack, "ALMemory") as m:
+            motion.setStiffnesses("Body", 0.0)
+            wait_for(lambda m=m: m.getData("robotHasFallen"), "the fall", 20.0)
+            time.sleep(0.2)  # the bridge samples at 100 Hz: let it see the robot down
+        with naoqi_service(stack, "ALRobotPosture") as posture:
+            posture.goToPosture("StandInit", 1.0)
+    app = console(stack)
+    async with app.run_test(size=SIZE) as pilot:
+        cid = await ready(pilot, app)
+        await pilot.press("3")
+        robot = app.robots.robots["mock"]
+        await until(pilot, lambda: robot.state.falls_last_hour >= FALL_LIMIT, "the falls counted")
+        summary = plain(app, "#robot-summary")
+        assert "Health: hottest motor" in summary and "falls in the last hour" in summary
+        assert f"executions refused: the robot fell {robot.state.falls_last_hour} times" in summary
+        await select(pilot, app, cid)
+        await pilot.press("e")
+        await until(pilot, lambda: "Refused by mock (health)" in app.note, "the refusal")
+        assert f"in the last hour (limit {FALL_LIMIT})" in app.note
+        assert "check it and its floor" in log_text(app)

@@ -145,7 +145,17 @@ def summary(robot: RobotPicture | None, now: float) -> str:
     if s.stiffness:
         low = min(s.stiffness)
         parts.append(f"stiffness {low:.2f}" if low >= 0.5 else f"[b red]stiffness {low:.2f}[/]")
-    return " · ".join(parts)
+    return " · ".join(parts) + health(s)
+
+
+def health(s: RobotState) -> str:
+    """The robot's health line: the hottest motor and the falls of the last hour, and in
+    red why the bridge would refuse to execute ("" from a bridge that does not say)."""
+    if not s.hottest_joint:
+        return ""
+    falls = f"{s.falls_last_hour} fall{'s' if s.falls_last_hour != 1 else ''} in the last hour"
+    line = f"\nHealth: hottest motor {escape(s.hottest_joint)} {s.max_temperature:.0f} °C · {falls}"
+    return line + (f" · [b red]executions refused: {escape(s.health)}[/]" if s.health else "")
 
 
 def controls(robot: RobotPicture | None, running: Outcome | None, c: Controls) -> str:

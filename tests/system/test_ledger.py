@@ -1,0 +1,174 @@
+"""A robot's ledger loses nothing when the evolver or the bridge is killed with -9: a real
+served run, a real bridge on the mock robot, tickets from the gate verbs, and
+``dualsim-gate ledger`` reading the store afterwards."""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from models.gate.tickets import Ticket
+from models.motion.keyframes import Motion
+from models.wire.candidates import GateReply, GateRequest
+from models.wire.evaluation import decode_error
+from models.wire.keys import RUN_GATE
+from models.wire.robot_protocol import Accepted
+from tools.doubles.robot_stack import RobotStack, wait_for
+
+pytestmark = pytest.mark.slow
+BIN = Path(sys.executable).parent
+RUN = """
+[run]
+population = 10
+generations = 4
+engine = "mujoco"
+seed = 4
+[sim]
+episode_s = 2.5
+[gate]
+threshold = 50.0
+trials = 3
+validator_workers = 0
+max_speed = 0.5
+"""
+BRIDGE = ("--episode", "1.0", "--settle", "0.2")
+
+
+class Served:
+    """``dualsim-evolver run --serve`` on the robot stack's Zenoh, with the bridge's key."""
+
+    def __init__(self, tmp: Path, stack: RobotStack, listen: str) -> None:
+        self.db, self.stack, self.listen = tmp / "ledger.db", stack, listen
+        (tmp / "run.toml").write_text(RUN)
+        self.config = tmp / "run.toml"
+        self.proc: subprocess.Popen | None = None
+
+    def start(self, resume: bool = False) -> None:
+        cmd = [str(BIN / "dualsim-evolver"), "run", "--db", str(self.db)]
+        cmd += ["--resume"] if resume else ["--config", str(self.config)]
+        cmd += ["--local-workers", "2", "--run-id", "lrun", "--serve"]
+        cmd += ["--ticket-key", str(self.stack.key_file), "-e", self.stack.endpoint]
+        cmd += ["-l", self.listen]
+        self.proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+    def kill(self) -> None:
+        assert self.proc is not None
+        self.proc.kill()
+        self.proc.wait()
+
+    def ask(self, request: GateRequest) -> GateReply:
+        key = RUN_GATE.build(run="lrun", verb=request.verb)
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            for reply in self.stack.session.get(key, payload=request.encode(), timeout=10):
+                if reply.ok is not None:
+                    return GateReply.decode(reply.ok.payload.to_bytes())
+                raise AssertionError(decode_error(reply.err.payload.to_bytes()))
+            time.sleep(0.5)  # no evolver answers yet
+        raise AssertionError(f"no evolver answered {request.verb}")
+
+    def stored(self, execution: str) -> str | None:
+        with sqlite3.connect(self.db) as con:
+            row = con.execute("SELECT state FROM executions WHERE id = ?", (execution,)).fetchone()
+        return None if row is None else row[0]
+
+
+def _validated(served: Served) -> tuple[str, float]:
+    """A candidate validated at a speed the bridge plays, and that speed."""
+
+    def found() -> tuple[str, float] | None:
+        listing = served.ask(GateRequest("list")).candidates or ()
+        for c in listing:
+            first = c.ramp_position((0.25, 0.5, 1.0), "mock1")
+            if first is not None and first.cap is not None and first.cap <= 0.5:
+                return c.id, first.cap
+        return None
+
+    return wait_for(found, "a validated candidate", 240.0)
+
+
+def _approve(served: Served, cid: str, speed: float) -> tuple[Ticket, Motion]:
+    reply = served.ask(GateRequest("approve", cid, "mock", speed, operator="ada", robot="mock1"))
+    assert reply.ticket is not None and reply.motion is not None
+    assert reply.ticket.robot == "mock1"
+    return reply.ticket, reply.motion
+
+
+def test_the_ledger_keeps_every_execution_across_kill_9_of_the_evolver_and_the_bridge(
+    tmp_path, endpoint2
+):
+    with RobotStack(tmp_path, bridge_args=BRIDGE) as stack:
+        stack.heartbeats(True)
+        served = Served(tmp_path, stack, endpoint2)
+        served.start()
+        try:
+            cid, speed = _validated(served)
+            ran: list[tuple[str, str]] = []  # (execution, how it ended on the robot)
+
+            def run(ticket: Ticket, motion: Motion, during=None) -> str:
+                stack.reset_robot()
+                reply = stack.execute(motion, speed, ticket=ticket)
+                assert isinstance(reply, Accepted), reply
+                if during is not None:
+                    stack.wait_running(reply.execution, 0.2)
+                    during()
+                return reply.execution
+
+            # 1. A plain execution.
+            first = run(*_approve(served, cid, speed))
+            ran.append((first, stack.final_outcome(first).state))
+            wait_for(lambda: served.stored(first) == ran[0][1], "the first outcome stored", 30)
+            # 2. The evolver killed -9 while the robot plays; the run comes back with --resume.
+            second = run(*_approve(served, cid, speed), during=served.kill)
+            ran.append((second, stack.final_outcome(second).state))
+            served.start(resume=True)
+            wait_for(lambda: served.stored(second) == ran[1][1], "the missed outcome", 60)
+            # 3. The bridge killed -9 mid-motion: restarted, it reports the execution aborted.
+            third = run(*_approve(served, cid, speed), during=stack.kill_bridge)
+            stack.start_bridge()
+            stack.heartbeats(True)
+            wait_for(lambda: served.stored(third) == "aborted", "the killed execution", 60)
+            ran.append((third, "aborted"))
+        finally:
+            if served.proc is not None and served.proc.poll() is None:
+                served.proc.terminate()
+                served.proc.wait(60)
+    out = subprocess.run(
+        [str(BIN / "dualsim-gate"), "ledger", "--db", str(served.db), "--robot", "mock1", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=True,
+    )
+    book = json.loads(out.stdout)
+    entries = book["executions"]
+    assert [(e["execution"], e["outcome"]) for e in entries] == ran
+    assert {e["operator"] for e in entries} == {"ada"} and {e["speed"] for e in entries} == {speed}
+    for e in entries[:2]:  # the ones the bridge saw to their end carry what they cost
+        assert e["hottest_joint"] and e["peak_temperature"] >= 25 and e["peak_current"] > 0
+    assert sum(book["joint_load"].values()) > 0
+    falls = sum(1 for _, state in ran if state == "fell")
+    assert sum(book["falls_per_day"].values()) == falls
+    text = subprocess.run(
+        [str(BIN / "dualsim-gate"), "ledger", "--db", str(served.db), "--robot", "mock1"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=True,
+    ).stdout
+    print(text)
+    assert "mock1: 3 executions" in text and "cumulative joint load" in text
+    listing = subprocess.run(
+        [str(BIN / "dualsim-gate"), "ledger", "--db", str(served.db)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=True,
+    ).stdout
+    assert listing.split() == ["mock1"]
