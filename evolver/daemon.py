@@ -62,7 +62,7 @@ class Daemon(contextlib.ExitStack):
         self.pool = pool(config.engine, local_workers, "primary", "local")
         self._validators = {
             engine: pool(engine, config.gate.validator_workers, "validation", f"validate-{engine}")
-            for engine in dict.fromkeys(s.engine for s in config.gate.stages)
+            for engine in config.gate.engines
         }
         self.telemetry = Telemetry(
             session, run_id, config.to_dict(), settings, self.workers, history

@@ -245,7 +245,9 @@ def gate_from_dict(section: dict[str, Any]) -> GateConfig:
         raise InputError("gate.stages: must be an array of tables ([[gate.stages]])")
     for s in raw:
         entry = typed(
-            {k: v for k, v in s.items() if k != "perturb"}, "gate.stages", {"engine": "str"}
+            {k: v for k, v in s.items() if k != "perturb"},
+            "gate.stages",
+            {"engine": "str", "kind": "str", "threshold": "float"},
         )
         perturb = dict(table(s.get("perturb", {}), "gate.stages.perturb"))
         if entry.get("engine") == "bullet":  # PyBullet cannot move centres of mass
@@ -256,7 +258,10 @@ def gate_from_dict(section: dict[str, Any]) -> GateConfig:
                 raise InputError(
                     f"gate.stages.perturb.{key}: unknown key (known: {', '.join(sorted(known))})"
                 )
-        stages.append(Stage(engine=entry.get("engine", "mujoco"), perturb=Perturbation(**perturb)))
+        envelope = Perturbation(**perturb)
+        if entry.get("kind") == "predictor" and envelope != Perturbation():
+            raise InputError("gate.stages.perturb: a predictor stage plays nothing to perturb")
+        stages.append(Stage(**entry, perturb=envelope))
     return GateConfig(**top, thresholds=thresholds, stages=tuple(stages))
 
 

@@ -204,7 +204,7 @@ def _offline(
     if request.verb != "revalidate":
         ok, payload = GateAPI.handle_with(gate, request)
         return ok, GateReply.decode(payload) if ok else decode_error(payload)
-    with pools_at([s.engine for s in gate.config.gate.stages], 1, ".gate.log") as pools:
+    with pools_at(list(gate.config.gate.engines), 1, ".gate.log") as pools:
         gate = _offline_gate(store, args, pools)
         gate.revalidate(request.candidate, request.operator)
         validated = gate.validate(request.candidate, request.operator)

@@ -8,6 +8,7 @@ the one definition in :func:`models.gate.rules.outcome`) or a robot's execution
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -124,7 +125,7 @@ def _engines(store: GateStore, config: RunConfig | None, c: Candidate) -> tuple[
     )
 
 
-def _config(store: GateStore) -> RunConfig | None:
+def config_of(store: GateStore) -> RunConfig | None:
     record = store.store.run()
     if record is None:
         return None
@@ -138,18 +139,37 @@ def candidate_features(
     store: GateStore,
 ) -> dict[tuple[str, float], tuple[tuple[float, ...], bool]]:
     """Per (candidate, speed the gate judged): its features and whether it was validated."""
-    config = _config(store)
+    config = config_of(store)
     out: dict[tuple[str, float], tuple[tuple[float, ...], bool]] = {}
     for c in store.all():
         trials = store.trials(c.id)
-        engines = _engines(store, config, c)
         for v in store.speeds(c.id):
-            at = [t for t in trials if t.speed == v.speed]
-            if not at or v.verdict is None:
+            if v.verdict is None:
                 continue
-            row = speed_features(v.speed, at, v.reference_fitness, v.predicted_ball_dx, engines)
-            out[(c.id, v.speed)] = (row, v.verdict == Verdict.VALIDATED)
+            row = features_at(
+                store, config, c, trials, v.speed, v.reference_fitness, v.predicted_ball_dx
+            )
+            if row is not None:
+                out[(c.id, v.speed)] = (row, v.verdict == Verdict.VALIDATED)
     return out
+
+
+def features_at(
+    store: GateStore,
+    config: RunConfig | None,
+    c: Candidate,
+    trials: Sequence[Trial],
+    speed: float,
+    reference_fitness: float,
+    predicted_ball_dx: float,
+) -> tuple[float, ...] | None:
+    """One (candidate, speed)'s feature vector from its stored trials (None: none at that
+    speed): what the study's rows and the gate's predictor stage both read."""
+    at = [t for t in trials if t.speed == speed]
+    if not at:
+        return None
+    engines = _engines(store, config, c)
+    return speed_features(speed, at, reference_fitness, predicted_ball_dx, engines)
 
 
 def samples(store: GateStore, name: str) -> list[Sample]:

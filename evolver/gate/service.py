@@ -11,6 +11,7 @@ import threading
 from collections.abc import Callable
 from typing import Any
 
+from evolver.gate.predictor_stage import predictor_verdict
 from evolver.gate.tables import Candidate, GateStore
 from evolver.pool.scheduler import PoolStopped, WorkerPool
 from evolver.search.evolution import nominal_key
@@ -154,11 +155,25 @@ class Gate:
         motion, gate = self.motion_of(c.genome), self.config.gate
         primary = self._primary_kick(c)
         reference: dict[float, float] = {}
+        nominal_dx: dict[float, float] = {}
         decided: dict[float, SpeedVerdict] = {}
         for index, stage in enumerate(gate.stages):
             speeds = [s for s in gate.speeds if s not in decided]
             if not speeds:
                 break
+            if stage.kind == "predictor":
+                for speed in speeds:
+                    decided[speed] = predictor_verdict(
+                        self.candidates,
+                        c,
+                        speed,
+                        stage,
+                        f"stage {index + 1} (predictor)",
+                        reference[speed],
+                        nominal_dx[speed],
+                    )
+                    self.candidates.put_speed(cid, decided[speed])
+                continue
             where = f"stage {index + 1} ({stage.engine})"
             scenarios = [Scenario()] + [
                 stage.perturb.trial(cid, index, k) for k in range(1, gate.thresholds.trials + 1)
@@ -174,6 +189,7 @@ class Gate:
                     [(sc.to_dict(), e) for sc, e in zip(scenarios, episodes, strict=True)],
                 )
                 reference.setdefault(speed, self._reference(c, speed, episodes[0]))
+                nominal_dx[speed] = episodes[0].ball_dx
                 v = classify(
                     reference[speed],
                     episodes,

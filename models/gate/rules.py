@@ -137,14 +137,25 @@ class Thresholds:
         number("gate.kick_share", self.kick_share, 0.0, 1.0)
 
 
+#: What a gate stage is: an engine that plays the motion, or the transfer predictor.
+STAGE_KINDS = ("engine", "predictor")
+
+
 @dataclass(frozen=True)
 class Stage:
-    """One engine (and its perturbations) a candidate must pass after the primary."""
+    """One stage a candidate must pass after the primary: an engine (and its
+    perturbations), or, after the engines, the transfer predictor (``kind = "predictor"``:
+    the store's latest model must give P(transfer) of at least ``threshold``)."""
 
     engine: str = "mujoco"
     perturb: Perturbation = field(default_factory=Perturbation)
+    kind: str = "engine"
+    threshold: float = 0.5
 
     def __post_init__(self) -> None:
+        if self.kind not in STAGE_KINDS:
+            raise InputError(f"gate.stages.kind: {self.kind!r} is not one of {STAGE_KINDS}")
+        number("gate.stages.threshold", self.threshold, 0.0, 1.0)
         if self.engine not in ENGINES:
             raise InputError(f"gate.stages.engine: {self.engine!r} is not one of {ENGINES}")
         if self.engine == "bullet" and self.perturb.com_jitter:
@@ -184,9 +195,14 @@ class GateConfig:
         integer("gate.validator_workers", self.validator_workers, 0, 256)
         number("gate.ticket_ttl_s", self.ticket_ttl_s, 1.0, 86_400.0)
         number("gate.max_speed", self.max_speed, 0.01, 1.0)
-        if not self.stages:
-            raise InputError("gate.stages: at least one validation stage is needed")
+        if not self.stages or self.stages[0].kind != "engine":
+            raise InputError("gate.stages: the first validation stage must be an engine")
         object.__setattr__(self, "stages", tuple(self.stages))
+
+    @property
+    def engines(self) -> tuple[str, ...]:
+        """The engines the stages play on, each once, in order (the pools to start)."""
+        return tuple(dict.fromkeys(s.engine for s in self.stages if s.kind == "engine"))
 
 
 @dataclass(frozen=True)

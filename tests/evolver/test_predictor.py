@@ -6,6 +6,7 @@ through the gate's own store API."""
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -19,16 +20,20 @@ from sklearn.preprocessing import StandardScaler
 from evolver.gate.cli import main as gate_main
 from evolver.gate.features import FEATURES, candidate_features, samples
 from evolver.gate.predictor import by_reality, by_run, fit
+from evolver.gate.predictor_stage import predictor_verdict
 from evolver.gate.predictor_store import ModelStore, predictions, train
 from evolver.gate.study import format_table, study_table
 from evolver.gate.tables import GateStore, StudyRow
 from evolver.search.evolution import nominal_key
 from evolver.store import RunStore
+from models.errors import InputError
+from models.gate.rules import Stage
 from models.gate.speeds import SpeedVerdict
 from models.runconfig import RunConfig
 from models.task.episode import Episode
 from models.task.scenario import Scenario
 from models.vocab import Verdict
+from runtime.zenoh_cli import free_endpoint
 
 BIN = Path(sys.executable).parent
 CONFIG = RunConfig(speed=0.5, settle_s=1.0)
@@ -232,3 +237,95 @@ def test_predictor_and_list_from_the_command_line(tmp_path, separable, capsys):
     assert [s["speed"] for s in speeds] == [0.25, 0.5, 1.0] and speeds[0]["probability"] > 0.9
     assert "; p 0." in listing(capsys, "--db", str(separable))
     assert "predicted_transfer" not in json.loads(listing(capsys, "--db", str(other), "--json"))[0]
+
+
+# --- the gate's predictor stage ----------------------------------------------------------
+
+
+def test_a_predictor_stage_follows_the_engines_in_the_run_file():
+    stages = [{"engine": "mujoco"}, {"kind": "predictor", "threshold": 0.7}]
+    gate = RunConfig.from_dict({"gate": {"stages": stages}}).gate
+    assert [s.kind for s in gate.stages] == ["engine", "predictor"]
+    assert gate.stages[1].threshold == 0.7 and gate.engines == ("mujoco",)
+    again = RunConfig.from_dict(json.loads(json.dumps(RunConfig(gate=gate).to_file_dict())))
+    assert again.gate == gate
+    for bad, why in (
+        ([{"kind": "predictor"}], "the first validation stage must be an engine"),
+        ([{}, {"kind": "oracle"}], "gate.stages.kind: 'oracle' is not one of"),
+        ([{}, {"kind": "predictor", "threshold": 1.5}], "gate.stages.threshold"),
+        ([{}, {"kind": "predictor", "perturb": {"latency": [0, 0.1]}}], "plays nothing"),
+    ):
+        with pytest.raises(InputError, match=why):
+            RunConfig.from_dict({"gate": {"stages": bad}})
+
+
+def test_the_predictor_stage_passes_what_the_model_trusts_and_says_why(separable):
+    stage = Stage(kind="predictor", threshold=0.5)
+    with RunStore(separable) as store:
+        gate = GateStore(store)
+        good, poor = gate.get("c0019-sep"), gate.get("c0000-sep")
+        none = predictor_verdict(gate, good, 0.25, stage, "stage 2 (predictor)", 500.0, 0.3)
+        train([("sep", gate)])
+        passed = predictor_verdict(gate, good, 0.25, stage, "stage 2 (predictor)", 500.0, 0.3)
+        refused = predictor_verdict(gate, poor, 0.25, stage, "stage 2 (predictor)", 500.0, 0.3)
+    assert none.verdict == Verdict.MARGINAL and "no predictor model in the store" in none.reason
+    assert passed.verdict == Verdict.VALIDATED
+    assert re.match(r"stage 2 \(predictor\): P\(transfer\) (0\.9\d|1\.00), ", passed.reason)
+    assert "at least 0.5 (predictor model v1)" in passed.reason
+    assert refused.verdict == Verdict.MARGINAL and "below 0.5" in refused.reason
+    assert (passed.reference_fitness, passed.predicted_ball_dx) == (500.0, 0.3)
+
+
+PREDICTED_RUN = """
+[run]
+population = 10
+generations = 4
+engine = "mujoco"
+seed = 4
+[sim]
+episode_s = 2.5
+[gate]
+threshold = 50.0
+trials = 3
+speeds = [0.25]
+ramp = []
+[[gate.stages]]
+engine = "mujoco"
+[[gate.stages]]
+kind = "predictor"
+threshold = 0.5
+"""
+
+
+@pytest.mark.slow
+def test_a_run_gated_by_the_predictor_waits_for_a_model_and_then_heeds_it(
+    tmp_path, zsession, endpoint
+):
+    """A real run whose chain ends in the predictor: no model, no validated speed; after
+    a study and a fitted model, re-validation gives each speed the model's verdict."""
+    (tmp_path / "run.toml").write_text(PREDICTED_RUN)
+    db = str(tmp_path / "p.db")
+    here = ("-e", endpoint)  # the test's session, never a stack that happens to run here
+    run = [str(BIN / "dualsim-evolver"), "run", "--db", db, "--config", str(tmp_path / "run.toml")]
+    done = subprocess.run(
+        [*run, "--local-workers", "2", *here, "-l", free_endpoint()],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert done.returncode == 0, done.stderr
+    views = json.loads(gate_cli("list", "--db", db, "--json"))
+    assert views and all(v["state"] in ("marginal", "unstable") for v in views)
+    engine_passed = [v for v in views if "no predictor model in the store" in v["reason"]]
+    assert engine_passed, [v["reason"] for v in views]
+    realities = ("--reality", "lab-nao-on-competition-carpet", "--reality", "laggy-link")
+    study = ("study", "--db", db, *realities, "--repeats", "1", "--local-workers", "1")
+    gate_cli(*study, *here, "-l", free_endpoint())
+    gate_cli("predictor", "--db", db)
+    cid = engine_passed[0]["id"]
+    again = json.loads(gate_cli("revalidate", cid, "--db", db, *here, "-l", free_endpoint()))
+    (speed,) = again["candidate"]["speeds"]
+    assert "stage 2 (predictor): P(transfer) " in speed["reason"], speed
+    assert "(predictor model v1)" in speed["reason"]
+    passed = speed["verdict"] == "validated"
+    assert ("at least 0.5" in speed["reason"]) == passed
