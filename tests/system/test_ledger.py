@@ -1,6 +1,6 @@
-"""A robot's ledger loses nothing when the evolver or the bridge is killed with -9: a real
-served run, a real bridge on the mock robot, tickets from the gate verbs, and
-``dualsim-gate ledger`` reading the store afterwards."""
+"""A robot's ledger loses nothing when the evolver or the bridge is killed with -9, and its
+speed ramp follows what the robot did: a real served run, a real bridge on the mock
+robot, tickets from the gate verbs, and ``dualsim-gate ledger`` reading the store."""
 
 from __future__ import annotations
 
@@ -36,6 +36,8 @@ threshold = 50.0
 trials = 3
 validator_workers = 0
 max_speed = 0.5
+speeds = [0.25, 0.3, 0.5, 1.0]
+ramp = [0.25, 0.3, 0.5, 1.0]
 """
 BRIDGE = ("--episode", "1.0", "--settle", "0.2")
 
@@ -79,25 +81,29 @@ class Served:
         return None if row is None else row[0]
 
 
-def _validated(served: Served) -> tuple[str, float]:
-    """A candidate validated at a speed the bridge plays, and that speed."""
+def _validated(served: Served) -> str:
+    """A candidate validated at the ramp's first two steps."""
 
-    def found() -> tuple[str, float] | None:
+    def found() -> str | None:
         listing = served.ask(GateRequest("list")).candidates or ()
-        for c in listing:
-            first = c.ramp_position((0.25, 0.5, 1.0), "mock1")
-            if first is not None and first.cap is not None and first.cap <= 0.5:
-                return c.id, first.cap
-        return None
+        return next((c.id for c in listing if {0.25, 0.3} <= set(c.validated_speeds())), None)
 
-    return wait_for(found, "a validated candidate", 240.0)
+    return wait_for(found, "a candidate validated at 0.25 and 0.3", 240.0)
 
 
-def _approve(served: Served, cid: str, speed: float) -> tuple[Ticket, Motion]:
-    reply = served.ask(GateRequest("approve", cid, "mock", speed, operator="ada", robot="mock1"))
+def _approve(served: Served, cid: str, speed: float, robot: str = "mock1") -> tuple[Ticket, Motion]:
+    reply = served.ask(GateRequest("approve", cid, "mock", speed, operator="ada", robot=robot))
     assert reply.ticket is not None and reply.motion is not None
-    assert reply.ticket.robot == "mock1"
+    assert reply.ticket.robot == robot
     return reply.ticket, reply.motion
+
+
+def _refused(served: Served, cid: str, speed: float, robot: str) -> str:
+    try:
+        _approve(served, cid, speed, robot)
+    except AssertionError as refusal:
+        return str(refusal)
+    raise AssertionError(f"{cid} was approved at {speed} for {robot}")
 
 
 def test_the_ledger_keeps_every_execution_across_kill_9_of_the_evolver_and_the_bridge(
@@ -108,7 +114,7 @@ def test_the_ledger_keeps_every_execution_across_kill_9_of_the_evolver_and_the_b
         served = Served(tmp_path, stack, endpoint2)
         served.start()
         try:
-            cid, speed = _validated(served)
+            cid, speed = _validated(served), 0.25
             ran: list[tuple[str, str]] = []  # (execution, how it ended on the robot)
 
             def run(ticket: Ticket, motion: Motion, during=None) -> str:
@@ -124,6 +130,12 @@ def test_the_ledger_keeps_every_execution_across_kill_9_of_the_evolver_and_the_b
             first = run(*_approve(served, cid, speed))
             ran.append((first, stack.final_outcome(first).state))
             wait_for(lambda: served.stored(first) == ran[0][1], "the first outcome stored", 30)
+            # The ramp: 0.3 opens on mock1 only if the robot's run at 0.25 transferred.
+            assert "not yet open on mock2's ramp" in _refused(served, cid, 0.3, "mock2")
+            if ran[0][1] == "transferred":
+                _approve(served, cid, 0.3)
+            else:
+                assert "fell at 0.25" in _refused(served, cid, 0.3, "mock1")
             # 2. The evolver killed -9 while the robot plays; the run comes back with --resume.
             second = run(*_approve(served, cid, speed), during=served.kill)
             ran.append((second, stack.final_outcome(second).state))
