@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 import zenoh
+from short_run import RAMP_GATE, SHORT_RUN
 
 from evolver.gate.ceiling import ceiling, ceiling_text
 from models.gate.tickets import Ticket, load_key, verify
@@ -23,22 +24,7 @@ from models.wire.evaluation import decode_error
 from models.wire.keys import RUN_CANDIDATE, RUN_GATE
 
 BIN = Path(sys.executable).parent
-RUN = """
-[run]
-population = 10
-generations = 4
-engine = "mujoco"
-seed = 4
-[sim]
-episode_s = 2.5
-[gate]
-threshold = 50.0
-trials = 3
-validator_workers = 0
-max_speed = 0.5
-speeds = [0.25, 0.3, 0.5, 1.0]
-ramp = [0.25, 0.3, 0.5, 1.0]
-"""
+RUN = SHORT_RUN + RAMP_GATE
 
 
 def ask(session: zenoh.Session, verb: str, **fields) -> tuple[bool, object]:

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from short_run import SHORT_RUN
 from sklearn.linear_model import LogisticRegression
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
@@ -276,18 +277,9 @@ def test_the_predictor_stage_passes_what_the_model_trusts_and_says_why(separable
     assert (passed.reference_fitness, passed.predicted_ball_dx) == (500.0, 0.3)
 
 
-PREDICTED_RUN = """
-[run]
-population = 10
-generations = 4
-engine = "mujoco"
-seed = 4
-[sim]
-episode_s = 2.5
-[gate]
-threshold = 50.0
-trials = 3
-speeds = [0.25]
+PREDICTED_RUN = (
+    SHORT_RUN
+    + """speeds = [0.25]
 ramp = []
 [[gate.stages]]
 engine = "mujoco"
@@ -295,6 +287,7 @@ engine = "mujoco"
 kind = "predictor"
 threshold = 0.5
 """
+)
 
 
 @pytest.mark.slow

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
+from short_run import RAMP_GATE, SHORT_RUN
 
 from models.gate.tickets import Ticket
 from models.motion.keyframes import Motion
@@ -23,22 +24,7 @@ from tools.doubles.robot_stack import RobotStack, wait_for
 
 pytestmark = pytest.mark.slow
 BIN = Path(sys.executable).parent
-RUN = """
-[run]
-population = 10
-generations = 4
-engine = "mujoco"
-seed = 4
-[sim]
-episode_s = 2.5
-[gate]
-threshold = 50.0
-trials = 3
-validator_workers = 0
-max_speed = 0.5
-speeds = [0.25, 0.3, 0.5, 1.0]
-ramp = [0.25, 0.3, 0.5, 1.0]
-"""
+RUN = SHORT_RUN + RAMP_GATE
 BRIDGE = ("--episode", "1.0", "--settle", "0.2")
 
 
