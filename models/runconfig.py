@@ -44,7 +44,7 @@
     max_speed = 1.0         # fastest speed factor a ticket may carry
     speeds = [0.25, 0.5, 1.0]   # validated one by one; a ticket only for a validated one
     settle_s = 1.0          # s the robot must stay up after the motion
-    ramp = [0.25, 0.5, 1.0]     # per robot: the next speed only after a transfer at the last
+    ramp = [0.25, 0.5, 1.0]     # per robot: a step opens after a transfer at the one below
 
     [[gate.stages]]         # the chain after the primary engine, in order
     engine = "mujoco"

@@ -282,7 +282,7 @@ class Gate:
         return ticket, self.motion_of(c.genome), self.view(c)
 
     def ramp(self, cid: str, robot: str) -> ramp.RampPosition | None:
-        """Where ``cid`` stands on ``robot``'s speed ramp ("": a robot it never ran on)."""
+        """Where ``cid`` stands on ``robot``'s speed ramp ("": any robot, so the first step)."""
         view = self.view(self.candidates.get(cid))  # type: ignore[arg-type]
         return view.ramp_position(self.config.gate.ramp, robot)
 

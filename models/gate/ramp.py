@@ -43,7 +43,7 @@ class RampPosition:
         return self.steps[self.at + 1] if 0 <= self.at < len(self.steps) - 1 else None
 
     def text(self) -> str:
-        """``0.25 ok · 0.5 open · 1 after a transfer at 0.5``."""
+        """``0.25 passed · 0.5 open · 1 closed (transferred at 0.25)``."""
         if not self.steps:
             return "no ramp step is validated"
         parts = []
