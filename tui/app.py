@@ -364,7 +364,9 @@ class DualsimApp(OperatorActions, App[None]):
     def _ramp_text(self, cid: str) -> str:
         view = self.candidates.views.get(cid)
         ramp = view.ramp_position(self.run_picture.ramp, self.target) if view else None
-        return "" if ramp is None or not self.target else f"ramp on {self.target}: {ramp.text()}"
+        if ramp is None or not ramp.steps or not self.target:
+            return ""  # no ramp, or nothing validated on it: "none offered" says enough
+        return f"ramp on {self.target}: {ramp.text()}"
 
     def _controls(self) -> Controls:
         cid = self.gate_view.selected

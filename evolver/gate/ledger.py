@@ -82,7 +82,8 @@ def format_ledger(result: dict[str, Any]) -> str:
         return f"{robot}: no executions stored"
     done = sum(n for state, n in result["outcomes"].items() if state in FINAL_EXECUTION_STATES)
     counts = ", ".join(f"{n} {state}" for state, n in sorted(result["outcomes"].items()))
-    lines = [f"{robot}: {len(entries)} executions ({done} ended: {counts})", ""]
+    noun = "execution" if len(entries) == 1 else "executions"
+    lines = [f"{robot}: {len(entries)} {noun} ({done} ended: {counts})", ""]
     lines.append(
         f"  {'started':<19} {'candidate':<16} {'speed':>5}  {'operator':<12} {'outcome':<12}"
         f"{'rms err':>8} {'tilt':>6}  hottest motor         largest current"
