@@ -69,7 +69,8 @@ class Model:
             raise InputError(f"predictor model: unreadable ({exc})") from None
         if any(len(v) != len(names) for v in vectors):
             raise InputError("predictor model: vectors and feature names differ in length")
-        return cls(names, *vectors, intercept)
+        means, scales, coefficients = vectors
+        return cls(names, means, scales, coefficients, intercept)
 
 
 def _matrix(samples: Sequence[Sample]) -> tuple[np.ndarray, np.ndarray]:
