@@ -11,6 +11,8 @@ boosting would memorise the candidates; its probabilities are calibrated by
 construction (the loss is the log-likelihood), so ``p`` can be read as a transfer rate;
 and it is a handful of numbers, stored as JSON and evaluated without scikit-learn.
 The classes are not reweighted (that would trade the calibration for the 0.5 cut).
+scikit-learn is imported only where a model is fitted or scored: the evolver, which at
+most applies a stored model, starts a second sooner without it.
 """
 
 from __future__ import annotations
@@ -22,8 +24,6 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
-from sklearn.linear_model import LogisticRegression
-from sklearn.metrics import balanced_accuracy_score, roc_auc_score
 
 from evolver.gate.features import FEATURES, Sample
 from models.errors import InputError
@@ -89,6 +89,8 @@ def fit(samples: Sequence[Sample]) -> Model:
     x = np.where(np.isnan(x), means, x)
     scales = x.std(axis=0)
     scales[scales == 0] = 1.0
+    from sklearn.linear_model import LogisticRegression
+
     if len(set(y.tolist())) < 2:
         rate = (y.sum() + 0.5) / (len(y) + 1.0)
         coef, intercept = np.zeros(len(FEATURES)), math.log(rate / (1 - rate))
@@ -126,6 +128,8 @@ def metrics(p: np.ndarray, y: np.ndarray, rule: np.ndarray) -> dict[str, Any]:
     """The predictor's AUC and balanced accuracy at p >= 0.5 and the fixed rule's
     balanced accuracy, on the same rows; figures are null (with the reason) when the
     rows cannot give them."""
+    from sklearn.metrics import balanced_accuracy_score, roc_auc_score
+
     out: dict[str, Any] = {
         "rows": len(y),
         "transfer_rate": float(y.mean()) if len(y) else None,

@@ -216,8 +216,12 @@ def test_kill_9_the_evolver_and_resume(deployment, fault_table):
 
 def test_a_second_evolver_on_the_same_store(deployment, fault_table):
     def inject(proc):
-        second = deployment.evolver("--resume")
-        _, err = second.communicate(timeout=60)
+        os.kill(proc.pid, signal.SIGSTOP)  # held mid-run: it cannot finish (and let go) first
+        try:
+            second = deployment.evolver("--resume")
+            _, err = second.communicate(timeout=60)
+        finally:
+            os.kill(proc.pid, signal.SIGCONT)
         assert second.returncode == 2 and "in use by another evolver" in err
         return proc
 
