@@ -148,8 +148,10 @@ class OperatorActions:
 
     def _send(self, cid: str, robot: str, kind: str, speed: float) -> None:
         held = self.tickets.pop(cid, None)
-        if held is not None and (held[0].target != kind or held[0].speed != speed):
-            held = None
+        if held is not None and (held[0].target, held[0].speed) != (kind, speed):
+            held = None  # approved for another kind of robot or speed: ask again
+        if held is not None and held[0].robot not in ("", robot):
+            held = None  # bound to another robot: its ramp, not this one's
         self.note = f"Sending {cid} to {robot} at speed {speed:g} ..."
         self.refresh_views("controls")
         self.execute(cid, robot, kind, speed, held)

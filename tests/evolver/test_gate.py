@@ -390,10 +390,11 @@ def test_the_speed_ramp_opens_per_robot_on_transfers_through_the_gate_verbs(serv
         )
         session.put(ROBOT_OUTCOME.build(robot="r1", execution=execution), out.encode())
         deadline = time.monotonic() + 30
-        while True:
+        while True:  # stored, and the candidate moved on to the outcome's state
             with sqlite3.connect(db) as con:
                 row = con.execute("SELECT state FROM executions WHERE id = ?", (execution,))
-                if row.fetchone() == (state,):
+                now = con.execute("SELECT state FROM candidates WHERE id = ?", (cid,))
+                if row.fetchone() == (state,) and now.fetchone() == (state,):
                     return
             assert time.monotonic() < deadline, f"{execution} never reached the store"
             time.sleep(0.05)

@@ -62,8 +62,13 @@ class Served:
         raise AssertionError(f"no evolver answered {request.verb}")
 
     def stored(self, execution: str) -> str | None:
+        """The execution's stored outcome, once the candidate has moved on to it too."""
         with sqlite3.connect(self.db) as con:
-            row = con.execute("SELECT state FROM executions WHERE id = ?", (execution,)).fetchone()
+            row = con.execute(
+                "SELECT e.state FROM executions e JOIN candidates c ON c.id = e.candidate"
+                " WHERE e.id = ? AND c.state = e.state",
+                (execution,),
+            ).fetchone()
         return None if row is None else row[0]
 
 
