@@ -28,7 +28,7 @@ from models.task.episode import Episode
 from models.task.scenario import Scenario
 from models.task.settings import default_settings
 from models.vocab import CandidateState, Verdict
-from models.wire.candidates import ApproveRequest, CandidateView
+from models.wire.candidates import ApproveRequest, CandidateView, robot_ramp
 from models.wire.evaluation import EvalItem
 from models.wire.telemetry import Progress
 from runtime.inbox import consume
@@ -283,8 +283,12 @@ class Gate:
 
     def ramp(self, cid: str, robot: str) -> ramp.RampPosition | None:
         """Where ``cid`` stands on ``robot``'s speed ramp ("": any robot, so the first step)."""
-        view = self.view(self.candidates.get(cid))  # type: ignore[arg-type]
-        return view.ramp_position(self.config.gate.ramp, robot)
+        return robot_ramp(
+            self.config.gate.ramp,
+            self.candidates.speeds(cid),
+            self.candidates.executions(cid),
+            robot,
+        )
 
     def reject(self, cid: str, reason: str, actor: str) -> Candidate:
         return self._move(cid, "rejected", reason or "rejected by the operator", actor)

@@ -260,6 +260,28 @@ class Transition:
         )
 
 
+def validated_speeds(speeds: Sequence[SpeedVerdict]) -> tuple[float, ...]:
+    """The validated ones of a candidate's speeds, slowest first."""
+    return tuple(sorted(s.speed for s in speeds if s.verdict == Verdict.VALIDATED))
+
+
+def robot_ramp(
+    steps: Sequence[float],
+    speeds: Sequence[SpeedVerdict],
+    executions: Sequence[ExecutionRecord],
+    robot: str,
+) -> RampPosition | None:
+    """Where a candidate stands on ``robot``'s speed ramp, from its verdicts per speed and
+    its executions there, oldest first: the one reading the evolver's refusals and the
+    console's offer share."""
+    done = [
+        (x.speed, str(x.state))
+        for x in sorted(executions, key=lambda x: x.started)
+        if robot and x.robot == robot
+    ]
+    return ramp_position(steps, validated_speeds(speeds), done)
+
+
 def _items(f: Fields, name: str, build: Callable[[Fields], T]) -> tuple[T, ...]:
     return tuple(build(item) for item in f.maps(name, MAX_ITEMS))
 
@@ -288,17 +310,11 @@ class CandidateView:
 
     def validated_speeds(self) -> tuple[float, ...]:
         """The speeds a ticket may be asked for, slowest first."""
-        return tuple(sorted(s.speed for s in self.speeds if s.verdict == Verdict.VALIDATED))
+        return validated_speeds(self.speeds)
 
     def ramp_position(self, steps: Sequence[float], robot: str) -> RampPosition | None:
-        """Where this candidate stands on ``robot``'s speed ramp: from its executions
-        there, oldest first (the evolver's refusals and the console's offer agree)."""
-        done = [
-            (x.speed, str(x.state))
-            for x in sorted(self.executions, key=lambda x: x.started)
-            if robot and x.robot == robot
-        ]
-        return ramp_position(steps, self.validated_speeds(), done)
+        """Where this candidate stands on ``robot``'s speed ramp (see :func:`robot_ramp`)."""
+        return robot_ramp(steps, self.speeds, self.executions, robot)
 
     def at_speed(self, speed: float) -> SpeedVerdict | None:
         return next((s for s in self.speeds if abs(s.speed - speed) < 1e-9), None)
