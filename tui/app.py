@@ -46,7 +46,7 @@ from tui.messages import (
 from tui.model import Candidates, RobotPicture, Robots, RunPicture
 from tui.operator import OperatorActions
 from tui.options import ConsoleOptions
-from tui.views import put
+from tui.views import Views, put
 from tui.views.gate import GateView
 from tui.views.log import EventLog
 from tui.views.robot import Controls, RobotView
@@ -99,7 +99,7 @@ class DualsimApp(OperatorActions, App[None]):
         # Kept as attributes: a dialog on top hides them from queries, not from updates.
         note = self.demo.settings.note(self.demo.folder) if self.demo is not None else ""
         self.topbar = Static("", id="topbar")
-        self.tabs = TabbedContent(initial="run", id="views")
+        self.tabs = Views(initial="run", id="views")
         self.run_view = RunView(note, id="run-view")
         self.gate_view = GateView(id="gate-view")
         self.robot_view = RobotView(id="robot-view")
@@ -311,7 +311,7 @@ class DualsimApp(OperatorActions, App[None]):
         self.refresh_views("gate", "robot")
 
     def on_tabbed_content_tab_activated(self, m: TabbedContent.TabActivated) -> None:
-        if m.pane.id == "gate":
+        if m.pane.id == "gate" and self.tabs.active == "gate":  # not a late message
             self.gate_view.focus_table()
         self.refresh_views()
 

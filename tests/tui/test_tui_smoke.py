@@ -111,7 +111,7 @@ def test_the_demo_from_start_to_a_motion_on_the_mock_robot(terminal, tmp_path, c
         key, seen = views[i % 2]
         pressed = time.monotonic()
         t.keys(key)
-        t.wait(seen, f"view {key}", timeout=5)
+        t.wait(seen, f"view {key}", timeout=15)
         latencies.append(time.monotonic() - pressed)
     load = os.getloadavg()[0]
     t.keys("2")

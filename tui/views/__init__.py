@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from textual.widgets import Static
+from textual.widgets import Static, TabbedContent, TabPane
 
 
 def put(widget: Static, content: str) -> None:
@@ -18,3 +18,16 @@ def put(widget: Static, content: str) -> None:
 def _shape(text: str) -> tuple[int, int]:
     lines = text.split("\n")
     return len(lines), max(len(line) for line in lines)
+
+
+class Views(TabbedContent):
+    """The console's views. A focus that lands in a hidden view does not bring that view
+    forward, as it would in a plain :class:`TabbedContent`: focusing comes a few messages
+    after the switch that asked for it, so it can only be a late one, from a view the
+    operator has left by key since; it would take them back."""
+
+    def on_tab_pane_focused(self, event: TabPane.Focused) -> None:
+        if event.tab_pane.id != self.active:
+            event.prevent_default()
+            event.stop()
+            self.screen.set_focus(None)
