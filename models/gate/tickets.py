@@ -10,11 +10,13 @@ nonces it has accepted (:class:`UsedNonces`).
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import hmac
 import json
 import os
 import secrets
+import tempfile
 import time
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -164,13 +166,23 @@ class UsedNonces:
 
 
 def load_or_create_key(path: str | Path) -> bytes:
-    """The signing key in ``path`` (hex), created with mode 0600 if absent."""
+    """The signing key in ``path`` (hex), created with mode 0600 if absent. A new key is
+    written whole to a private temporary file and then linked to ``path``, so whoever
+    sees the file (a bridge's operator copying it) sees all of it; if another process
+    made one meanwhile, theirs is kept."""
     path = Path(path)
     if not path.exists():
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
-        with os.fdopen(fd, "w") as f:
-            f.write(secrets.token_hex(KEY_BYTES) + "\n")
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+        try:
+            with os.fdopen(fd, "w") as f:
+                f.write(secrets.token_hex(KEY_BYTES) + "\n")
+                f.flush()
+                os.fsync(f.fileno())
+            with contextlib.suppress(FileExistsError):
+                os.link(tmp, path)
+        finally:
+            os.unlink(tmp)
     return load_key(path)
 
 

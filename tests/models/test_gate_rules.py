@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import itertools
 import os
+import secrets
 import stat
+import threading
 
 import pytest
 
@@ -210,6 +212,31 @@ def test_bad_ticket_maps_are_refused_by_field():
         Ticket.from_dict({k: v for k, v in t.items() if k != "nonce"})
     with pytest.raises(TicketError, match="ticket speed"):
         Ticket.from_dict(t | {"speed": "fast"})
+
+
+def test_a_key_being_created_is_not_there_until_it_is_whole(tmp_path, monkeypatch):
+    """The evolver creates the key while an operator (or a test) waits for the file to
+    copy it to the bridge: the file must not appear before the key is in it."""
+    path = tmp_path / "kick.db.ticket-key"
+    drawing, release = threading.Event(), threading.Event()
+    draw = secrets.token_hex
+
+    def slow_draw(n: int) -> str:
+        drawing.set()
+        release.wait(10)
+        return draw(n)
+
+    monkeypatch.setattr(secrets, "token_hex", slow_draw)
+    made: list[bytes] = []
+    creator = threading.Thread(target=lambda: made.append(load_or_create_key(path)))
+    creator.start()
+    assert drawing.wait(10)
+    seen_early = path.exists()
+    release.set()
+    creator.join(10)
+    assert not seen_early, "the key file was visible before its key was written"
+    assert made == [load_key(path)] and len(made[0]) == 32
+    assert [f.name for f in tmp_path.iterdir()] == [path.name]  # no temporary file left
 
 
 def test_the_key_file_is_created_private_and_refused_when_readable(tmp_path):
