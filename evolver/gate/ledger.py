@@ -32,32 +32,28 @@ def _day(t: float) -> str:
 
 def ledger(store: GateStore, robot: str) -> dict[str, Any]:
     """The robot's ledger as plain data (what ``dualsim-gate ledger --json`` prints)."""
-    rows = store.robot_executions(robot)
-    entries = []
+    entries: list[dict[str, Any]] = []
     load = [0.0] * len(JOINT_NAMES)
     hottest = [0.0] * len(JOINT_NAMES)
-    for r in rows:
-        s = r["summary"]
-        temperature, current = (
-            _peak(s.get("peak_temperature", [])),
-            _peak(s.get("peak_current", [])),
-        )
-        for i, v in enumerate(s.get("joint_load", [])[: len(load)]):
+    for row in store.robot_executions(robot):
+        x, s = row.record, row.record.summary
+        temperature, current = _peak(s.peak_temperature), _peak(s.peak_current)
+        for i, v in enumerate(s.joint_load[: len(load)]):
             load[i] += v
-        for i, v in enumerate(s.get("peak_temperature", [])[: len(hottest)]):
+        for i, v in enumerate(s.peak_temperature[: len(hottest)]):
             hottest[i] = max(hottest[i], v)
         entries.append(
             {
-                "execution": r["execution"],
-                "started": r["started"],
-                "candidate": r["candidate"],
-                "target": r["target"],
-                "speed": r["speed"],
-                "operator": r["operator"],
-                "outcome": r["state"],
-                "reason": s.get("reason", ""),
-                "rms_error": s.get("rms_error", 0.0),
-                "max_tilt_deg": s.get("max_tilt_deg", 0.0),
+                "execution": x.id,
+                "started": x.started,
+                "candidate": row.candidate,
+                "target": x.target,
+                "speed": x.speed,
+                "operator": row.operator,
+                "outcome": x.state,
+                "reason": x.reason,
+                "rms_error": s.rms_error,
+                "max_tilt_deg": s.max_tilt_deg,
                 "hottest_joint": None if temperature is None else temperature[0],
                 "peak_temperature": None if temperature is None else temperature[1],
                 "peak_current_joint": None if current is None else current[0],

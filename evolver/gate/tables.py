@@ -1,7 +1,8 @@
 """The gate's tables in the run store: candidates, their verdicts per speed and trials,
-every transition, the tickets issued, the executions reported, and the reality study's
-episodes. Stores written before validation per speed are migrated on opening: their
-trials were played at speed 1 and their study episodes are repeat 0 at speed 1."""
+every transition, the tickets issued, the executions reported (read and written by
+:mod:`evolver.gate.execution_table`), and the reality study's episodes. Stores written
+before validation per speed are migrated on opening: their trials were played at speed 1
+and their study episodes are repeat 0 at speed 1."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from evolver.gate.execution_table import ExecutionTable
 from evolver.store import RunStore
 from models.errors import InputError
 from models.gate.lifecycle import GateError, check
@@ -20,10 +22,8 @@ from models.motion.keyframes import Motion
 from models.runconfig import RunConfig
 from models.task.episode import Episode
 from models.task.scenario import Scenario
-from models.vocab import CandidateState, Engine, ExecutionState, Target, Verdict
-from models.wire.candidates import ExecutionRecord, Transition, Trial
-from models.wire.codec import Fields
-from models.wire.robot_protocol import Summary
+from models.vocab import CandidateState, Engine, Verdict
+from models.wire.candidates import Transition, Trial
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS candidates (
@@ -94,7 +94,7 @@ class StudyRow:
     episode: Episode
 
 
-class GateStore:
+class GateStore(ExecutionTable):
     def __init__(self, store: RunStore) -> None:
         self.store = store
         with store._tx() as db:
@@ -271,95 +271,6 @@ class GateStore:
             if row is None
             else dict(zip(("candidate", "target", "speed", "expires"), row, strict=True))
         )
-
-    def put_execution(
-        self,
-        eid: str,
-        cid: str,
-        robot: str,
-        target: str,
-        speed: float,
-        state: str,
-        summary: dict[str, Any],
-    ) -> bool:
-        """Insert or update an execution; False if it was already in this state."""
-        now = time.time()
-        with self.store._tx() as db:
-            row = db.execute("SELECT state FROM executions WHERE id = ?", (eid,)).fetchone()
-            if row is not None and row[0] == state:
-                return False
-            if row is None:
-                db.execute(
-                    "INSERT INTO executions VALUES (?,?,?,?,?,?,?,?,?)",
-                    (eid, cid, robot, target, speed, state, json.dumps(summary), now, now),
-                )
-            else:
-                db.execute(
-                    "UPDATE executions SET state = ?, summary = ?, updated = ? WHERE id = ?",
-                    (state, json.dumps(summary), now, eid),
-                )
-            return True
-
-    def executions(self, cid: str) -> tuple[ExecutionRecord, ...]:
-        with self.store._tx() as db:
-            rows = db.execute(
-                "SELECT id, robot, target, speed, state, summary, started FROM executions"
-                " WHERE candidate = ? ORDER BY started",
-                (cid,),
-            ).fetchall()
-        out = []
-        for i, r, t, s, st, su, sa in rows:
-            # Older or partial records lack some figures: they read as the defaults.
-            summary = Fields(Summary().to_dict() | json.loads(su), f"execution {i} summary")
-            reason = summary.data.get("reason", "")
-            progress = summary.data.get("progress", 0.0)
-            out.append(
-                ExecutionRecord(
-                    i,
-                    r,
-                    Target(t),
-                    s,
-                    ExecutionState(st),
-                    sa,
-                    reason,
-                    progress,
-                    Summary.from_fields(summary),
-                )
-            )
-        return tuple(out)
-
-    def robot_executions(self, robot: str) -> list[dict[str, Any]]:
-        """Every execution on ``robot``, oldest first, its summary as stored (with the
-        reason, progress and ticket nonce) and the operator whose ticket it ran on."""
-        with self.store._tx() as db:
-            rows = db.execute(
-                "SELECT id, candidate, target, speed, state, summary, started FROM executions"
-                " WHERE robot = ? ORDER BY started, id",
-                (robot,),
-            ).fetchall()
-            operators = dict(db.execute("SELECT nonce, operator FROM tickets").fetchall())
-        out = []
-        for i, c, t, sp, st, su, sa in rows:
-            summary = json.loads(su)
-            operator = operators.get(summary.get("ticket", ""), "")
-            out.append(
-                dict(
-                    execution=i,
-                    candidate=c,
-                    target=t,
-                    speed=sp,
-                    state=st,
-                    started=sa,
-                    operator=operator,
-                    summary=summary,
-                )
-            )
-        return out
-
-    def robots(self) -> list[str]:
-        """The robots with executions stored."""
-        with self.store._tx() as db:
-            return [r[0] for r in db.execute("SELECT DISTINCT robot FROM executions ORDER BY 1")]
 
     def put_study(self, rows: list[StudyRow]) -> None:
         """Store a study's plays; they replace every earlier play of the same candidate on

@@ -1,0 +1,108 @@
+"""The executions the bridges reported, in the run store's ``executions`` table: one
+reader turns a row into a record, for a candidate's view and for a robot's ledger."""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from typing import Any
+
+from evolver.store import RunStore
+from models.vocab import ExecutionState, Target
+from models.wire.candidates import ExecutionRecord
+from models.wire.codec import Fields
+from models.wire.robot_protocol import Summary
+
+COLUMNS = "id, candidate, robot, target, speed, state, summary, started"
+
+
+@dataclass(frozen=True)
+class RobotExecution:
+    """One execution as a robot's ledger lists it: whose candidate, what happened, and
+    the operator whose ticket it ran on ("" for a ticket this store did not issue)."""
+
+    candidate: str
+    record: ExecutionRecord
+    operator: str
+
+
+def _read(row: tuple[Any, ...]) -> tuple[str, str, ExecutionRecord]:
+    """(candidate, ticket nonce, record) of one row."""
+    eid, cid, robot, target, speed, state, summary_json, started = row
+    # Older or partial records lack some figures: they read as the defaults.
+    summary = Fields(Summary().to_dict() | json.loads(summary_json), f"execution {eid} summary")
+    record = ExecutionRecord(
+        eid,
+        robot,
+        Target(target),
+        speed,
+        ExecutionState(state),
+        started,
+        summary.data.get("reason", ""),
+        summary.data.get("progress", 0.0),
+        Summary.from_fields(summary),
+    )
+    return cid, summary.data.get("ticket", ""), record
+
+
+class ExecutionTable:
+    """The ``executions`` table of a run store (created with the gate's schema)."""
+
+    store: RunStore
+
+    def put_execution(
+        self,
+        eid: str,
+        cid: str,
+        robot: str,
+        target: str,
+        speed: float,
+        state: str,
+        summary: dict[str, Any],
+    ) -> bool:
+        """Insert or update an execution; False if it was already in this state."""
+        now = time.time()
+        with self.store._tx() as db:
+            row = db.execute("SELECT state FROM executions WHERE id = ?", (eid,)).fetchone()
+            if row is not None and row[0] == state:
+                return False
+            if row is None:
+                db.execute(
+                    "INSERT INTO executions VALUES (?,?,?,?,?,?,?,?,?)",
+                    (eid, cid, robot, target, speed, state, json.dumps(summary), now, now),
+                )
+            else:
+                db.execute(
+                    "UPDATE executions SET state = ?, summary = ?, updated = ? WHERE id = ?",
+                    (state, json.dumps(summary), now, eid),
+                )
+            return True
+
+    def executions(self, cid: str) -> tuple[ExecutionRecord, ...]:
+        """The candidate's executions on every robot, oldest first."""
+        with self.store._tx() as db:
+            rows = db.execute(
+                f"SELECT {COLUMNS} FROM executions WHERE candidate = ? ORDER BY started, id",
+                (cid,),
+            ).fetchall()
+        return tuple(_read(r)[2] for r in rows)
+
+    def robot_executions(self, robot: str) -> list[RobotExecution]:
+        """Every execution on ``robot``, oldest first, with its ticket's operator."""
+        with self.store._tx() as db:
+            rows = db.execute(
+                f"SELECT {COLUMNS} FROM executions WHERE robot = ? ORDER BY started, id",
+                (robot,),
+            ).fetchall()
+            operators = dict(db.execute("SELECT nonce, operator FROM tickets").fetchall())
+        out = []
+        for row in rows:
+            cid, nonce, record = _read(row)
+            out.append(RobotExecution(cid, record, operators.get(nonce, "")))
+        return out
+
+    def robots(self) -> list[str]:
+        """The robots with executions stored."""
+        with self.store._tx() as db:
+            return [r[0] for r in db.execute("SELECT DISTINCT robot FROM executions ORDER BY 1")]
