@@ -1,13 +1,14 @@
 """``dualsim-gate``: the gate from a shell.
 
-``list`` and ``ledger`` (a robot's executions, falls and joint load) read the run
-store. ``approve``, ``reject`` and ``revalidate`` go to
-the running evolver over Zenoh when it answers, so it stays the only writer;
-with no evolver running they act on the store directly (``revalidate`` then
-starts local validator workers). ``study`` plays every candidate on reality profiles
-(the shipped fleet, or your own files) at each speed, and prints the paper's validation
-table with intervals. ``predictor`` fits the transfer predictor on the stored outcomes
-of one or more run stores, cross-validates it and keeps it, versioned, in the first.
+``list`` and ``ledger`` (a robot's executions, falls and joint load) read the
+run store. ``approve``, ``reject`` and ``revalidate`` go to the running evolver
+over Zenoh when it answers, so it stays the only writer; with no evolver
+running they act on the store directly (``revalidate`` then starts local
+validator workers). ``study`` plays every candidate on reality profiles (the
+shipped fleet, or your own files) at each speed, and prints the paper's
+validation table with intervals. ``predictor`` fits the transfer predictor on
+the stored outcomes of one or more run stores, cross-validates it and keeps
+it, versioned, in the first.
 """
 
 from __future__ import annotations
@@ -54,7 +55,11 @@ log = logging.getLogger("gate")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0].strip("`"))
+    parser = argparse.ArgumentParser(
+        prog=PROG,
+        description=__doc__.replace("``", ""),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     sub = parser.add_subparsers(dest="command", required=True)
 
     def command(name: str, text: str, candidate: bool = True) -> argparse.ArgumentParser:
@@ -86,7 +91,11 @@ def build_parser() -> argparse.ArgumentParser:
         "error, tilt, hottest motor, largest current), falls per day, each joint's load",
         False,
     )
-    ledger.add_argument("--robot", help="the robot (its bridge's --robot); default: list them")
+    ledger.add_argument(
+        "--robot",
+        help="the robot (its bridge's --robot); default: the only one with executions, or "
+        "list them",
+    )
     ledger.add_argument("--json", action="store_true", help="one JSON object on stdout")
     reject = command("reject", "take a candidate out of the running")
     reject.add_argument("--reason", default="", help="why (recorded)")
@@ -257,11 +266,16 @@ def _predictor(args: argparse.Namespace) -> int:
 
 
 def _ledger(store: GateStore, args: argparse.Namespace) -> int:
-    if args.robot is None:
-        robots = store.robots()
-        print(json.dumps(robots) if args.json else "\n".join(robots) or "no executions stored")
+    robots = store.robots()
+    if args.robot is None and len(robots) != 1:
+        if args.json:
+            print(json.dumps(robots))
+        elif robots:
+            print(f"robots with executions: {', '.join(robots)}; choose one with --robot")
+        else:
+            print(f"{args.db}: no executions stored")
         return 0
-    result = ledger(store, args.robot)
+    result = ledger(store, args.robot or robots[0])
     print(json.dumps(result) if args.json else format_ledger(result))
     return 0
 

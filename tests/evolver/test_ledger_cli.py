@@ -1,0 +1,41 @@
+"""``dualsim-gate ledger`` on a store: one robot's ledger, or the robots to choose from."""
+
+from __future__ import annotations
+
+import json
+
+from evolver.gate.cli import main
+from evolver.gate.tables import GateStore
+from evolver.store import RunStore
+from models.runconfig import RunConfig
+
+
+def store_with(path, robots: list[str]):
+    with RunStore(path) as store:
+        store.create_run(path.stem, RunConfig().to_file_dict(), "cfg", {}, "set")
+        gate = GateStore(store)
+        for i, robot in enumerate(robots):
+            summary = {"rms_error": 0.02, "peak_temperature": [40.0 + i] * 24}
+            gate.put_execution(f"x{i}", "c0001-ab", robot, "mock", 0.25, "transferred", summary)
+    return path
+
+
+def test_with_one_robot_the_ledger_is_its_own_and_with_two_it_asks_which(tmp_path, capsys):
+    one = store_with(tmp_path / "one.db", ["mock"])
+    assert main(["ledger", "--db", str(one)]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("mock: 1 execution (1 ended: 1 transferred)")
+    assert "HeadYaw 40 C" in out
+
+    two = store_with(tmp_path / "two.db", ["mock", "nao-7"])
+    assert main(["ledger", "--db", str(two)]) == 0
+    assert capsys.readouterr().out.strip() == (
+        "robots with executions: mock, nao-7; choose one with --robot"
+    )
+    assert main(["ledger", "--db", str(two), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == ["mock", "nao-7"]
+    assert main(["ledger", "--db", str(two), "--robot", "nao-7", "--json"]) == 0
+    ledger = json.loads(capsys.readouterr().out)
+    assert [e["peak_temperature"] for e in ledger["executions"]] == [41.0]
+    assert main(["ledger", "--db", str(store_with(tmp_path / "none.db", []))]) == 0
+    assert capsys.readouterr().out.strip().endswith("none.db: no executions stored")
