@@ -95,6 +95,8 @@ def create_ca(directory: Path, name: str = "dualsim lab CA") -> Issued:
 def issue(ca: Issued, directory: Path, role: str, hosts: list[str]) -> Issued:
     ca_cert = x509.load_pem_x509_certificate(ca.certificate.read_bytes())
     ca_key = serialization.load_pem_private_key(ca.key.read_bytes(), password=None)
+    if not isinstance(ca_key, ec.EllipticCurvePrivateKey):  # create_ca writes EC P-256
+        raise ValueError(f"{ca.key} is not an EC private key")
     key = ec.generate_private_key(ec.SECP256R1())
     now = dt.datetime.now(dt.UTC)
     cert = (
@@ -123,4 +125,7 @@ def issue(ca: Issued, directory: Path, role: str, hosts: list[str]) -> Issued:
 
 def common_name(path: Path) -> str:
     cert = x509.load_pem_x509_certificate(path.read_bytes())
-    return cert.subject.get_attributes_for_oid(NameOID.COMMON_NAME)[0].value
+    value = cert.subject.get_attributes_for_oid(NameOID.COMMON_NAME)[0].value
+    if not isinstance(value, str):  # bytes only for X500UniqueIdentifier, never a CN
+        raise ValueError(f"{path}: the common name is not text")
+    return value

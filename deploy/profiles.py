@@ -91,7 +91,7 @@ _RETRY = {"period_init_ms": 500, "period_max_ms": 2000, "period_increase_factor"
 
 
 def router_config(profile: str, pki: Path, listen: list[str], users: Path | None) -> dict[str, Any]:
-    tls = {
+    tls: dict[str, str | bool] = {
         "root_ca_certificate": str(pki / "ca.pem"),
         "listen_certificate": str(pki / "router.pem"),
         "listen_private_key": str(pki / "router-key.pem"),

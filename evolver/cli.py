@@ -8,6 +8,7 @@ import os
 import secrets
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
@@ -169,7 +170,8 @@ def run(args: argparse.Namespace) -> int:
     key = load_or_create_key(args.ticket_key or args.db.with_name(args.db.name + ".ticket-key"))
     with exclusive(args.db), RunStore(args.db) as store:
         run_id, config = _open_run(args, store)
-        finished = store.run().state == "finished"
+        record = store.run()  # _open_run made sure there is one
+        finished = record is not None and record.state == "finished"
         if finished and not args.serve:
             log.info("run %s in %s is already finished", run_id, args.db)
             return 0
@@ -205,7 +207,11 @@ def run(args: argparse.Namespace) -> int:
             )
             state = "finished"
             if not finished:
-                hooks = [daemon.telemetry.publish, daemon.gate.consider, ConsoleProgress()]
+                hooks: list[Callable[[Progress], None]] = [
+                    daemon.telemetry.publish,
+                    daemon.gate.consider,
+                    ConsoleProgress(),
+                ]
                 try:
                     state = Evolution(config, store, daemon.pool, run_id, hooks, stop).run()
                 except PoolError:

@@ -17,7 +17,7 @@ import os
 import sqlite3
 import threading
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import astuple, dataclass, fields, replace
 from pathlib import Path
 from typing import Any
@@ -185,7 +185,9 @@ class RunStore:
 
     # --- generations and checkpoints ---------------------------------------------
 
-    def save_checkpoint(self, generation: int, population: np.ndarray, rng_state: dict) -> None:
+    def save_checkpoint(
+        self, generation: int, population: np.ndarray, rng_state: Mapping[str, Any]
+    ) -> None:
         with self._tx() as db:
             _put_checkpoint(db, generation, population, rng_state)
 
@@ -194,7 +196,7 @@ class RunStore:
         stats: GenerationStats,
         fitness: np.ndarray,
         next_population: np.ndarray | None,
-        rng_state: dict,
+        rng_state: Mapping[str, Any],
     ) -> GenerationStats:
         """The generation's statistics, its fitness and the next checkpoint: all or nothing.
         Returns the statistics as stored (with the time they were)."""
@@ -325,7 +327,7 @@ class _Transaction:
 
 
 def _put_checkpoint(
-    db: sqlite3.Connection, generation: int, population: np.ndarray, rng_state: dict
+    db: sqlite3.Connection, generation: int, population: np.ndarray, rng_state: Mapping[str, Any]
 ) -> None:
     db.execute(
         "INSERT OR REPLACE INTO checkpoints VALUES (?, ?, NULL, ?, ?)",

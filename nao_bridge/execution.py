@@ -10,6 +10,7 @@ from __future__ import annotations
 import threading
 import time
 from dataclasses import dataclass, field
+from typing import TypedDict
 
 import numpy as np
 
@@ -19,6 +20,18 @@ from nao_bridge.safety import clamp
 
 #: The outcome's trajectory is decimated to about this rate (Hz).
 TRAJECTORY_HZ = 10.0
+
+
+class _Wear(TypedDict):
+    """The summary's per-joint wear lists (empty: not measured)."""
+
+    peak_temperature: list[float]
+    peak_current: list[float]
+    joint_load: list[float]
+
+
+def _listed(values: np.ndarray | None) -> list[float]:
+    return [] if values is None else [float(x) for x in values]
 
 
 @dataclass
@@ -103,12 +116,12 @@ class Execution:
             self._load += current * max(0.0, when - (self._last_when or when))
         self._last_when = when
 
-    def _wear_lists(self) -> dict[str, list[float]]:
-        peaks = (self._peak_temperature, self._peak_current, self._load)
-        names = ("peak_temperature", "peak_current", "joint_load")
-        return {
-            n: [] if v is None else [float(x) for x in v] for n, v in zip(names, peaks, strict=True)
-        }
+    def _wear_lists(self) -> _Wear:
+        return _Wear(
+            peak_temperature=_listed(self._peak_temperature),
+            peak_current=_listed(self._peak_current),
+            joint_load=_listed(self._load),
+        )
 
     def summary(self, with_trajectory: bool) -> Summary:
         with self._lock:

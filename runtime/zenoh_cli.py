@@ -18,7 +18,7 @@ import json
 import os
 import socket
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Protocol, TypeVar
 
 from models.errors import InputError
 
@@ -27,7 +27,18 @@ MODES = ("peer", "client", "router")
 
 
 class _Config(Protocol):
-    def insert_json5(self, key: str, value: Any) -> None: ...
+    def insert_json5(self, key: str, value: str) -> object: ...
+
+
+_C = TypeVar("_C", bound=_Config)
+_C_co = TypeVar("_C_co", bound=_Config, covariant=True)
+
+
+class _ConfigFactory(Protocol[_C_co]):
+    """What :meth:`ZenohOptions.apply` needs of ``zenoh.Config`` (the class itself)."""
+
+    def __call__(self) -> _C_co: ...
+    def from_file(self, path: str, /) -> _C_co: ...
 
 
 @dataclass(frozen=True)
@@ -35,7 +46,7 @@ class ZenohOptions:
     config_file: str | None
     settings: tuple[tuple[str, str], ...]
 
-    def apply(self, config_factory: Any) -> _Config:
+    def apply(self, config_factory: _ConfigFactory[_C]) -> _C:
         """A ``zenoh.Config`` (built by ``config_factory``, i.e. the ``zenoh.Config`` class)
         from the file, if any, then every setting on top."""
         config = (

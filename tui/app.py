@@ -57,7 +57,9 @@ VIEWS = ("run", "gate", "robot", "log")
 THREADS = 16
 
 
-class DualsimApp(OperatorActions, App[None]):
+class ConsoleBase(App[None]):
+    """The console without the operator's keys (:class:`DualsimApp` adds them)."""
+
     CSS_PATH = "app.tcss"
     TITLE = "dualsim"
     ENABLE_COMMAND_PALETTE = False
@@ -398,3 +400,7 @@ class DualsimApp(OperatorActions, App[None]):
         if self.link is not None:
             for s in self.link.status():
                 self.post_message(StatusReply(s))
+
+
+class DualsimApp(OperatorActions, ConsoleBase):
+    """The operator console: :class:`ConsoleBase` with the keys' actions."""

@@ -14,7 +14,7 @@ import queue
 import threading
 import time
 from collections.abc import Callable
-from typing import TypeVar
+from typing import TypedDict, TypeVar
 
 import zenoh
 from textual.message import Message
@@ -72,6 +72,14 @@ ESTOP_ACK_TIMEOUT_S = 1.0
 
 Post = Callable[[Message], object]
 T = TypeVar("T")
+
+
+class _Urgent(TypedDict):
+    """The e-stop's quality of service, for its put and its query alike."""
+
+    priority: zenoh.Priority
+    express: bool
+    congestion_control: zenoh.CongestionControl
 
 
 class Link:
@@ -271,7 +279,7 @@ class Link:
                 except InputError as exc:
                     return refused(str(exc))
                 return GateAnswered(request.verb, request.candidate, True, body, "")
-            return refused(decode_error(reply.err.payload.to_bytes()))
+            return refused(decode_error(reply.result.payload.to_bytes()))
         return refused(f"no evolver answered on {key} in {REQUEST_TIMEOUT_S:g} s")
 
     def execute(self, robot: str, request: ExecuteRequest) -> ExecutionAnswered:
@@ -299,7 +307,7 @@ class Link:
             try:
                 if reply.ok is not None:
                     return decode(reply.ok.payload.to_bytes()), "", ""
-                refused = Refused.decode(reply.err.payload.to_bytes())
+                refused = Refused.decode(reply.result.payload.to_bytes())
                 return None, refused.code, refused.reason
             except InputError as exc:
                 return None, "console", str(exc)
@@ -323,7 +331,7 @@ class Link:
         if self._session is None:
             return EstopAnswered([], 0.0)
         payload = Estop(self.operator, reason).encode()
-        urgent = {
+        urgent: _Urgent = {
             "priority": zenoh.Priority.REAL_TIME,
             "express": True,
             "congestion_control": zenoh.CongestionControl.BLOCK,

@@ -6,6 +6,7 @@ from __future__ import annotations
 import asyncio
 import time
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 from textual import work
 
@@ -18,12 +19,18 @@ from tui.dialogs import ConfirmNao, RejectReason
 from tui.heartbeat import HEARTBEAT_WAIT_S
 from tui.messages import LinkNote
 
+if TYPE_CHECKING:  # the type checker sees the state and views the mixin acts on
+    from tui.app import ConsoleBase as _Host
+else:
+    _Host = object
+
 #: How fast the console stands a robot up (fraction of the joints' maximum speed).
 STAND_UP_SPEED = 0.3
 
 
-class OperatorActions:
-    """Mixed into :class:`tui.app.DualsimApp`, whose state and views it uses."""
+class OperatorActions(_Host):
+    """Mixed into :class:`tui.app.DualsimApp`, whose state and views (its base
+    :class:`tui.app.ConsoleBase`) it uses."""
 
     def action_estop(self) -> None:
         if self.link is None:
@@ -176,13 +183,13 @@ class OperatorActions:
             self.post_message(LinkNote("no Zenoh session to execute with", "error"))
             return
         if held is None:
-            answer = link.gate(
+            approval = link.gate(
                 GateRequest("approve", cid, kind, speed, operator=self._op(), robot=robot)
             )
-            if not answer.ok:
-                self.post_message(answer)
+            if not approval.ok:
+                self.post_message(approval)
                 return
-            ticket, motion = answer.reply.ticket, answer.reply.motion
+            ticket, motion = approval.reply.ticket, approval.reply.motion
             if ticket is None or motion is None:
                 self.post_message(LinkNote(f"the gate approved {cid} without a ticket", "error"))
                 return

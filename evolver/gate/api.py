@@ -8,6 +8,7 @@ are taken one at a time and a slow one never holds up Zenoh. A refusal is an
 from __future__ import annotations
 
 import logging
+from functools import partial
 
 import zenoh
 
@@ -27,7 +28,7 @@ class GateAPI:
         self._inbox = Inbox(session, "gate-api")
         for verb in GATE_VERBS:
             key = RUN_GATE.build(run=run_id, verb=verb)
-            self._inbox.add(key, lambda payload, v=verb: self.handle(v, payload), reply_on=key)
+            self._inbox.add(key, partial(self.handle, verb), reply_on=key)
         self._inbox.start()
 
     def handle(self, verb: str, payload: bytes | None) -> tuple[bool, bytes]:

@@ -164,7 +164,7 @@ def _ask_evolver(
     for reply in session.get(key, payload=request.encode(), timeout=3.0):
         if reply.ok is not None:
             return True, GateReply.decode(reply.ok.payload.to_bytes())
-        return False, decode_error(reply.err.payload.to_bytes())
+        return False, decode_error(reply.result.payload.to_bytes())
     return None
 
 

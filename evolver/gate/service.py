@@ -327,7 +327,8 @@ class Gate:
         elif state in ("transferred", "fell", "aborted"):
             if c.state == "approved":
                 self._move(candidate, "executing", f"{robot} {execution}: started", "bridge")
-            if self.candidates.get(candidate).state == "executing":
+            now = self.candidates.get(candidate)
+            if now is not None and now.state == "executing":
                 self._move(candidate, state, cause, "bridge")
 
     def close(self) -> None:

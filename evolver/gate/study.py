@@ -133,12 +133,12 @@ def judged_plays(
     for row in store.studies():
         if only is not None and (row.reality, row.speed) not in only:
             continue
-        v = verdicts.get((row.candidate, row.speed))
-        if v is None:
+        judged = verdicts.get((row.candidate, row.speed))
+        if judged is None:
             unjudged += 1
             continue
-        o = outcome(row.episode, v.predicted_ball_dx)
-        plays.append(Play(row.candidate, row.reality, row.speed, str(v.verdict), o))
+        o = outcome(row.episode, judged.predicted_ball_dx)
+        plays.append(Play(row.candidate, row.reality, row.speed, str(judged.verdict), o))
     return plays, unjudged
 
 

@@ -177,7 +177,10 @@ class GateStore(ExecutionTable):
                 " VALUES (?,?,?,?,?,?)",
                 (cid, now, state, to, cause, actor),
             )
-        return self.get(cid)  # type: ignore[return-value]  (it exists: we just updated it)
+        updated = self.get(cid)
+        if updated is None:  # it was there a moment ago
+            raise GateError(f"no candidate {cid!r}")
+        return updated
 
     def put_trials(
         self,
@@ -239,9 +242,7 @@ class GateStore(ExecutionTable):
                 " FROM speed_verdicts WHERE candidate = ? ORDER BY speed",
                 (cid,),
             ).fetchall()
-        return tuple(
-            SpeedVerdict(s, None if v is None else Verdict(v), r, f, b) for s, v, r, f, b in rows
-        )
+        return tuple(SpeedVerdict(s, Verdict(v), r, f, b) for s, v, r, f, b in rows)
 
     def history(self, cid: str) -> tuple[Transition, ...]:
         with self.store._tx() as db:

@@ -298,26 +298,26 @@ class WorkerPool:
                 if reply.ok is not None:
                     payload = reply.ok.payload.to_bytes()
                 else:
-                    error = f"error reply: {decode_error(reply.err.payload.to_bytes())}"
+                    error = f"error reply: {decode_error(reply.result.payload.to_bytes())}"
         except zenoh.ZError as exc:
             return f"query failed: {exc}"
         if payload is None:
             return error
         try:
-            reply = EvalReply.decode(payload)
+            evaluated = EvalReply.decode(payload)
         except InputError as exc:
             return f"malformed reply: {exc}"
         wanted = sorted(i.id for i in batch.items)
-        if reply.batch != batch.id or sorted(i for i, _ in reply.episodes) != wanted:
+        if evaluated.batch != batch.id or sorted(i for i, _ in evaluated.episodes) != wanted:
             return f"reply does not match batch {batch.id}"
         with self._cond:
             if batch.done:
                 return None  # a late duplicate: the first good reply already counted
             batch.done = True
-            batch.episodes = reply.episodes
+            batch.episodes = evaluated.episodes
             batch.worker = state.id
-            state.evaluations += len(reply.episodes)
-            state.busy_s += sum(e.wall_s for _, e in reply.episodes)
+            state.evaluations += len(evaluated.episodes)
+            state.busy_s += sum(e.wall_s for _, e in evaluated.episodes)
             state.last_reply = time.time()
             self._finished.append(batch)
             self._cond.notify_all()

@@ -7,7 +7,7 @@ it, steps it and exposes named read-outs; it knows nothing of falls or fitness.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Protocol
+from typing import Protocol, TypedDict
 
 import numpy as np
 
@@ -17,8 +17,17 @@ from models.robot.body import Contacts, StartPose, World
 from models.task.scenario import Scenario
 from models.task.settings import Servo, SimSettings, default_settings
 
+
+class Camera(TypedDict):
+    target: tuple[float, float, float]
+    distance: float
+    azimuth_deg: float
+    elevation_deg: float
+    fov_deg: float
+
+
 #: The side camera both engines render from: it looks at the kicking (right) side.
-CAMERA = {
+CAMERA: Camera = {
     "target": (0.15, 0.0, 0.22),
     "distance": 1.3,
     "azimuth_deg": 90.0,

@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,6 +32,7 @@ from models.robot.joints import JOINT_NAMES, STAND_INIT, couple
 from models.task.scenario import Scenario
 from models.vocab import Engine
 from runtime.cli import run_command
+from sims.engines.base import Engine as SimEngine
 from sims.task.evaluator import make_engine
 from sims.task.kick import Trace, run_episode
 
@@ -90,7 +92,7 @@ class Row:
         return self.fell[0] == self.fell[1]
 
 
-def compare(motion: Motion, speed: float, name: str, engines: dict[str, object]) -> Row:
+def compare(motion: Motion, speed: float, name: str, engines: Mapping[Engine, SimEngine]) -> Row:
     playback = Playback(5.0, speed, SETTLE_S)
     traces, episodes = [], []
     for engine in engines.values():

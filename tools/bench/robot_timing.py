@@ -93,7 +93,8 @@ def execute_round_trips(stack: RobotStack, n: int) -> list[float]:
 def estop_trials(stack: RobotStack, n: int) -> tuple[list[float], list[float]]:
     assert stack.mock is not None
     world = stack.mock.world
-    kills, stills = [], []
+    kills: list[float] = []
+    stills: list[float] = []
     while len(stills) < n:
         stack.reset_robot()
         reply = stack.execute(arm_swing(), 0.5)

@@ -174,8 +174,9 @@ class RobotStack:
         threading.Thread(target=self._relay, args=(self.bridge,), daemon=True).start()
         self.wait(lambda: self.alive and self.state is not None and self.state.connected, "bridge")
 
-    def _relay(self, proc: subprocess.Popen) -> None:
+    def _relay(self, proc: subprocess.Popen[str]) -> None:
         """The bridge's log: kept in ``bridge_log`` and passed on to this stderr."""
+        assert proc.stderr is not None  # started with stderr=PIPE
         for line in proc.stderr:
             self.bridge_log.append(line)
             sys.stderr.write(line)
@@ -275,7 +276,7 @@ class RobotStack:
         reply = replies[0]
         if reply.ok is not None:
             return True, reply.ok.payload.to_bytes()
-        return False, reply.err.payload.to_bytes()
+        return False, reply.result.payload.to_bytes()
 
     def execute_raw(self, payload: bytes) -> Accepted | Refused:
         ok, reply = self.ask(ROBOT_EXECUTE.build(robot=self.robot), payload)
