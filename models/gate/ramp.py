@@ -25,15 +25,18 @@ class RampPosition:
 
     #: The ramp's speeds the gate validated, slowest first (the steps).
     steps: tuple[float, ...]
-    #: Index of the highest step open now (-1: no step, the candidate has none).
+    #: Index of the highest step open now (-1: no step, the candidate has none;
+    #: ``len(steps)``: every step passed, the top one included).
     at: int
     #: Why it stands there, for the operator ("transferred at 0.25", "fell at 0.5", ...).
     why: str
+    #: Every speed of the gate's ramp, the steps and those the gate did not validate.
+    ramp: tuple[float, ...] = ()
 
     @property
     def cap(self) -> float | None:
         """The fastest speed a ticket may carry for this robot (None: nothing open)."""
-        return self.steps[self.at] if self.at >= 0 else None
+        return self.steps[min(self.at, len(self.steps) - 1)] if self.at >= 0 else None
 
     def allows(self, speed: float) -> bool:
         cap = self.cap
@@ -43,14 +46,23 @@ class RampPosition:
         return self.steps[self.at + 1] if 0 <= self.at < len(self.steps) - 1 else None
 
     def text(self) -> str:
-        """``0.25 passed · 0.5 open · 1 closed (transferred at 0.25)``."""
+        """``0.25 passed · 0.5 open · 1 closed (transferred at 0.25)``; a ramp speed the
+        gate did not validate for the candidate reads ``not validated``."""
         if not self.steps:
             return "no ramp step is validated"
         parts = []
-        for i, s in enumerate(self.steps):
-            mark = "passed" if i < self.at else "open" if i == self.at else "closed"
+        for s in self.ramp or self.steps:
+            i = _index(self.steps, s)
+            if i is None:
+                mark = "not validated"
+            else:
+                mark = "passed" if i < self.at else "open" if i == self.at else "closed"
             parts.append(f"{speed_text(s)} {mark}")
         return " · ".join(parts) + (f" ({self.why})" if self.why else "")
+
+
+def _index(steps: Sequence[float], speed: float) -> int | None:
+    return next((i for i, s in enumerate(steps) if abs(s - speed) < _EPS), None)
 
 
 def _step_of(steps: Sequence[float], speed: float) -> int:
@@ -75,10 +87,10 @@ def position(
         if i < 0:
             continue
         if state == "transferred" and i == at:
-            at, why = min(i + 1, len(steps) - 1), f"transferred at {speed_text(speed)}"
+            at, why = i + 1, f"transferred at {speed_text(speed)}"
         elif state == "fell":
             at, why = max(0, min(at, i) - 1), f"fell at {speed_text(speed)}"
-    return RampPosition(steps, at, why)
+    return RampPosition(steps, at, why, tuple(sorted(ramp)))
 
 
 def refusal(pos: RampPosition | None, speed: float, robot: str) -> str | None:

@@ -58,3 +58,15 @@ def test_a_step_opens_only_on_a_transfer_at_the_step_below_it(history):
         if after.cap > before.cap:
             assert state == "transferred" and speed == before.cap
             assert after.cap == before.next_step()
+
+
+def test_the_ramp_reads_every_speed_and_a_transfer_at_the_top_passes_it():
+    pos = position(RAMP, (0.25,), [(0.25, "transferred")])
+    assert pos.text() == "0.25 passed · 0.5 not validated · 1 not validated (transferred at 0.25)"
+    assert pos.cap == 0.25 and pos.next_step() is None
+    top = [(0.25, "transferred"), (0.5, "transferred"), (1.0, "transferred")]
+    assert (
+        position(RAMP, RAMP, top).text() == "0.25 passed · 0.5 passed · 1 passed (transferred at 1)"
+    )
+    fell = position(RAMP, RAMP, [*top, (1.0, "fell")])
+    assert fell.cap == 0.5 and fell.text() == "0.25 passed · 0.5 open · 1 closed (fell at 1)"
