@@ -167,11 +167,11 @@ def test_the_ledger_keeps_every_execution_across_kill_9_of_the_evolver_and_the_b
     ).stdout
     print(text)
     assert "mock1: 3 executions" in text and "cumulative joint load" in text
-    listing = subprocess.run(
+    only = subprocess.run(
         [str(BIN / "dualsim-gate"), "ledger", "--db", str(served.db)],
         capture_output=True,
         text=True,
         timeout=60,
         check=True,
     ).stdout
-    assert listing.split() == ["mock1"]
+    assert only == text  # the store's one robot needs no --robot
