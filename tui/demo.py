@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import IO
 
 from models.gate.rules import GateConfig
+from models.gate.speeds import speed_text
 from models.gate.tickets import load_or_create_key
 from models.vocab import ENGINE_NAMES
 from runtime.process import child_env
@@ -73,7 +74,7 @@ class DemoSettings:
             f"{self.generations} generations, at speed {self.speed:g}), "
             f"{ENGINE_NAMES[self.validator]} validates "
             f"(its unperturbed play and {self.trials} perturbed trials at each speed "
-            f"{', '.join(f'{v:g}' for v in GateConfig().speeds)}); "
+            f"{', '.join(speed_text(v) for v in GateConfig().speeds)}); "
             f"a generation's best becomes a candidate from fitness {self.threshold:.0f} (standing "
             f"still scores 500). Mock robot [b]{self.robot}[/], speed at most "
             f"{self.max_speed:g}. When a candidate is [green]validated[/], select it in the Gate "

@@ -266,16 +266,19 @@ def _predictor(args: argparse.Namespace) -> int:
 
 
 def _ledger(store: GateStore, args: argparse.Namespace) -> int:
-    robots = store.robots()
-    if args.robot is None and len(robots) != 1:
-        if args.json:
-            print(json.dumps(robots))
-        elif robots:
-            print(f"robots with executions: {', '.join(robots)}; choose one with --robot")
-        else:
-            print(f"{args.db}: no executions stored")
-        return 0
-    result = ledger(store, args.robot or robots[0])
+    robot = args.robot
+    if robot is None:
+        robots = store.robots()
+        if len(robots) != 1:
+            if args.json:
+                print(json.dumps(robots))
+            elif robots:
+                print(f"robots with executions: {', '.join(robots)}; choose one with --robot")
+            else:
+                print(f"{args.db}: no executions stored")
+            return 0
+        robot = robots[0]
+    result = ledger(store, robot)
     print(json.dumps(result) if args.json else format_ledger(result))
     return 0
 

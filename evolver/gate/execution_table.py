@@ -79,22 +79,22 @@ class ExecutionTable:
                 )
             return True
 
+    def _rows(self, column: str, value: str) -> list[tuple[Any, ...]]:
+        """The executions whose ``column`` (candidate or robot) is ``value``, oldest first."""
+        with self.store._tx() as db:
+            return db.execute(
+                f"SELECT {COLUMNS} FROM executions WHERE {column} = ? ORDER BY started, id",
+                (value,),
+            ).fetchall()
+
     def executions(self, cid: str) -> tuple[ExecutionRecord, ...]:
         """The candidate's executions on every robot, oldest first."""
-        with self.store._tx() as db:
-            rows = db.execute(
-                f"SELECT {COLUMNS} FROM executions WHERE candidate = ? ORDER BY started, id",
-                (cid,),
-            ).fetchall()
-        return tuple(_read(r)[2] for r in rows)
+        return tuple(_read(r)[2] for r in self._rows("candidate", cid))
 
     def robot_executions(self, robot: str) -> list[RobotExecution]:
         """Every execution on ``robot``, oldest first, with its ticket's operator."""
+        rows = self._rows("robot", robot)
         with self.store._tx() as db:
-            rows = db.execute(
-                f"SELECT {COLUMNS} FROM executions WHERE robot = ? ORDER BY started, id",
-                (robot,),
-            ).fetchall()
             operators = dict(db.execute("SELECT nonce, operator FROM tickets").fetchall())
         out = []
         for row in rows:

@@ -80,7 +80,7 @@ def position(
     if not ramp:
         return None
     passed = sorted(validated)
-    steps = tuple(s for s in sorted(ramp) if any(abs(s - v) < _EPS for v in passed))
+    steps = tuple(s for s in sorted(ramp) if _index(passed, s) is not None)
     at, why = (0, "") if steps else (-1, "")
     for speed, state in outcomes:
         i = _step_of(steps, speed)

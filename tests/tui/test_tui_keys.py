@@ -13,15 +13,15 @@ pytestmark = pytest.mark.asyncio
 async def test_a_view_key_pressed_before_the_last_switch_settled_wins() -> None:
     app = make_app(ConsoleOptions(live=False, clock=lambda: 0.0, operator="tester"))
     async with app.run_test(size=(120, 36)) as pilot:
-        for first, then in (("gate", "robot"), ("gate", "log"), ("gate", "run")):
-            app.action_view("robot" if first == then else "run")
+        for then in ("robot", "log", "run"):
+            app.action_view("log" if then == "run" else "run")
             await pilot.pause()
-            # Both switches before the first one's TabActivated message is handled.
-            app.action_view(first)
+            # Both switches before the Gate view's TabActivated message is handled.
+            app.action_view("gate")
             app.action_view(then)
             await pilot.pause()
             await pilot.pause()
-            assert app.tabs.active == then, f"{first}, {then}: on {app.tabs.active}"
+            assert app.tabs.active == then, f"gate, {then}: on {app.tabs.active}"
 
 
 async def test_a_late_focus_in_a_hidden_view_neither_brings_it_back_nor_takes_keys() -> None:
