@@ -16,7 +16,6 @@ from models.task.scenario import Scenario
 from models.task.settings import default_settings
 from sims.mock_robot import body, thermal
 from sims.mock_robot.sensors import (
-    CONTACT_KG,
     FSR_RECTANGLES,
     G,
     accelerometer,
@@ -194,11 +193,16 @@ def test_on_one_foot_the_other_loses_contact_and_the_weight_moves(robot, nao):
     shift = {"LHipRoll": -0.25, "RHipRoll": -0.25, "LAnkleRoll": 0.25, "RAnkleRoll": 0.25}
     motion.angleInterpolation(list(shift), list(shift.values()), [1.0] * 4, True)
     lift = {"RHipPitch": -0.8, "RKneePitch": 1.4, "RAnklePitch": -0.6}
-    motion.angleInterpolation(list(lift), list(lift.values()), [0.6] * 3, True, _async=True)
-    wait_for(lambda: memory.getListData(CONTACT) == [1.0, 0.0, 1.0], "the right foot up", 6.0)
+    motion.angleInterpolation(list(lift), list(lift.values()), [0.6] * 3, True)
+
+    def right_foot_up() -> list[float] | None:
+        """One snapshot of contacts and weights (separate reads could straddle a graze)."""
+        snapshot = memory.getListData([*CONTACT, *WEIGHT])
+        return snapshot if snapshot[:3] == [1.0, 0.0, 1.0] else None
+
+    left = wait_for(right_foot_up, "the right foot up", 6.0)[3]
     mass = sum(robot.world.engine.link_masses().values())
-    assert memory.getData("leftFootTotalWeight") == pytest.approx(mass, rel=0.15)
-    assert memory.getData("rightFootTotalWeight") < CONTACT_KG
+    assert left == pytest.approx(mass, rel=0.15)  # the whole robot on the left foot
 
 
 def test_a_forward_fall_shows_in_the_gyro_sign(nao):
