@@ -19,6 +19,7 @@ from models.errors import InputError
 from models.gate.rules import MIN_KICK_M, outcome
 from models.runconfig import RunConfig
 from models.task.episode import Episode
+from models.task.path import disagreement, min_margin
 from models.vocab import ExecutionState, Verdict
 from models.wire.candidates import Trial
 
@@ -40,6 +41,10 @@ FEATURES = (
     "envelope_transfer",  # share of perturbed trials that meet the transfer definition
     "engines_ball_ratio",  # validating / primary engine ball travel, at evolution's speed
     "engines_fitness_ratio",  # validating / primary engine fitness, at evolution's speed
+    "support_margin_nominal",  # the unperturbed play's closest approach to tipping (m)
+    "support_margin_median",  # the perturbed trials' median of theirs
+    "engines_com_rms",  # the engines' centre-of-mass tracks apart, at evolution's speed (m)
+    "engines_tilt_rms",  # their torso tilts apart, the same (deg)
 )
 #: Ratios are clipped: a nominal kick of a few millimetres makes them meaningless beyond.
 RATIO_CLIP = 5.0
@@ -78,10 +83,10 @@ def speed_features(
     trials: list[Trial],
     reference_fitness: float,
     predicted_ball_dx: float,
-    engines: tuple[float, float],
+    engines: tuple[float, float, float, float],
 ) -> tuple[float, ...]:
     """The feature vector of one speed from its trials (trial 0 of each stage is the
-    unperturbed one) and the engines' (ball, fitness) ratios."""
+    unperturbed one) and the engines' agreement (:func:`_engines`)."""
     episodes = [t.episode for t in trials]
     perturbed = [t.episode for t in trials if t.trial > 0] or episodes
     fitness = np.array([e.fitness for e in perturbed]) / max(abs(reference_fitness), 1e-9)
@@ -89,6 +94,8 @@ def speed_features(
     q25, q75 = np.percentile(ball, [25, 75])
     tilts = [e.max_tilt for e in episodes]
     kicked = [outcome(e, predicted_ball_dx) == "transferred" for e in perturbed]
+    nominal = [t.episode for t in trials if t.trial == 0] or episodes
+    ball_rel = _ratio(float(np.median(ball)), predicted_ball_dx)
     return (
         speed,
         float(np.median(fitness)),
@@ -98,30 +105,45 @@ def speed_features(
         float(np.median(tilts)),
         float(max(tilts)),
         predicted_ball_dx,
-        _ratio(float(np.median(ball)), predicted_ball_dx),
+        ball_rel,
         _ratio(float(q75 - q25), predicted_ball_dx),
         float(np.median([abs(e.ball_dy) for e in perturbed])),
         float(np.mean(kicked)),
-        *engines,
+        engines[0],
+        engines[1],
+        min_margin(nominal[0].path),
+        _median([min_margin(e.path) for e in perturbed]),
+        engines[2],
+        engines[3],
     )
 
 
-def _engines(store: GateStore, config: RunConfig | None, c: Candidate) -> tuple[float, float]:
-    """The two engines' agreement where both played the motion unperturbed: evolution's
-    speed, the gate's first stage against the primary's stored play."""
+def _median(values: list[float]) -> float:
+    """The median of the known values (nan for an episode stored without a path)."""
+    known = [v for v in values if not math.isnan(v)]
+    return float(np.median(known)) if known else math.nan
+
+
+def _engines(
+    store: GateStore, config: RunConfig | None, c: Candidate
+) -> tuple[float, float, float, float]:
+    """The two engines' agreement where both played the motion unperturbed (evolution's
+    speed, the gate's first stage against the primary's stored play): their ball travel
+    and fitness ratios, and how far apart their centre-of-mass and tilt paths ran."""
     primary = _primary_nominal(store, config, c)
     if config is None or primary is None:
-        return math.nan, math.nan
+        return math.nan, math.nan, math.nan, math.nan
     first = [
         t.episode
         for t in store.trials(c.id)
         if t.stage == 0 and t.trial == 0 and t.speed == config.speed
     ]
     if not first:
-        return math.nan, math.nan
+        return math.nan, math.nan, math.nan, math.nan
     return (
         _ratio(first[0].ball_dx, primary.ball_dx),
         float(np.clip(first[0].fitness / max(primary.fitness, 1e-9), 0.0, RATIO_CLIP)),
+        *disagreement(first[0].path, primary.path),
     )
 
 

@@ -7,6 +7,7 @@ from typing import Any
 
 from models.checks import flag, integer, number, text
 from models.errors import InputError
+from models.task.path import Sample, checked
 
 
 @dataclass(frozen=True)
@@ -30,13 +31,16 @@ class Episode:
     #: speed without a settle, the time upright.
     speed: float = 1.0
     motion_time: float = -1.0
+    #: Where the robot went, sparsely (:mod:`models.task.path`); empty in older stores.
+    path: tuple[Sample, ...] = ()
 
     def __post_init__(self) -> None:
         if self.motion_time < 0:  # full speed, no settle: wall time is motion time
             object.__setattr__(self, "motion_time", self.upright_time)
 
     def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        """Plain lists for the path, as JSON and msgpack give them back."""
+        return asdict(self) | {"path": [list(s) for s in self.path]}
 
     @classmethod
     def from_dict(cls, data: Any) -> Episode:
@@ -66,8 +70,9 @@ class Episode:
             motion_time=number(
                 "episode motion_time", data.get("motion_time", data["upright_time"]), 0.0, big
             ),
+            path=checked(data.get("path", ())),
         )
 
 
 #: Fields added after the first stores were written: older episodes read as full speed.
-_ADDED = ("speed", "motion_time")
+_ADDED = ("speed", "motion_time", "path")

@@ -84,6 +84,10 @@ class Engine(Protocol):
         now: their points in the foot's link frame (n, 3; m) and normal forces (n; N), for
         the mock robot's foot pressure sensors."""
 
+    def support_points(self) -> np.ndarray:
+        """The feet's contacts with the floor now, in the world frame (n, 3; m): the
+        support polygon's corners, for an episode's support margin."""
+
     def link_masses(self) -> dict[str, float]:
         """Mass in effect per robot link (after the scenario's changes)."""
 

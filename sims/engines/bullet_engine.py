@@ -273,6 +273,11 @@ class BulletEngine:
             )
         return out
 
+    def support_points(self) -> np.ndarray:
+        feet = set(self._foot_links)
+        points = self._p.getContactPoints(bodyA=self._robot, bodyB=self._ground)
+        return np.array([c[5] for c in points if c[3] in feet], dtype=float).reshape(-1, 3)
+
     def link_masses(self) -> dict[str, float]:
         return {
             name: self._p.getDynamicsInfo(self._robot, link)[0]

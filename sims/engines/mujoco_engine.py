@@ -189,6 +189,15 @@ class MujocoEngine:
             out[link] = (at @ d.xmat[body].reshape(3, 3), normal)
         return out
 
+    def support_points(self) -> np.ndarray:
+        d, ground, links = self.data, self._ground, self._geom_link
+        rows = [
+            i
+            for i, (a, b) in enumerate(d.contact.geom[: d.ncon].tolist())
+            if (links[b] if a == ground else links[a] if b == ground else "") in FOOT_LINKS
+        ]
+        return d.contact.pos[rows].reshape(-1, 3).copy()
+
     def link_masses(self) -> dict[str, float]:
         return {link: float(self.model.body_mass[i]) for i, link in self._robot_bodies.items()}
 

@@ -23,6 +23,7 @@ from models.motion.speed import Playback
 from models.robot.body import FOOT_LINKS
 from models.task.episode import Episode
 from models.task.fitness import kick_fitness
+from models.task.path import Sample, sample, sample_ticks, support_margin
 from models.task.scenario import Scenario
 from sims.engines.base import Engine
 from sims.task.actuation import reference_blocks
@@ -103,6 +104,9 @@ def run_episode(
     cos_limit = math.cos(math.radians(settings.fall_tilt_deg))
     watch = trace is not None or on_tick is not None
     lowest, ticks, cause = 1.0, 0, ""
+    path: list[Sample] = []
+    at = sample_ticks(round(playback.wall_s / dt))
+    due = at.pop(0) if at else -1
     for row in chain.from_iterable(blocks):
         control(row)
         z = up_z()
@@ -116,6 +120,9 @@ def run_episode(
         if z < lowest:
             lowest = z
         ticks += 1
+        if ticks == due:
+            path.append(_sampled(engine, z))
+            due = at.pop(0) if at else -1
         if watch:
             _watch(engine, ticks * dt, z, ball0, playback, trace, on_tick)
     upright = ticks * dt
@@ -136,4 +143,10 @@ def run_episode(
         wall_s=time.perf_counter() - t0,
         speed=playback.speed,
         motion_time=round(covered, 6),
+        path=tuple(path),
     )
+
+
+def _sampled(engine: Engine, up_z: float) -> Sample:
+    com = engine.com_position()
+    return sample(tilt_deg(up_z), com, support_margin(com, engine.support_points()))

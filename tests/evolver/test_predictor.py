@@ -42,7 +42,16 @@ SPEEDS = (0.25, 1.0)
 REALITIES = tuple(f"reality-{k}" for k in range(6))
 
 
-def episode(ball_dx: float, fell: bool = False, tilt: float = 12.0, fitness: float = 500.0):
+def episode(
+    ball_dx: float,
+    fell: bool = False,
+    tilt: float = 12.0,
+    fitness: float = 500.0,
+    margin: float = 0.05,
+    com_x: float = 0.02,
+):
+    """An episode whose path holds its tilt, centre of mass and (at its middle) margin."""
+    path = tuple((tilt, com_x, 0.0, m) for m in (0.07, margin, 0.07))
     return Episode(
         engine="mujoco",
         fitness=fitness,
@@ -56,6 +65,7 @@ def episode(ball_dx: float, fell: bool = False, tilt: float = 12.0, fitness: flo
         wall_s=0.1,
         speed=0.25,
         motion_time=5.0,
+        path=path,
     )
 
 
@@ -70,11 +80,15 @@ def build(path: Path, quality: list[float], transfers, seed: int = 0) -> Path:
         for n, q in enumerate(quality):
             cid, motion = f"c{n:04d}-{path.stem}", f"{n:02x}{path.stem}".ljust(64, "0")
             gate.add(cid, f"{n:04x}{path.stem}", motion, n, 600.0)
-            nominal = episode(0.4, fitness=600.0)
+            nominal = episode(0.4, fitness=600.0, com_x=0.05)
             store.put_evaluations([(nominal_key(CONFIG, motion), None, nominal, "w")])
             for speed in (*SPEEDS, 0.5):
                 trials = [episode(0.3)] + [
-                    episode(0.3 * (0.2 + q) * rng.uniform(0.8, 1.2), tilt=40 - 30 * q)
+                    episode(
+                        0.3 * (0.2 + q) * rng.uniform(0.8, 1.2),
+                        tilt=40 - 30 * q,
+                        margin=0.06 * q - 0.02 + rng.normal(0.0, 0.005),
+                    )
                     for _ in range(5)
                 ]
                 gate.put_trials(
@@ -118,6 +132,12 @@ def test_features_come_from_the_gates_trials_and_the_primarys_own_play(separable
     # stored nominal play (0.4 m, fitness 600 against 500).
     assert named["engines_ball_ratio"] == pytest.approx(0.75)
     assert named["engines_fitness_ratio"] == pytest.approx(500 / 600)
+    # Paths: the nominal trial's closest approach to tipping, the perturbed trials' median
+    # of theirs, and the engines' centre-of-mass tracks 3 cm apart with equal tilts.
+    assert named["support_margin_nominal"] == 0.05
+    assert 0.02 < named["support_margin_median"] < 0.06
+    assert named["engines_com_rms"] == pytest.approx(0.03)
+    assert named["engines_tilt_rms"] == 0.0
 
 
 def test_labels_are_the_studys_outcomes_and_the_robots_finished_executions(separable):

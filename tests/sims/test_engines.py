@@ -20,6 +20,7 @@ from models.robot.joints import (
     UPPER,
     posture,
 )
+from models.task.path import SAMPLES, disagreement, min_margin
 from models.task.scenario import Scenario
 from models.task.settings import default_settings
 from models.vocab import ENGINES
@@ -274,3 +275,27 @@ def test_standing_through_a_slowed_motion_and_its_settle_still_scores_500(engine
     assert ep.motion_time == pytest.approx(5.0) and ep.fitness == pytest.approx(500.0, abs=0.1)
     fall = run_episode(engine, TOPPLE, Scenario(), Playback(5.0, 0.25, 1.0))
     assert fall.fell and fall.motion_time == pytest.approx(5.0 * fall.upright_time / 21.0)
+
+
+def test_the_path_follows_the_centre_of_mass_out_of_the_support_in_a_topple(engine):
+    stand = run_episode(engine, held(STAND_INIT), Scenario())
+    topple = run_episode(engine, TOPPLE, Scenario())
+    assert len(stand.path) == SAMPLES
+    # Standing: the centre of mass between the feet, several cm from the support's edge.
+    assert 0.04 < min_margin(stand.path) <= max(s[3] for s in stand.path) < 0.10
+    # Toppling (it sits down backwards onto a thigh): the path stops at the fall, after the
+    # centre of mass has moved back and left the feet (negative margin).
+    assert len(topple.path) < SAMPLES
+    assert topple.path[-1][1] < stand.path[-1][1] - 0.05
+    assert min_margin(topple.path) < -0.02
+
+
+def test_standing_both_engines_agree_on_the_path():
+    engines = [make_engine(e) for e in ENGINES]
+    try:
+        paths = [run_episode(e, held(STAND_INIT), Scenario()).path for e in engines]
+    finally:
+        for e in engines:
+            e.close()
+    com, tilt = disagreement(*paths)
+    assert com < 0.005 and tilt < 1.0
