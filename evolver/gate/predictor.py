@@ -10,7 +10,9 @@ so a model with one weight per feature is what they can support, where trees or
 boosting would memorise the candidates; its probabilities are calibrated by
 construction (the loss is the log-likelihood), so ``p`` can be read as a transfer rate;
 and it is a handful of numbers, stored as JSON and evaluated without scikit-learn.
-The classes are not reweighted (that would trade the calibration for the 0.5 cut).
+The classes are not reweighted (that would trade the calibration away); a yes/no
+prediction is ``p`` at least the training rows' transfer rate, the cut that balances the
+two classes' errors for calibrated probabilities whatever that rate is.
 scikit-learn is imported only where a model is fitted or scored: the evolver, which at
 most applies a stored model, starts a second sooner without it.
 """
@@ -45,6 +47,9 @@ class Model:
     scales: tuple[float, ...]
     coefficients: tuple[float, ...]
     intercept: float
+    #: The cut for a yes/no prediction: the training rows' transfer rate (0.5 in models
+    #: stored before it was kept).
+    threshold: float = 0.5
 
     def probability(self, rows: np.ndarray) -> np.ndarray:
         """P(transfer) of each feature row."""
@@ -65,12 +70,13 @@ class Model:
                 tuple(float(v) for v in data[k]) for k in ("means", "scales", "coefficients")
             ]
             intercept = float(data["intercept"])
+            threshold = float(data.get("threshold", 0.5))
         except (KeyError, TypeError, ValueError) as exc:
             raise InputError(f"predictor model: unreadable ({exc})") from None
         if any(len(v) != len(names) for v in vectors):
             raise InputError("predictor model: vectors and feature names differ in length")
         means, scales, coefficients = vectors
-        return cls(names, means, scales, coefficients, intercept)
+        return cls(names, means, scales, coefficients, intercept, threshold)
 
 
 def _matrix(samples: Sequence[Sample]) -> tuple[np.ndarray, np.ndarray]:
@@ -94,15 +100,18 @@ def fit(samples: Sequence[Sample]) -> Model:
     if len(set(y.tolist())) < 2:
         rate = (y.sum() + 0.5) / (len(y) + 1.0)
         coef, intercept = np.zeros(len(FEATURES)), math.log(rate / (1 - rate))
+        cut = 0.5  # every row gets ``rate``: the class seen, whichever it is
     else:
         lr = LogisticRegression(C=C, max_iter=5000).fit((x - means) / scales, y)
         coef, intercept = lr.coef_[0], float(lr.intercept_[0])
+        cut = float(y.mean())
     return Model(
         FEATURES,
         tuple(means.tolist()),
         tuple(scales.tolist()),
         tuple(float(c) for c in coef),
         float(intercept),
+        cut,
     )
 
 
@@ -124,10 +133,12 @@ def calibration(p: np.ndarray, y: np.ndarray) -> list[dict[str, Any]]:
     return out
 
 
-def metrics(p: np.ndarray, y: np.ndarray, rule: np.ndarray) -> dict[str, Any]:
-    """The predictor's AUC and balanced accuracy at p >= 0.5 and the fixed rule's
-    balanced accuracy, on the same rows; figures are null (with the reason) when the
-    rows cannot give them."""
+def metrics(
+    p: np.ndarray, y: np.ndarray, rule: np.ndarray, cut: np.ndarray | float = 0.5
+) -> dict[str, Any]:
+    """The predictor's AUC and balanced accuracy at p >= ``cut`` (per row: each row's
+    model's) and the fixed rule's balanced accuracy, on the same rows; figures are null
+    (with the reason) when the rows cannot give them."""
     from sklearn.metrics import balanced_accuracy_score, roc_auc_score
 
     out: dict[str, Any] = {
@@ -144,7 +155,7 @@ def metrics(p: np.ndarray, y: np.ndarray, rule: np.ndarray) -> dict[str, Any]:
         return out | {"reason": "the held-out outcomes are all of one class"}
     return out | {
         "auc": float(roc_auc_score(y, p)),
-        "predictor_balanced_accuracy": float(balanced_accuracy_score(y, p >= 0.5)),
+        "predictor_balanced_accuracy": float(balanced_accuracy_score(y, p >= cut)),
         "rule_balanced_accuracy": float(balanced_accuracy_score(y, rule)),
     }
 
@@ -155,7 +166,8 @@ def split(train: Sequence[Sample], test: Sequence[Sample]) -> dict[str, Any]:
         return metrics(np.array([]), np.array([]), np.array([]))
     x, y = _matrix(test)
     rule = np.array([s.validated for s in test], dtype=int)
-    return metrics(fit(train).probability(x), y, rule)
+    model = fit(train)
+    return metrics(model.probability(x), y, rule, model.threshold)
 
 
 def cross_validate(
@@ -169,6 +181,7 @@ def cross_validate(
         out = metrics(np.array([]), np.array([]), np.array([]))
         return out | {"groups": groups, "reason": f"{len(groups)} group: nothing to hold out"}
     p: list[float] = []
+    cut: list[float] = []
     held: list[Sample] = []
     dropped = 0
     for g in groups:
@@ -177,11 +190,13 @@ def cross_validate(
         test = [s for s in samples if group(s) == g and s.motion_hash not in seen]
         dropped += sum(1 for s in samples if group(s) == g) - len(test)
         if train and test:
-            p += fit(train).probability(_matrix(test)[0]).tolist()
+            model = fit(train)
+            p += model.probability(_matrix(test)[0]).tolist()
+            cut += [model.threshold] * len(test)
             held += test
     y = _matrix(held)[1] if held else np.array([])
     rule = np.array([s.validated for s in held], dtype=int)
-    out = metrics(np.array(p), y, rule) | {"groups": groups}
+    out = metrics(np.array(p), y, rule, np.array(cut)) | {"groups": groups}
     return out | ({"left_out_seen_candidates": dropped} if unseen_candidates else {})
 
 
@@ -200,8 +215,8 @@ def figures_text(m: dict[str, Any]) -> str:
     return (
         f"AUC {m['auc']:.2f} over {m['rows']} held-out outcomes "
         f"({m['transfer_rate']:.0%} transferred); balanced accuracy "
-        f"{m['predictor_balanced_accuracy']:.2f} at p >= 0.5, the fixed rule's "
-        f"{m['rule_balanced_accuracy']:.2f} on the same rows"
+        f"{m['predictor_balanced_accuracy']:.2f} at p >= the training transfer rate, "
+        f"the fixed rule's {m['rule_balanced_accuracy']:.2f} on the same rows"
     )
 
 

@@ -20,7 +20,7 @@ from sklearn.preprocessing import StandardScaler
 
 from evolver.gate.cli import main as gate_main
 from evolver.gate.features import FEATURES, candidate_features, samples
-from evolver.gate.predictor import by_reality, by_run, fit
+from evolver.gate.predictor import Model, by_reality, by_run, fit
 from evolver.gate.predictor_stage import predictor_verdict
 from evolver.gate.predictor_store import ModelStore, predictions, train
 from evolver.gate.study import format_table, study_table
@@ -166,6 +166,22 @@ def test_random_outcomes_give_an_auc_near_one_half(tmp_path):
     assert m["rows"] == 480
     assert abs(m["auc"] - 0.5) < 0.12
     assert abs(m["predictor_balanced_accuracy"] - 0.5) < 0.12
+
+
+def test_a_rare_transfer_is_cut_at_the_training_rate_not_at_one_half(tmp_path):
+    """Transfers at most 30 % likely: every p stays below 0.5, so a 0.5 cut would call
+    nothing a transfer (balanced accuracy 0.5) however well the model ranks."""
+    rows = read(build(tmp_path / "rare.db", QUALITY, lambda q, rng: bool(rng.random() < 0.3 * q)))
+    model = fit(rows)
+    rate = float(np.mean([s.transferred for s in rows]))
+    assert model.threshold == pytest.approx(rate) and rate < 0.25
+    p = model.probability(np.array([s.features for s in rows]))
+    assert p.max() < 0.5
+    m = by_reality(rows)
+    assert m["auc"] > 0.65 and m["predictor_balanced_accuracy"] > 0.6
+    assert Model.from_dict(model.to_dict()) == model
+    old = {k: v for k, v in model.to_dict().items() if k != "threshold"}
+    assert Model.from_dict(old).threshold == 0.5  # a model stored before the cut was kept
 
 
 def test_by_run_holds_out_candidates_the_training_run_already_has(tmp_path):
