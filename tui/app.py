@@ -4,7 +4,7 @@ The app holds only pictures of what the evolver and the bridges say (:mod:`tui.m
 all Zenoh work happens in the link's thread workers (:mod:`tui.link`), which post
 messages here. The e-stop (space) is a priority binding, so it works from every view
 and dialog; it goes out at once from a thread that waits for nothing else. The keys'
-actions are in :mod:`tui.operator`.
+actions are in :mod:`tui.operator`, what their replies do in :mod:`tui.replies`.
 """
 
 from __future__ import annotations
@@ -30,13 +30,9 @@ from tui.link import Link
 from tui.messages import (
     CandidateChanged,
     CandidatesListed,
-    EstopAnswered,
-    ExecutionAnswered,
-    GateAnswered,
     LinkNote,
     NoEvolver,
     OutcomeSeen,
-    PostureAnswered,
     ProgressMade,
     RobotPresence,
     RobotStateSeen,
@@ -46,6 +42,7 @@ from tui.messages import (
 from tui.model import Candidates, RobotPicture, Robots, RunPicture
 from tui.operator import OperatorActions
 from tui.options import ConsoleOptions
+from tui.replies import ReplyHandlers
 from tui.views import Views, put
 from tui.views.gate import GateView
 from tui.views.log import EventLog
@@ -245,62 +242,6 @@ class ConsoleBase(App[None]):
                     self.link.heart.release()
         self.refresh_views("controls")
 
-    def on_gate_answered(self, m: GateAnswered) -> None:
-        if not m.ok:
-            self.note = f"The gate refused {m.verb} of {m.candidate}: {m.reason}"
-            self.log_line(f"gate refused {m.verb} of {m.candidate}: {m.reason}", "error")
-            self.refresh_views("controls")
-            self.notify(m.reason, title=f"{m.verb} refused", severity="error")
-            return
-        reply = m.reply
-        if m.verb == "approve" and reply.ticket is not None and reply.motion is not None:
-            self.tickets[m.candidate] = (reply.ticket, reply.motion)
-            self.log_line(
-                f"{m.candidate} approved for {reply.ticket.target} at {reply.ticket.speed:g}"
-            )
-        if reply.candidate is not None:
-            self.on_candidate_changed(CandidateChanged(reply.candidate))
-
-    def on_execution_answered(self, m: ExecutionAnswered) -> None:
-        if m.accepted is not None:
-            a = m.accepted
-            self.ours.append(a.execution)
-            self.note = f"{m.robot} accepted execution {a.execution}: about {a.duration_s:.0f} s"
-            self.log_line(
-                f"{m.robot} runs {a.candidate} at speed {a.speed:g} as {a.execution}", "good"
-            )
-            self.tabs.active = "robot"
-        else:
-            self.note = f"Refused by {m.robot} ({m.code}): {m.reason}"
-            self.log_line(f"{m.robot} refused {m.candidate} ({m.code}): {m.reason}", "error")
-            self.notify(m.reason, title=f"{m.robot} refused ({m.code})", severity="error")
-        self.refresh_views("controls")
-
-    def on_posture_answered(self, m: PostureAnswered) -> None:
-        done = m.done
-        if done is not None:
-            result = "reached" if done.reached else "not reached"
-            self.note = f"{m.robot}: {done.posture or done.command} {result} (now {done.now})"
-            self.log_line(self.note, "good" if done.reached else "warning")
-        else:
-            self.note = f"{m.robot} refused the posture command ({m.code}): {m.reason}"
-            self.log_line(self.note, "error")
-            self.notify(m.reason, title=f"{m.robot} refused ({m.code})", severity="error")
-        self.refresh_views("controls")
-
-    def on_estop_answered(self, m: EstopAnswered) -> None:
-        if m.acks:
-            names = ", ".join(
-                f"{a.robot} (execution {a.execution})" if a.execution else a.robot for a in m.acks
-            )
-            self.note = f"E-STOP acknowledged by {names} in {1000 * m.latency_s:.0f} ms"
-            self.log_line(self.note, "warning")
-        else:
-            self.note = "E-STOP: no bridge acknowledged it!"
-            self.log_line(self.note, "error")
-            self.notify(self.note, severity="error")
-        self.refresh_views("controls")
-
     def on_link_note(self, m: LinkNote) -> None:
         self.log_line(m.text, m.severity)
         if m.severity == "error":
@@ -402,5 +343,6 @@ class ConsoleBase(App[None]):
                 self.post_message(StatusReply(s))
 
 
-class DualsimApp(OperatorActions, ConsoleBase):
-    """The operator console: :class:`ConsoleBase` with the keys' actions."""
+class DualsimApp(OperatorActions, ReplyHandlers, ConsoleBase):
+    """The operator console: :class:`ConsoleBase` with the keys' actions and what their
+    requests' replies do."""
