@@ -160,6 +160,23 @@ def metrics(
     }
 
 
+def reality_blind_ceiling(samples: Sequence[Sample]) -> float | None:
+    """The highest AUC any predictor that sees only the candidate and speed (as every
+    gate-side feature does) can reach on these rows: each (run, candidate, speed)'s own
+    observed transfer rate as its prediction. Where realities disagree on a candidate,
+    no such predictor can tell them apart; None with one class only."""
+    from sklearn.metrics import roc_auc_score
+
+    y = [s.transferred for s in samples]
+    if len(set(y)) < 2:
+        return None
+    groups: dict[tuple[str, str, float], list[bool]] = {}
+    for s in samples:
+        groups.setdefault((s.store, s.candidate, s.speed), []).append(s.transferred)
+    rate = [float(np.mean(groups[(s.store, s.candidate, s.speed)])) for s in samples]
+    return float(roc_auc_score(y, rate))
+
+
 def split(train: Sequence[Sample], test: Sequence[Sample]) -> dict[str, Any]:
     """Fit on ``train``, judge on ``test``."""
     if not train or not test:
@@ -167,7 +184,8 @@ def split(train: Sequence[Sample], test: Sequence[Sample]) -> dict[str, Any]:
     x, y = _matrix(test)
     rule = np.array([s.validated for s in test], dtype=int)
     model = fit(train)
-    return metrics(model.probability(x), y, rule, model.threshold)
+    out = metrics(model.probability(x), y, rule, model.threshold)
+    return out | {"auc_ceiling": reality_blind_ceiling(test)}
 
 
 def cross_validate(
@@ -197,6 +215,7 @@ def cross_validate(
     y = _matrix(held)[1] if held else np.array([])
     rule = np.array([s.validated for s in held], dtype=int)
     out = metrics(np.array(p), y, rule, np.array(cut)) | {"groups": groups}
+    out["auc_ceiling"] = reality_blind_ceiling(held)
     return out | ({"left_out_seen_candidates": dropped} if unseen_candidates else {})
 
 
@@ -217,6 +236,11 @@ def figures_text(m: dict[str, Any]) -> str:
         f"({m['transfer_rate']:.0%} transferred); balanced accuracy "
         f"{m['predictor_balanced_accuracy']:.2f} at p >= the training transfer rate, "
         f"the fixed rule's {m['rule_balanced_accuracy']:.2f} on the same rows"
+        + (
+            f" (a predictor blind to the reality reaches at most AUC {m['auc_ceiling']:.2f})"
+            if m.get("auc_ceiling") is not None
+            else ""
+        )
     )
 
 

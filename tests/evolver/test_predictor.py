@@ -9,6 +9,7 @@ import json
 import re
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +21,7 @@ from sklearn.preprocessing import StandardScaler
 
 from evolver.gate.cli import main as gate_main
 from evolver.gate.features import FEATURES, candidate_features, samples
-from evolver.gate.predictor import Model, by_reality, by_run, fit
+from evolver.gate.predictor import Model, by_reality, by_run, fit, reality_blind_ceiling
 from evolver.gate.predictor_stage import predictor_verdict
 from evolver.gate.predictor_store import ModelStore, predictions, train
 from evolver.gate.study import format_table, study_table
@@ -182,6 +183,16 @@ def test_a_rare_transfer_is_cut_at_the_training_rate_not_at_one_half(tmp_path):
     assert Model.from_dict(model.to_dict()) == model
     old = {k: v for k, v in model.to_dict().items() if k != "threshold"}
     assert Model.from_dict(old).threshold == 0.5  # a model stored before the cut was kept
+
+
+def test_the_ceiling_is_what_a_predictor_blind_to_the_reality_could_reach(separable):
+    rows = read(separable)
+    assert reality_blind_ceiling(rows) == 1.0  # outcomes set by the candidate alone
+    assert by_reality(rows)["auc_ceiling"] == 1.0
+    # Outcomes set by the reality alone: every candidate transfers on half the fleet.
+    by_place = [replace(s, transferred=s.reality in REALITIES[:3]) for s in rows]
+    assert reality_blind_ceiling(by_place) == 0.5
+    assert reality_blind_ceiling(by_place[:1]) is None  # one class
 
 
 def test_by_run_holds_out_candidates_the_training_run_already_has(tmp_path):
