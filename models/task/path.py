@@ -21,9 +21,9 @@ import numpy as np
 from models.checks import number
 from models.errors import InputError
 
-#: Samples over a whole playback: one per 0.2 s of a 5 s motion at any speed. Each costs
-#: about one control tick (`dualsim-bench`: 1-3 % of an episode), so every episode can
-#: carry its path.
+#: Samples over a whole playback: one per 0.2 s of a 5 s motion at any speed. Together
+#: they cost 1-1.5 % of a PyBullet episode and 1.5-5 % of a MuJoCo one (measured with and
+#: without, side by side), little enough for every episode to carry its path.
 SAMPLES = 25
 #: The margin's floor (m): no foot touching, or a centre of mass this far out.
 NO_SUPPORT = 1.0
