@@ -95,7 +95,6 @@ def speed_features(
     tilts = [e.max_tilt for e in episodes]
     kicked = [outcome(e, predicted_ball_dx) == "transferred" for e in perturbed]
     nominal = [t.episode for t in trials if t.trial == 0] or episodes
-    ball_rel = _ratio(float(np.median(ball)), predicted_ball_dx)
     return (
         speed,
         float(np.median(fitness)),
@@ -105,7 +104,7 @@ def speed_features(
         float(np.median(tilts)),
         float(max(tilts)),
         predicted_ball_dx,
-        ball_rel,
+        _ratio(float(np.median(ball)), predicted_ball_dx),
         _ratio(float(q75 - q25), predicted_ball_dx),
         float(np.median([abs(e.ball_dy) for e in perturbed])),
         float(np.mean(kicked)),

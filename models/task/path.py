@@ -7,8 +7,11 @@ A sample is ``(tilt_deg, com_x, com_y, margin)``: the torso's tilt from vertical
 whole-body centre of mass on the floor (m, world frame), and the support margin (m):
 the signed distance from that point to the edge of the convex hull of the feet's floor
 contacts, positive inside, negative outside (and ``-`` :data:`NO_SUPPORT` with no foot on
-the floor). The samples are evenly spaced over the playback (:data:`SAMPLES` of them at
-its end); an episode that ends in a fall stops early.
+the floor). A foot rocking on an edge touches along a line, a hull with no inside, so
+the margin is then at most 0 even with the centre of mass above that edge: a low margin
+says the robot stood on little, not only that it leaned out. The samples are evenly
+spaced over the playback (:data:`SAMPLES` of them at its end); an episode that ends in a
+fall stops early.
 """
 
 from __future__ import annotations
