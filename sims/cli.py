@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
 from models.motion import genome
 from models.motion.keyframes import Motion
 from models.task.episode import Episode
+from models.task.path import min_margin
 from models.task.scenario import Scenario
 from models.task.settings import default_settings
 from models.vocab import ENGINES
@@ -55,10 +57,20 @@ def format_episode(ep: Episode) -> str:
         ("ball forward", f"{ep.ball_dx:+.3f} m"),
         ("ball left", f"{ep.ball_dy:+.3f} m"),
         ("max tilt", f"{ep.max_tilt:.1f} deg"),
+        ("min support", _margin(ep)),
         ("steps", str(ep.steps)),
         ("wall time", f"{ep.wall_s:.3f} s"),
     ]
     return "\n".join(f"{k:<13} {v}" for k, v in rows)
+
+
+def _margin(ep: Episode) -> str:
+    """The path's closest approach to tipping, in words (:mod:`models.task.path`)."""
+    m = min_margin(ep.path)
+    if math.isnan(m):
+        return "-"
+    where = "inside" if m > 0 else "outside"
+    return f"{100 * m:+.1f} cm (centre of mass {where} the feet's support at its closest)"
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -9,6 +9,7 @@ import sys
 
 from models.motion.keyframes import sample_kick
 from models.task.episode import Episode
+from models.task.path import disagreement, min_margin
 from models.vocab import ENGINES
 from sims.task.evaluator import Evaluator
 
@@ -21,6 +22,7 @@ def side_by_side(episodes: list[Episode]) -> str:
         ("ball forward (m)", lambda e: f"{e.ball_dx:+.3f}"),
         ("ball left (m)", lambda e: f"{e.ball_dy:+.3f}"),
         ("max tilt (deg)", lambda e: f"{e.max_tilt:.1f}"),
+        ("min support (cm)", lambda e: f"{100 * min_margin(e.path):+.1f}"),
         ("steps", lambda e: str(e.steps)),
         ("wall time (s)", lambda e: f"{e.wall_s:.3f}"),
     ]
@@ -41,6 +43,8 @@ def main(argv: list[str] | None = None) -> int:
         with Evaluator(engine) as ev:
             episodes.append(ev.evaluate(motion))
     print(side_by_side(episodes))
+    com, tilt = disagreement(episodes[0].path, episodes[1].path)
+    print(f"their paths apart: centre of mass {100 * com:.1f} cm, tilt {tilt:.1f} deg (RMS)")
     return 0
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -130,6 +131,11 @@ def test_demo_shows_both_engines_side_by_side():
     assert header == ["bullet", "mujoco"]
     fitness = [float(v) for v in proc.stdout.splitlines()[2].split()[1:]]
     assert len(fitness) == 2 and all(f > 500 for f in fitness)
+    # The kick stands on one foot: each engine's closest approach to tipping is below the
+    # ~7 cm of standing on both, and the two paths are compared.
+    support = next(line for line in proc.stdout.splitlines() if line.startswith("min support"))
+    assert all(float(v) < 5.0 for v in support.split()[-2:])
+    assert re.search(r"their paths apart: centre of mass \d+\.\d cm, tilt \d+\.\d deg", proc.stdout)
 
 
 @pytest.mark.parametrize("args", [["--demo"], []])
