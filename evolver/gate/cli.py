@@ -27,7 +27,8 @@ import zenoh
 from evolver.gate.api import GateAPI
 from evolver.gate.ledger import format_ledger, ledger
 from evolver.gate.predictor import calibration_text, figures_text
-from evolver.gate.predictor_store import predictions, train
+from evolver.gate.predictor_store import predictions, robot_shift, train
+from evolver.gate.robot_offset import describe
 from evolver.gate.service import Gate
 from evolver.gate.study import format_table, run_study, study_table
 from evolver.gate.tables import GateStore
@@ -73,8 +74,12 @@ def build_parser() -> argparse.ArgumentParser:
         add_zenoh_arguments(p)
         return p
 
-    command("list", "every candidate with its state, verdict and trials", False).add_argument(
-        "--json", action="store_true", help="one JSON array on stdout"
+    listing = command("list", "every candidate with its state, verdict and trials", False)
+    listing.add_argument("--json", action="store_true", help="one JSON array on stdout")
+    listing.add_argument(
+        "--robot",
+        help="predict transfer on this robot: the stored predictor shifted by the robot's "
+        "own outcomes in the store (its executions), as far as they say",
     )
     approve = command("approve", "approve a validated candidate and print its execution ticket")
     approve.add_argument("--target", choices=TARGETS, required=True)
@@ -254,6 +259,11 @@ def _predictor(args: argparse.Namespace) -> int:
         f"candidates on {len(t['realities'])} realities, from {len(t['stores'])} store(s)"
     )
     print(f"by reality: {figures_text(m['by_reality'])}")
+    after = m["by_reality_after_robot_outcomes"]
+    print(
+        f"by reality, then {after['revealed']} of the held-out reality's outcomes learnt: "
+        f"{figures_text(after)}"
+    )
     if "by_run" in m:
         print(f"by run (candidates of the training runs left out): {figures_text(m['by_run'])}")
     if "held_out_realities" in m:
@@ -263,6 +273,17 @@ def _predictor(args: argparse.Namespace) -> int:
     print("calibration by reality (held-out p, observed transfer rate):")
     print("\n".join(calibration_text(m["by_reality"])))
     return 0
+
+
+def _robot_line(store: GateStore, robot: str) -> str:
+    """What the listing's p rests on for ``robot``."""
+    known = robot_shift(store, robot)
+    if known is None:
+        return f"{robot}: no predictor model in the store (fit one: dualsim-gate predictor)"
+    b, n = known
+    if n == 0:
+        return f"{robot}: no outcomes on it yet; p is the fleet's"
+    return f"{robot}: {describe(b, n)}; p is shifted by that"
 
 
 def _ledger(store: GateStore, args: argparse.Namespace) -> int:
@@ -295,7 +316,10 @@ def run(args: argparse.Namespace) -> int:
     with RunStore(args.db) as store:
         gate = _offline_gate(store, args)
         if args.command == "list":
-            _print_list(gate.listing(), args.json, predictions(gate.candidates))
+            if args.robot and not args.json:
+                print(_robot_line(gate.candidates, args.robot))
+            predicted = predictions(gate.candidates, args.robot)
+            _print_list(gate.listing(), args.json, predicted)
             return 0
         if args.command == "ledger":
             return _ledger(gate.candidates, args)

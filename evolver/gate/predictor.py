@@ -79,7 +79,7 @@ class Model:
         return cls(names, means, scales, coefficients, intercept, threshold)
 
 
-def _matrix(samples: Sequence[Sample]) -> tuple[np.ndarray, np.ndarray]:
+def matrix(samples: Sequence[Sample]) -> tuple[np.ndarray, np.ndarray]:
     x = np.array([s.features for s in samples], dtype=float).reshape(-1, len(FEATURES))
     return x, np.array([s.transferred for s in samples], dtype=int)
 
@@ -89,7 +89,7 @@ def fit(samples: Sequence[Sample]) -> Model:
     separate: every row then gets the observed rate (Laplace-smoothed)."""
     if not samples:
         raise InputError("predictor: no labelled outcomes to train on")
-    x, y = _matrix(samples)
+    x, y = matrix(samples)
     known = ~np.isnan(x)
     means = np.nansum(x, axis=0) / np.maximum(known.sum(axis=0), 1)  # 0 where none known
     x = np.where(np.isnan(x), means, x)
@@ -181,7 +181,7 @@ def split(train: Sequence[Sample], test: Sequence[Sample]) -> dict[str, Any]:
     """Fit on ``train``, judge on ``test``."""
     if not train or not test:
         return metrics(np.array([]), np.array([]), np.array([]))
-    x, y = _matrix(test)
+    x, y = matrix(test)
     rule = np.array([s.validated for s in test], dtype=int)
     model = fit(train)
     out = metrics(model.probability(x), y, rule, model.threshold)
@@ -209,10 +209,10 @@ def cross_validate(
         dropped += sum(1 for s in samples if group(s) == g) - len(test)
         if train and test:
             model = fit(train)
-            p += model.probability(_matrix(test)[0]).tolist()
+            p += model.probability(matrix(test)[0]).tolist()
             cut += [model.threshold] * len(test)
             held += test
-    y = _matrix(held)[1] if held else np.array([])
+    y = matrix(held)[1] if held else np.array([])
     rule = np.array([s.validated for s in held], dtype=int)
     out = metrics(np.array(p), y, rule, np.array(cut)) | {"groups": groups}
     out["auc_ceiling"] = reality_blind_ceiling(held)

@@ -13,8 +13,9 @@ from typing import Any
 
 import numpy as np
 
-from evolver.gate.features import FEATURES, candidate_features, samples
-from evolver.gate.predictor import Model, by_reality, by_run, fit, split
+from evolver.gate.features import FEATURES, Sample, candidate_features, samples
+from evolver.gate.predictor import Model, by_reality, by_run, fit, matrix, split
+from evolver.gate.robot_offset import by_reality_after, robot_probabilities, shift
 from evolver.gate.tables import GateStore
 from evolver.store import RunStore
 
@@ -75,9 +76,12 @@ class ModelStore:
         )
 
 
-def predictions(store: GateStore) -> tuple[int, dict[tuple[str, float], float]] | None:
+def predictions(
+    store: GateStore, robot: str | None = None
+) -> tuple[int, dict[tuple[str, float], float]] | None:
     """The latest model's version and P(transfer) per (candidate, judged speed), or None
-    when the store holds no model, or only one fitted on other features (fit it again)."""
+    when the store holds no model, or only one fitted on other features (fit it again).
+    For a ``robot``, shifted by its own outcomes in the store (:func:`robot_shift`)."""
     stored = ModelStore(store.store).latest()
     if stored is None or stored.model.feature_names != FEATURES:
         return None
@@ -85,8 +89,28 @@ def predictions(store: GateStore) -> tuple[int, dict[tuple[str, float], float]] 
     keys = list(rows)
     if not keys:
         return stored.version, {}
-    p = stored.model.probability(np.array([rows[k][0] for k in keys]))
+    x = np.array([rows[k][0] for k in keys])
+    own = robot_outcomes(store, robot) if robot else []
+    p, _ = robot_probabilities(stored.model, x, own)
     return stored.version, {k: float(q) for k, q in zip(keys, p, strict=True)}
+
+
+def robot_outcomes(store: GateStore, robot: str) -> list[Sample]:
+    """The store's labelled outcomes on ``robot``: its executions (and study plays of a
+    reality of that name)."""
+    return [s for s in samples(store, "") if s.reality == robot]
+
+
+def robot_shift(store: GateStore, robot: str) -> tuple[float, int] | None:
+    """The latest model's logit shift for ``robot`` and the outcomes it rests on."""
+    stored = ModelStore(store.store).latest()
+    if stored is None or stored.model.feature_names != FEATURES:
+        return None
+    own = robot_outcomes(store, robot)
+    if not own:
+        return 0.0, 0
+    x, y = matrix(own)
+    return shift(stored.model.probability(x), y), len(own)
 
 
 def train(
@@ -105,7 +129,10 @@ def train(
         "realities": realities,
         "candidates": len({(s.store, s.candidate) for s in rows}),
     }
-    metrics: dict[str, Any] = {"by_reality": by_reality(rows)}
+    metrics: dict[str, Any] = {
+        "by_reality": by_reality(rows),
+        "by_reality_after_robot_outcomes": by_reality_after(rows),
+    }
     if len(named) >= 2:
         metrics["by_run"] = by_run(rows)
     if held_out:

@@ -6,6 +6,7 @@ through the gate's own store API."""
 from __future__ import annotations
 
 import json
+import math
 import re
 import subprocess
 import sys
@@ -24,6 +25,7 @@ from evolver.gate.features import FEATURES, candidate_features, samples
 from evolver.gate.predictor import Model, by_reality, by_run, fit, reality_blind_ceiling
 from evolver.gate.predictor_stage import predictor_verdict
 from evolver.gate.predictor_store import ModelStore, predictions, train
+from evolver.gate.robot_offset import by_reality_after, shift, shifted
 from evolver.gate.study import format_table, study_table
 from evolver.gate.tables import GateStore, StudyRow
 from evolver.search.evolution import nominal_key
@@ -285,6 +287,46 @@ def test_predictor_and_list_from_the_command_line(tmp_path, separable, capsys):
     assert [s["speed"] for s in speeds] == [0.25, 0.5, 1.0] and speeds[0]["probability"] > 0.9
     assert "; p 0." in listing(capsys, "--db", str(separable))
     assert "predicted_transfer" not in json.loads(listing(capsys, "--db", str(other), "--json"))[0]
+
+
+# --- learning from one robot ------------------------------------------------------------
+
+
+def test_a_robots_shift_is_what_its_outcomes_say_held_back_by_the_prior():
+    p = np.full(1000, 0.5)
+    y = np.arange(1000) % 5 == 0  # 20 % transfer where the model says 50 %
+    assert shift(p, y) == pytest.approx(math.log(0.2 / 0.8), abs=0.01)  # many: as far as they say
+    few = shift(p[:5], y[:5])
+    assert math.log(0.2 / 0.8) < few < 0  # five: part of the way
+    assert shift(p[:0], y[:0]) == 0.0
+    assert shifted(np.array([0.5]), math.log(0.25))[0] == pytest.approx(0.2)
+
+
+def test_outcomes_that_only_the_reality_decides_are_learnt_from_a_few_of_them(separable):
+    with RunStore(separable) as store:
+        rows = samples(GateStore(store), "sep")
+    # Half the fleet takes everything, the other half nothing: no candidate feature helps.
+    by_place = [replace(s, transferred=s.reality in REALITIES[:3]) for s in rows]
+    blind = by_reality(by_place)
+    after = by_reality_after(by_place, revealed=10)
+    assert after["revealed"] == 10 and after["rows"] == len(by_place) - 10 * len(REALITIES)
+    assert after["auc_ceiling"] < 0.6 and blind["auc"] < 0.6  # (10 of each reality drawn)
+    assert after["auc"] > 0.95 and after["predictor_balanced_accuracy"] > 0.95
+
+
+def test_list_for_a_robot_shifts_p_by_its_executions(tmp_path, separable, capsys):
+    gate_cli("predictor", "--db", str(separable))
+    with RunStore(separable) as store:
+        gate = GateStore(store)
+        for n in range(6):  # the best candidate falls on this robot every time
+            gate.put_execution(f"x{n}", "c0019-sep", "nao-7", "nao", 0.25, "fell", {})
+    fleet = json.loads(listing(capsys, "--db", str(separable), "--json"))
+    robot = json.loads(listing(capsys, "--db", str(separable), "--json", "--robot", "nao-7"))
+    p = [c["predicted_transfer"]["speeds"][0]["probability"] for c in (fleet[-1], robot[-1])]
+    assert p[1] < p[0]
+    text = listing(capsys, "--db", str(separable), "--robot", "nao-7")
+    assert text.startswith("nao-7: 6 outcomes on it: odds of a transfer 0.")
+    assert "no outcomes on it yet" in listing(capsys, "--db", str(separable), "--robot", "nao-8")
 
 
 # --- the gate's predictor stage ----------------------------------------------------------
