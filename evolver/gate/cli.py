@@ -175,22 +175,28 @@ def _ask_evolver(
 
 
 def _predicted(
-    v: CandidateView, predicted: tuple[int, dict[tuple[str, float], float]]
+    v: CandidateView, predicted: tuple[int, dict[tuple[str, float], float]], robot: dict[str, Any]
 ) -> dict[str, Any]:
     version, p = predicted
     speeds = [{"speed": s.speed, "probability": p.get((v.id, s.speed))} for s in v.speeds]
-    return {"predicted_transfer": {"model_version": version, "speeds": speeds}}
+    return {"predicted_transfer": {"model_version": version, **robot, "speeds": speeds}}
 
 
 def _print_list(
     views: list[CandidateView],
     as_json: bool,
     predicted: tuple[int, dict[tuple[str, float], float]] | None,
+    robot: dict[str, Any] | None = None,
 ) -> None:
     """The listing; with a stored predictor, each judged speed's P(transfer) too (in
-    JSON as ``predicted_transfer`` beside the candidate view's own keys)."""
+    JSON as ``predicted_transfer`` beside the candidate view's own keys; for a robot,
+    with its name, its outcomes and the logit shift they gave)."""
     if as_json:
-        extra = (lambda v: _predicted(v, predicted)) if predicted is not None else lambda v: {}
+        extra = (
+            (lambda v: _predicted(v, predicted, robot or {}))
+            if predicted is not None
+            else lambda v: {}
+        )
         print(json.dumps([v.to_dict() | extra(v) for v in views]))
         return
     version, p = predicted if predicted is not None else (0, {})
@@ -276,9 +282,8 @@ def _predictor(args: argparse.Namespace) -> int:
     return 0
 
 
-def _robot_line(store: GateStore, robot: str) -> str:
-    """What the listing's p rests on for ``robot``."""
-    known = robot_shift(store, robot)
+def _robot_line(robot: str, known: tuple[float, int] | None) -> str:
+    """What the listing's p rests on for ``robot`` (its shift and outcomes, if a model)."""
     if known is None:
         return f"{robot}: no predictor model in the store (fit one: dualsim-gate predictor)"
     b, n = known
@@ -317,10 +322,14 @@ def run(args: argparse.Namespace) -> int:
     with RunStore(args.db) as store:
         gate = _offline_gate(store, args)
         if args.command == "list":
+            known = robot_shift(gate.candidates, args.robot) if args.robot else None
             if args.robot and not args.json:
-                print(_robot_line(gate.candidates, args.robot))
+                print(_robot_line(args.robot, known))
+            robot = None
+            if args.robot and known is not None:
+                robot = {"robot": args.robot, "robot_outcomes": known[1], "robot_shift": known[0]}
             predicted = predictions(gate.candidates, args.robot)
-            _print_list(gate.listing(), args.json, predicted)
+            _print_list(gate.listing(), args.json, predicted, robot)
             return 0
         if args.command == "ledger":
             return _ledger(gate.candidates, args)

@@ -324,6 +324,9 @@ def test_list_for_a_robot_shifts_p_by_its_executions(tmp_path, separable, capsys
     robot = json.loads(listing(capsys, "--db", str(separable), "--json", "--robot", "nao-7"))
     p = [c["predicted_transfer"]["speeds"][0]["probability"] for c in (fleet[-1], robot[-1])]
     assert p[1] < p[0]
+    on = robot[-1]["predicted_transfer"]
+    assert (on["robot"], on["robot_outcomes"]) == ("nao-7", 6) and on["robot_shift"] < 0
+    assert "robot" not in fleet[-1]["predicted_transfer"]
     text = listing(capsys, "--db", str(separable), "--robot", "nao-7")
     assert text.startswith("nao-7: 6 outcomes on it: odds of a transfer 0.")
     assert "no outcomes on it yet" in listing(capsys, "--db", str(separable), "--robot", "nao-8")
