@@ -69,8 +69,9 @@ def _margin(ep: Episode) -> str:
     m = min_margin(ep.path)
     if math.isnan(m):
         return "-"
-    where = "inside" if m > 0 else "outside"
-    return f"{100 * m:+.1f} cm (centre of mass {where} the feet's support at its closest)"
+    if m > 0:
+        return f"{100 * m:+.1f} cm (the centre of mass inside the feet's support throughout)"
+    return f"{100 * m:+.1f} cm (at its closest, leaning out of the support or on a foot's edge)"
 
 
 def main(argv: list[str] | None = None) -> int:
