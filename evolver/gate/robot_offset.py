@@ -51,12 +51,17 @@ def shifted(p: np.ndarray, b: float) -> np.ndarray:
     return 1.0 / (1.0 + np.exp(-(_logit(np.asarray(p, float)) + b)))
 
 
-def outcome_shift(model: Model, outcomes: Sequence[Sample]) -> float:
-    """The shift a robot's labelled ``outcomes`` give ``model`` (0 without any)."""
+def robot_probabilities(
+    model: Model, rows: np.ndarray, outcomes: Sequence[Sample]
+) -> tuple[np.ndarray, float]:
+    """P(transfer) of feature ``rows`` on a robot whose labelled ``outcomes`` are these,
+    and the shift they gave (0 without any)."""
+    p = model.probability(rows)
     if not outcomes:
-        return 0.0
+        return p, 0.0
     x, y = matrix(outcomes)
-    return shift(model.probability(x), y)
+    b = shift(model.probability(x), y)
+    return shifted(p, b), b
 
 
 def by_reality_after(
@@ -79,7 +84,7 @@ def by_reality_after(
         seen = [own[i] for i in order[:revealed]]
         rest = [own[i] for i in order[revealed:]]
         model = fit(train)
-        q = shifted(model.probability(matrix(rest)[0]), outcome_shift(model, seen))
+        q, _ = robot_probabilities(model, matrix(rest)[0], seen)
         p += q.tolist()
         cut += [model.threshold] * len(rest)
         held += rest
