@@ -63,6 +63,7 @@
     backlash = [0.0, 0.03]          # rad of gear play
     floor_stiffness = [5e4, 5e6]    # N/m, log-uniform: foam mat to hard floor
     floor_tilt = 1.0                # deg at most, any direction
+    friction_cones = ["pyramidal", "elliptic"]  # taken in turn: K >= 2 trials meet both
 
 Unknown keys, wrong types and out-of-range values are refused with the key's
 dotted name.

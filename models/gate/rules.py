@@ -26,7 +26,7 @@ from models.checks import integer, number
 from models.errors import InputError
 from models.motion.speed import SETTLE_S
 from models.task.episode import Episode
-from models.task.scenario import MIN_FLOOR_STIFFNESS, Scenario
+from models.task.scenario import MIN_FLOOR_STIFFNESS, SCENARIO_CONES, Scenario
 from models.vocab import ENGINES, Verdict
 
 
@@ -34,7 +34,8 @@ from models.vocab import ENGINES, Verdict
 class Perturbation:
     """What varies between real NAOs and the floors they play on: each trial draws from
     every range (uniformly; the floor's stiffness log-uniformly; the tilt up to its
-    bound, in any direction), seeded per candidate, stage and trial. The defaults are
+    bound, in any direction), seeded per candidate, stage and trial, and takes the
+    friction models in turn (trial k the k-th, so K >= 2 trials meet both). The defaults are
     estimates of that variation (the README's gate section gives them with their
     reasons); the gate never reads a reality file."""
 
@@ -52,6 +53,9 @@ class Perturbation:
     backlash: tuple[float, float] = (0.0, 0.03)
     floor_stiffness: tuple[float, float] = (5e4, 5e6)
     floor_tilt: float = 1.0
+    #: The friction models the trials take in turn (empty: the stage engine's own): a real
+    #: floor's friction is neither cone, so a verdict must hold under both.
+    friction_cones: tuple[str, ...] = ("pyramidal", "elliptic")
 
     def __post_init__(self) -> None:
         for name in RANGES:
@@ -70,6 +74,12 @@ class Perturbation:
         number("gate.perturb.com_jitter", self.com_jitter, 0.0, 0.05)
         number("gate.perturb.ball_offset", self.ball_offset, 0.0, 0.2)
         number("gate.perturb.floor_tilt", self.floor_tilt, 0.0, 10.0)
+        cones = self.friction_cones
+        if not isinstance(cones, list | tuple) or not all(c in FRICTION_CONES for c in cones):
+            raise InputError(
+                f"gate.perturb.friction_cones: {cones!r} must be a list of {FRICTION_CONES}"
+            )
+        object.__setattr__(self, "friction_cones", tuple(cones))
 
     def trial(self, candidate: str, stage: int, trial: int) -> Scenario:
         digest = hashlib.sha256(f"{candidate}/{stage}/{trial}".encode()).digest()
@@ -88,10 +98,15 @@ class Perturbation:
             floor_stiffness=float(np.exp(rng.uniform(k_lo, k_hi))),
             floor_tilt=float(rng.uniform(0.0, self.floor_tilt)),
             floor_tilt_dir=float(rng.uniform(-180.0, 180.0)),
+            friction_cone=self.friction_cones[trial % len(self.friction_cones)]
+            if self.friction_cones
+            else "",
             seed=seed,
         )
 
 
+#: The friction models a gate trial may draw.
+FRICTION_CONES = tuple(c for c in SCENARIO_CONES if c)
 #: The perturbations drawn uniformly from a [low, high] range.
 RANGES = (
     "friction", "ball_friction", "ball_rolling", "mass_scale", "latency",

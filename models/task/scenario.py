@@ -8,7 +8,7 @@ A scenario file is JSON with any of these keys (the rest keep their defaults)::
      "ball_offset": [0.0, 0.0], "latency": 0.0,
      "stiffness_scale": 1.0, "damping_scale": 1.0, "torque_scale": 1.0, "backlash": 0.0,
      "floor_stiffness": 0.0, "floor_damping": 0.0, "floor_tilt": 0.0, "floor_tilt_dir": 0.0,
-     "seed": 0}
+     "friction_cone": "", "seed": 0}
 """
 
 from __future__ import annotations
@@ -33,6 +33,8 @@ SINK_LIMIT_M = 0.01
 MIN_FLOOR_STIFFNESS = 5.3 * G / SINK_LIMIT_M
 #: Offsets the centre-of-mass draws from the mass draws (the same seed, other numbers).
 COM_SEED = 7919
+#: A scenario's friction model: the settings' own (""), or one of the two every engine has.
+SCENARIO_CONES = ("", "pyramidal", "elliptic")
 
 
 @dataclass(frozen=True)
@@ -66,6 +68,11 @@ class Scenario:
     #: from the robot's forward x towards its left y).
     floor_tilt: float = 0.0
     floor_tilt_dir: float = 0.0
+    #: The friction model of this episode's contacts, "pyramidal" or "elliptic" (Coulomb's
+    #: cone); "" keeps the settings' own. Both approximate a real floor's friction, which
+    #: differs with the direction of slip (a carpet's grain), so no verdict should rest on
+    #: one of them.
+    friction_cone: str = ""
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -104,6 +111,10 @@ class Scenario:
             or not all(is_number(v) and abs(v) <= 1.0 for v in off)
         ):
             raise InputError(f"scenario ball_offset: {off!r} must be two numbers within 1 m")
+        if self.friction_cone not in SCENARIO_CONES:
+            raise InputError(
+                f"scenario friction_cone: {self.friction_cone!r} is not one of {SCENARIO_CONES}"
+            )
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise InputError(f"scenario seed: {self.seed!r} must be a non-negative integer")
         object.__setattr__(self, "ball_offset", (float(off[0]), float(off[1])))
@@ -133,8 +144,15 @@ class Scenario:
         return (
             self.mass_scale, self.mass_jitter, self.com_jitter, drawn, self.friction,
             self.ball_friction, self.ball_rolling, self.floor_stiffness, self.floor_damping,
-            self.floor_tilt, self.floor_tilt_dir,
+            self.floor_tilt, self.floor_tilt_dir, self.friction_cone,
         )  # fmt: skip
+
+    def cone(self, settings: str, engine_default: str) -> str:
+        """The friction cone in effect, "pyramidal" or "elliptic": this scenario's, else the
+        settings' (whose "default" is the engine's own)."""
+        if self.friction_cone:
+            return self.friction_cone
+        return engine_default if settings == "default" else settings
 
     def gravity(self) -> tuple[float, float, float]:
         """Gravity in the world (m/s^2): tilting it is tilting the floor."""
@@ -165,8 +183,12 @@ class Scenario:
         return content_id(self.to_dict())
 
     def to_dict(self) -> dict[str, Any]:
+        """Without ``friction_cone`` when it keeps the settings' own: the ids of every
+        episode stored before it existed stay valid."""
         d = asdict(self)
         d["ball_offset"] = list(self.ball_offset)
+        if not self.friction_cone:
+            del d["friction_cone"]
         return d
 
     @classmethod

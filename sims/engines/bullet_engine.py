@@ -54,8 +54,6 @@ class BulletEngine:
             numSolverIterations=self.settings.solver_iterations,
             numSubSteps=0,
             deterministicOverlappingPairs=1,
-            # Bullet's implicit cone is its default; "pyramidal" asks for the pyramid.
-            enableConeFriction=int(self.settings.friction_cone != "pyramidal"),
         )
         p.setGravity(0, 0, -9.81)
         self._applied = Applied(self.settings.servo)
@@ -155,8 +153,9 @@ class BulletEngine:
         self._ground, self._fall_floor = self._floors[sprung]
 
     def _apply(self, scenario: Scenario) -> None:
-        """Masses, friction, the floor and gravity (``restoreState`` leaves dynamics as they
-        were set). A centre-of-mass offset would need the robot loaded anew."""
+        """Masses, friction (and its cone), the floor and gravity (``restoreState`` leaves
+        dynamics as they were set). A centre-of-mass offset would need the robot loaded
+        anew."""
         if scenario.com_jitter:
             raise InputError(
                 "scenario com_jitter: PyBullet cannot move a link's centre of mass without "
@@ -193,6 +192,9 @@ class BulletEngine:
                 )
         self._use_floors(sprung)
         p.setGravity(*scenario.gravity())
+        # Bullet's implicit cone is its default; "pyramidal" asks for the pyramid.
+        cone = scenario.cone(self.settings.friction_cone, "elliptic")
+        p.setPhysicsEngineParameter(enableConeFriction=int(cone == "elliptic"))
 
     def _motors_off(self) -> None:
         """Torque mode: PyBullet's own velocity motors would hold every joint."""

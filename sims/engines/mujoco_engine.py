@@ -20,6 +20,8 @@ from models.task.scenario import Scenario
 from models.task.settings import SimSettings
 from sims.engines.base import CAMERA, Applied, setup
 
+CONES = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}
+
 
 class MujocoEngine:
     name = "mujoco"
@@ -81,7 +83,8 @@ class MujocoEngine:
         self.physics_s = 0.0
 
     def _apply(self, scenario: Scenario) -> None:
-        """Write the scenario's masses, centres of mass, friction, floor and gravity."""
+        """Write the scenario's masses, centres of mass, friction (and its cone), floor and
+        gravity."""
         m, d = self.model, self.data
         names = list(self._robot_bodies.values())
         factors = scenario.link_mass_factors(names)
@@ -102,6 +105,7 @@ class MujocoEngine:
         m.geom_solref[self._ground], m.geom_solimp[self._ground] = solref, solimp
         m.pair_solref[0], m.pair_solimp[0] = solref, solimp
         m.opt.gravity[:] = scenario.gravity()
+        m.opt.cone = CONES[scenario.cone(self.settings.friction_cone, "pyramidal")]
         mujoco.mj_setConst(m, d)
 
     def control(self, targets: np.ndarray) -> None:

@@ -7,6 +7,7 @@ import os
 import secrets
 import stat
 import threading
+from dataclasses import replace
 
 import pytest
 
@@ -155,6 +156,15 @@ def test_trial_perturbations_are_seeded_per_candidate_and_trial_and_in_range():
         assert p.floor_stiffness[0] <= s.floor_stiffness <= p.floor_stiffness[1]
         assert 0.0 <= s.floor_tilt <= p.floor_tilt
         assert (s.mass_jitter, s.com_jitter) == (p.mass_jitter, p.com_jitter)
+
+
+def test_trials_take_the_friction_cones_in_turn_and_none_keeps_the_engines_own():
+    cones = [Perturbation().trial("c1", 0, k).friction_cone for k in range(1, 6)]
+    assert cones == ["elliptic", "pyramidal", "elliptic", "pyramidal", "elliptic"]
+    own = Perturbation(friction_cones=())
+    assert {own.trial("c1", 0, k).friction_cone for k in range(1, 6)} == {""}
+    # the other draws are the same whichever cones the trials take
+    assert own.trial("c1", 0, 2) == replace(Perturbation().trial("c1", 0, 2), friction_cone="")
 
 
 def test_a_signed_ticket_verifies_for_exactly_its_motion_target_and_speed():

@@ -95,10 +95,11 @@ def test_a_toml_file_loads_with_its_overrides(tmp_path):
         kick_share = 0.4
         [[gate.stages]]
         engine = "mujoco"
-        perturb = { floor_stiffness = [1e5, 1e6] }
+        perturb = { floor_stiffness = [1e5, 1e6], friction_cones = ["pyramidal"] }
         """,
     )
     c = RunConfig.load(path)
+    assert c.gate.stages[0].perturb.friction_cones == ("pyramidal",)
     assert (c.seed, c.population, c.generations, c.engine) == (7, 50, 20, "mujoco")
     assert c.perturbed_trials == 2 and len(c.evolution_scenarios()) == 3
     assert c.gate.thresholds.kick_share == 0.4
@@ -135,6 +136,14 @@ def test_a_sim_timestep_that_divides_the_control_period_is_accepted(tmp_path):
 
 
 # --- refusals naming the dotted key ----------------------------------------------------------
+
+
+def test_an_unknown_friction_cone_is_refused_by_its_dotted_name(tmp_path):
+    path = write(
+        tmp_path, '[[gate.stages]]\nengine = "mujoco"\nperturb = { friction_cones = ["round"] }\n'
+    )
+    with pytest.raises(InputError, match=r"gate\.perturb\.friction_cones: \['round'\]"):
+        RunConfig.load(path)
 
 
 def test_an_unknown_section_is_refused(tmp_path):

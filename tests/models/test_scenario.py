@@ -205,3 +205,20 @@ def test_jitter_spread_is_the_relative_deviation():
     )
     assert f.mean() == pytest.approx(2.0, abs=0.02)
     assert f.std() == pytest.approx(0.2, rel=0.1)
+
+
+def test_a_friction_cone_is_kept_and_the_settings_own_leaves_the_stored_ids_alone():
+    # "": the settings' cone; written only when it is another, so every episode id
+    # stored before scenarios had a cone stays the same.
+    assert "friction_cone" not in Scenario(friction=0.7).to_dict()
+    assert (
+        Scenario(friction=0.7).scenario_id()
+        != Scenario(friction=0.7, friction_cone="elliptic").scenario_id()
+    )
+    s = Scenario(friction_cone="pyramidal")
+    assert Scenario.from_dict(json.loads(json.dumps(s.to_dict()))) == s
+    assert s.cone("elliptic", "elliptic") == "pyramidal"
+    assert Scenario().cone("default", "elliptic") == "elliptic"
+    assert Scenario().cone("pyramidal", "elliptic") == "pyramidal"
+    with pytest.raises(InputError, match=r"scenario friction_cone: 'cone'"):
+        Scenario.from_dict({"friction_cone": "cone"})

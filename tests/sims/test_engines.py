@@ -197,7 +197,8 @@ def test_reset_gives_exactly_what_a_fresh_load_gives(engine):
         latency=0.02,
         seed=3,
     )
-    run_episode(engine, sample_kick(), Scenario(friction=1.3))  # leave some state behind
+    # Leave some state behind, the other friction cone among it.
+    run_episode(engine, sample_kick(), Scenario(friction=1.3, friction_cone="pyramidal"))
     reused = [run_episode(engine, m, scenario) for m in motions]
     fresh_engine = make_engine(engine.name, default_settings(engine.name))
     try:
@@ -205,6 +206,24 @@ def test_reset_gives_exactly_what_a_fresh_load_gives(engine):
     finally:
         fresh_engine.close()
     assert all(_same(a, b) for a, b in zip(reused, fresh, strict=True))
+
+
+@pytest.mark.parametrize("cone", ["pyramidal", "elliptic"])
+def test_a_scenarios_friction_cone_plays_as_settings_of_that_cone_do(engine, cone):
+    own = make_engine(engine.name, engine.settings.with_(friction_cone=cone))
+    try:
+        expected = run_episode(own, sample_kick(), Scenario())
+    finally:
+        own.close()
+    assert _same(run_episode(engine, sample_kick(), Scenario(friction_cone=cone)), expected)
+
+
+def test_the_two_friction_cones_play_the_sample_kick_differently(engine):
+    pyramid, cone = (
+        run_episode(engine, sample_kick(), Scenario(friction_cone=c))
+        for c in ("pyramidal", "elliptic")
+    )
+    assert pyramid.fitness != cone.fitness
 
 
 def test_the_sample_kick_stays_up_and_moves_the_ball_forward(engine):
