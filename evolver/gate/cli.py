@@ -328,7 +328,7 @@ def run(args: argparse.Namespace) -> int:
             robot = None
             if args.robot and known is not None:
                 robot = {"robot": args.robot, "robot_outcomes": known[1], "robot_shift": known[0]}
-            predicted = predictions(gate.candidates, args.robot)
+            predicted = predictions(gate.candidates, known[0] if known else 0.0)
             _print_list(gate.listing(), args.json, predicted, robot)
             return 0
         if args.command == "ledger":

@@ -14,8 +14,8 @@ from typing import Any
 import numpy as np
 
 from evolver.gate.features import FEATURES, Sample, candidate_features, samples
-from evolver.gate.predictor import Model, by_reality, by_run, fit, matrix, split
-from evolver.gate.robot_offset import by_reality_after, robot_probabilities, shift
+from evolver.gate.predictor import Model, by_reality, by_run, fit, split
+from evolver.gate.robot_offset import by_reality_after, outcome_shift, shifted
 from evolver.gate.tables import GateStore
 from evolver.store import RunStore
 
@@ -77,11 +77,11 @@ class ModelStore:
 
 
 def predictions(
-    store: GateStore, robot: str | None = None
+    store: GateStore, robot_logit_shift: float = 0.0
 ) -> tuple[int, dict[tuple[str, float], float]] | None:
     """The latest model's version and P(transfer) per (candidate, judged speed), or None
     when the store holds no model, or only one fitted on other features (fit it again).
-    For a ``robot``, shifted by its own outcomes in the store (:func:`robot_shift`)."""
+    On a robot, shifted by its :func:`robot_shift`."""
     stored = ModelStore(store.store).latest()
     if stored is None or stored.model.feature_names != FEATURES:
         return None
@@ -89,9 +89,7 @@ def predictions(
     keys = list(rows)
     if not keys:
         return stored.version, {}
-    x = np.array([rows[k][0] for k in keys])
-    own = robot_outcomes(store, robot) if robot else []
-    p, _ = robot_probabilities(stored.model, x, own)
+    p = shifted(stored.model.probability(np.array([rows[k][0] for k in keys])), robot_logit_shift)
     return stored.version, {k: float(q) for k, q in zip(keys, p, strict=True)}
 
 
@@ -107,10 +105,7 @@ def robot_shift(store: GateStore, robot: str) -> tuple[float, int] | None:
     if stored is None or stored.model.feature_names != FEATURES:
         return None
     own = robot_outcomes(store, robot)
-    if not own:
-        return 0.0, 0
-    x, y = matrix(own)
-    return shift(stored.model.probability(x), y), len(own)
+    return outcome_shift(stored.model, own), len(own)
 
 
 def train(

@@ -51,17 +51,12 @@ def shifted(p: np.ndarray, b: float) -> np.ndarray:
     return 1.0 / (1.0 + np.exp(-(_logit(np.asarray(p, float)) + b)))
 
 
-def robot_probabilities(
-    model: Model, rows: np.ndarray, outcomes: Sequence[Sample]
-) -> tuple[np.ndarray, float]:
-    """P(transfer) of feature ``rows`` on a robot whose labelled ``outcomes`` are these,
-    and the shift they gave (0 without any)."""
-    p = model.probability(rows)
+def outcome_shift(model: Model, outcomes: Sequence[Sample]) -> float:
+    """The shift a robot's labelled ``outcomes`` give ``model`` (0 without any)."""
     if not outcomes:
-        return p, 0.0
+        return 0.0
     x, y = matrix(outcomes)
-    b = shift(model.probability(x), y)
-    return shifted(p, b), b
+    return shift(model.probability(x), y)
 
 
 def by_reality_after(
@@ -84,7 +79,7 @@ def by_reality_after(
         seen = [own[i] for i in order[:revealed]]
         rest = [own[i] for i in order[revealed:]]
         model = fit(train)
-        q, _ = robot_probabilities(model, matrix(rest)[0], seen)
+        q = shifted(model.probability(matrix(rest)[0]), outcome_shift(model, seen))
         p += q.tolist()
         cut += [model.threshold] * len(rest)
         held += rest

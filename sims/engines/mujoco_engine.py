@@ -169,21 +169,10 @@ class MujocoEngine:
     def sole_contacts(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """The feet's contacts with the ground; ``mj_contactForce`` gives each in its contact
         frame, whose first axis is the normal."""
-        m, d, ground, links, force = (
-            self.model,
-            self.data,
-            self._ground,
-            self._geom_link,
-            self._force,
-        )
+        m, d, force = self.model, self.data, self._force
         contact = d.contact
-        found: dict[str, list[int]] = {link: [] for link in FOOT_LINKS}
-        for i, (a, b) in enumerate(contact.geom[: d.ncon].tolist()):
-            rows = found.get(links[b] if a == ground else links[a] if b == ground else "")
-            if rows is not None:
-                rows.append(i)
         out = {}
-        for link, rows in found.items():
+        for link, rows in self._foot_contacts().items():
             normal = np.empty(len(rows))
             for k, i in enumerate(rows):
                 mujoco.mj_contactForce(m, d, i, force)
@@ -194,13 +183,18 @@ class MujocoEngine:
         return out
 
     def support_points(self) -> np.ndarray:
+        rows = [i for found in self._foot_contacts().values() for i in found]
+        return self.data.contact.pos[rows].reshape(-1, 3).copy()
+
+    def _foot_contacts(self) -> dict[str, list[int]]:
+        """Per foot link, the indices of its contacts with the ground now."""
         d, ground, links = self.data, self._ground, self._geom_link
-        rows = [
-            i
-            for i, (a, b) in enumerate(d.contact.geom[: d.ncon].tolist())
-            if (links[b] if a == ground else links[a] if b == ground else "") in FOOT_LINKS
-        ]
-        return d.contact.pos[rows].reshape(-1, 3).copy()
+        found: dict[str, list[int]] = {link: [] for link in FOOT_LINKS}
+        for i, (a, b) in enumerate(d.contact.geom[: d.ncon].tolist()):
+            rows = found.get(links[b] if a == ground else links[a] if b == ground else "")
+            if rows is not None:
+                rows.append(i)
+        return found
 
     def link_masses(self) -> dict[str, float]:
         return {link: float(self.model.body_mass[i]) for i, link in self._robot_bodies.items()}
