@@ -2,11 +2,13 @@
 
 ``0`` done; ``1`` the work failed (a pool lost, workers that would not start, a file
 that could not be written); ``2`` bad input (a flag, a file, a value: the line names
-it); ``130`` interrupted. stdout stays for data.
+it); ``130`` interrupted; ``141`` (as a shell tool killed by SIGPIPE) the reader of
+stdout went away, as ``| head`` does: no traceback. stdout stays for data.
 """
 
 from __future__ import annotations
 
+import os
 import sys
 from collections.abc import Callable
 from enum import IntEnum
@@ -19,6 +21,7 @@ class ExitCode(IntEnum):
     FAILED = 1
     BAD_INPUT = 2
     INTERRUPTED = 130
+    OUTPUT_CLOSED = 141
 
 
 def fail(prog: str, message: str, code: ExitCode = ExitCode.FAILED) -> int:
@@ -42,3 +45,7 @@ def run_command(
         return fail(prog, str(exc), ExitCode.FAILED)
     except KeyboardInterrupt:
         return ExitCode.INTERRUPTED
+    except BrokenPipeError:
+        # What is still buffered for stdout would fail again at exit: send it nowhere.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return ExitCode.OUTPUT_CLOSED

@@ -154,3 +154,17 @@ def test_the_console_without_a_terminal_says_so_and_exits_at_once(tmp_path, args
     assert proc.returncode == 2
     assert "needs a terminal" in proc.stderr and "Traceback" not in proc.stderr
     assert not folder.exists()  # nothing was started
+
+
+def test_a_reader_that_stops_early_ends_a_command_without_a_traceback():
+    # Every command's body runs in run_command; `| head` closes the pipe mid-output.
+    body = "lambda: [print('candidate ' * 20) for _ in range(200_000)] and 0"
+    script = f"import sys; from runtime.cli import run_command; sys.exit(run_command('x', {body}))"
+    writer = subprocess.Popen(
+        [sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    assert writer.stdout is not None and writer.stderr is not None
+    assert writer.stdout.readline().startswith(b"candidate")
+    writer.stdout.close()
+    assert writer.wait(timeout=60) == 141
+    assert writer.stderr.read() == b""
