@@ -10,6 +10,7 @@ them are generous bounds, the benchmark reports medians.
 from __future__ import annotations
 
 import os
+import re
 import shlex
 import signal
 import subprocess
@@ -697,7 +698,11 @@ def test_a_hot_joint_refuses_executions_with_its_name_and_the_state_says_so(tmp_
         before = still(stack)
         refused = stack.execute(sample_kick(), 0.5)
         assert isinstance(refused, Refused) and refused.code == "health"
-        assert f"{state.hottest_joint} is at" in refused.reason and "cool down" in refused.reason
+        # The hottest joint may change between the state read and the refusal: each
+        # names the joint that was hottest when it was made.
+        hot = re.match(r"(\w+) is at (\d+) deg C, above the limit of 25", refused.reason)
+        assert hot and hot[1] in JOINT_NAMES and int(hot[2]) >= 25, refused.reason
+        assert "cool down" in refused.reason
         assert still(stack) == before
 
 
