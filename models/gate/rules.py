@@ -34,10 +34,10 @@ from models.vocab import ENGINES, Verdict
 class Perturbation:
     """What varies between real NAOs and the floors they play on: each trial draws from
     every range (uniformly; the floor's stiffness log-uniformly; the tilt up to its
-    bound, in any direction), seeded per candidate, stage and trial, and takes the
-    friction models in turn (trial k the k-th, so K >= 2 trials meet both). The defaults are
-    estimates of that variation (the README's gate section gives them with their
-    reasons); the gate never reads a reality file."""
+    bound, in any direction), seeded per candidate, stage and trial, and the trials take
+    the friction models in turn (so K >= 2 trials meet both). The defaults are estimates
+    of that variation (the README's gate section gives them with their reasons); the gate
+    never reads a reality file."""
 
     friction: tuple[float, float] = (0.6, 1.3)
     ball_friction: tuple[float, float] = (0.7, 1.3)
