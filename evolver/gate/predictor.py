@@ -212,11 +212,17 @@ def cross_validate(
             p += model.probability(matrix(test)[0]).tolist()
             cut += [model.threshold] * len(test)
             held += test
+    out = pooled(p, cut, held) | {"groups": groups}
+    return out | ({"left_out_seen_candidates": dropped} if unseen_candidates else {})
+
+
+def pooled(p: Sequence[float], cut: Sequence[float], held: Sequence[Sample]) -> dict[str, Any]:
+    """The figures of held-out predictions ``p`` (each with its model's ``cut``) pooled
+    over the groups held out in turn, with the reality-blind ceiling on those rows."""
     y = matrix(held)[1] if held else np.array([])
     rule = np.array([s.validated for s in held], dtype=int)
-    out = metrics(np.array(p), y, rule, np.array(cut)) | {"groups": groups}
-    out["auc_ceiling"] = reality_blind_ceiling(held)
-    return out | ({"left_out_seen_candidates": dropped} if unseen_candidates else {})
+    out = metrics(np.array(p), y, rule, np.array(cut))
+    return out | {"auc_ceiling": reality_blind_ceiling(held)}
 
 
 def by_reality(samples: Sequence[Sample]) -> dict[str, Any]:

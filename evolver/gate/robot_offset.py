@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from evolver.gate.features import Sample
-from evolver.gate.predictor import Model, fit, matrix, metrics, reality_blind_ceiling
+from evolver.gate.predictor import Model, fit, matrix, pooled
 
 #: The prior's spread of a robot's shift, in logits (estimated: a robot whose odds of a
 #: transfer are e times the fleet's is one standard deviation out).
@@ -83,11 +83,7 @@ def by_reality_after(
         p += q.tolist()
         cut += [model.threshold] * len(rest)
         held += rest
-    y = matrix(held)[1] if held else np.array([])
-    rule = np.array([s.validated for s in held], dtype=int)
-    out = metrics(np.array(p), y, rule, np.array(cut)) if held else metrics(*[np.array([])] * 3)
-    ceiling = reality_blind_ceiling(held) if held else None
-    return out | {"groups": groups, "revealed": revealed, "auc_ceiling": ceiling}
+    return pooled(p, cut, held) | {"groups": groups, "revealed": revealed}
 
 
 def describe(b: float, n: int) -> str:

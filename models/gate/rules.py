@@ -26,7 +26,8 @@ from models.checks import integer, number
 from models.errors import InputError
 from models.motion.speed import SETTLE_S
 from models.task.episode import Episode
-from models.task.scenario import MIN_FLOOR_STIFFNESS, SCENARIO_CONES, Scenario
+from models.task.scenario import MIN_FLOOR_STIFFNESS, Scenario
+from models.task.settings import CONE_MODELS
 from models.vocab import ENGINES, Verdict
 
 
@@ -75,9 +76,9 @@ class Perturbation:
         number("gate.perturb.ball_offset", self.ball_offset, 0.0, 0.2)
         number("gate.perturb.floor_tilt", self.floor_tilt, 0.0, 10.0)
         cones = self.friction_cones
-        if not isinstance(cones, list | tuple) or not all(c in FRICTION_CONES for c in cones):
+        if not isinstance(cones, list | tuple) or not all(c in CONE_MODELS for c in cones):
             raise InputError(
-                f"gate.perturb.friction_cones: {cones!r} must be a list of {FRICTION_CONES}"
+                f"gate.perturb.friction_cones: {cones!r} must be a list of {CONE_MODELS}"
             )
         object.__setattr__(self, "friction_cones", tuple(cones))
 
@@ -105,8 +106,6 @@ class Perturbation:
         )
 
 
-#: The friction models a gate trial may draw.
-FRICTION_CONES = tuple(c for c in SCENARIO_CONES if c)
 #: The perturbations drawn uniformly from a [low, high] range.
 RANGES = (
     "friction", "ball_friction", "ball_rolling", "mass_scale", "latency",

@@ -24,7 +24,7 @@ from models.errors import InputError
 from models.files import is_number, read_json
 from models.ids import content_id
 from models.robot.body import Contacts
-from models.task.settings import Servo
+from models.task.settings import CONE_MODELS, Servo
 
 G = 9.81
 #: A sprung floor must be stiff enough not to sink the standing robot past this (m).
@@ -34,7 +34,7 @@ MIN_FLOOR_STIFFNESS = 5.3 * G / SINK_LIMIT_M
 #: Offsets the centre-of-mass draws from the mass draws (the same seed, other numbers).
 COM_SEED = 7919
 #: A scenario's friction model: the settings' own (""), or one of the two every engine has.
-SCENARIO_CONES = ("", "pyramidal", "elliptic")
+SCENARIO_CONES = ("", *CONE_MODELS)
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,9 @@ from models.ids import content_id
 from models.robot.body import Contacts
 from models.vocab import ENGINES
 
-FRICTION_CONES = ("default", "pyramidal", "elliptic")
+#: The two friction models every engine has (a pyramid of facets, Coulomb's cone).
+CONE_MODELS = ("pyramidal", "elliptic")
+FRICTION_CONES = ("default", *CONE_MODELS)
 INTEGRATORS = ("implicitfast", "euler", "implicit", "rk4")
 SOLVERS = ("newton", "cg", "pgs")
 
