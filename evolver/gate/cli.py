@@ -28,7 +28,7 @@ import zenoh
 from evolver.gate.api import GateAPI
 from evolver.gate.ledger import format_ledger, ledger
 from evolver.gate.predictor import calibration_text, figures_text
-from evolver.gate.predictor_store import predictions, robot_shift, train
+from evolver.gate.predictor_store import Predicted, predictions, train
 from evolver.gate.robot_offset import describe
 from evolver.gate.service import Gate
 from evolver.gate.study import format_table, run_study, study_table
@@ -174,32 +174,31 @@ def _ask_evolver(
     return None
 
 
-def _predicted(
-    v: CandidateView, predicted: tuple[int, dict[tuple[str, float], float]], robot: dict[str, Any]
-) -> dict[str, Any]:
-    version, p = predicted
-    speeds = [{"speed": s.speed, "probability": p.get((v.id, s.speed))} for s in v.speeds]
-    return {"predicted_transfer": {"model_version": version, **robot, "speeds": speeds}}
+def _predicted(v: CandidateView, predicted: Predicted, robot: str) -> dict[str, Any]:
+    speeds = [{"speed": s.speed, "probability": predicted.p.get((v.id, s.speed))} for s in v.speeds]
+    on = (
+        {
+            "robot": robot,
+            "robot_outcomes": predicted.robot_outcomes,
+            "robot_shift": predicted.robot_shift,
+        }
+        if robot
+        else {}
+    )
+    return {"predicted_transfer": {"model_version": predicted.version, **on, "speeds": speeds}}
 
 
 def _print_list(
-    views: list[CandidateView],
-    as_json: bool,
-    predicted: tuple[int, dict[tuple[str, float], float]] | None,
-    robot: dict[str, Any] | None = None,
+    views: list[CandidateView], as_json: bool, predicted: Predicted | None, robot: str = ""
 ) -> None:
     """The listing; with a stored predictor, each judged speed's P(transfer) too (in
     JSON as ``predicted_transfer`` beside the candidate view's own keys; for a robot,
     with its name, its outcomes and the logit shift they gave)."""
     if as_json:
-        extra = (
-            (lambda v: _predicted(v, predicted, robot or {}))
-            if predicted is not None
-            else lambda v: {}
-        )
-        print(json.dumps([v.to_dict() | extra(v) for v in views]))
+        extra = (lambda v: _predicted(v, predicted, robot)) if predicted is not None else None
+        print(json.dumps([v.to_dict() | (extra(v) if extra else {}) for v in views]))
         return
-    version, p = predicted if predicted is not None else (0, {})
+    version, p = (predicted.version, predicted.p) if predicted is not None else (0, {})
     head = f"{'candidate':<16} {'gen':>4} {'primary':>8} {'state':<11} {'verdict':<10}"
     said = "; p = predicted transfer, model v" + str(version) if predicted is not None else ""
     print(f"{head} per speed: verdict (falls in its trials{said})")
@@ -282,14 +281,14 @@ def _predictor(args: argparse.Namespace) -> int:
     return 0
 
 
-def _robot_line(robot: str, known: tuple[float, int] | None) -> str:
+def _robot_line(robot: str, predicted: Predicted | None) -> str:
     """What the listing's p rests on for ``robot`` (its shift and outcomes, if a model)."""
-    if known is None:
+    if predicted is None:
         return f"{robot}: no predictor model in the store (fit one: dualsim-gate predictor)"
-    b, n = known
-    if n == 0:
+    if predicted.robot_outcomes == 0:
         return f"{robot}: no outcomes on it yet; p is the fleet's"
-    return f"{robot}: {describe(b, n)}; p is shifted by that"
+    said = describe(predicted.robot_shift, predicted.robot_outcomes)
+    return f"{robot}: {said}; p is shifted by that"
 
 
 def _ledger(store: GateStore, args: argparse.Namespace) -> int:
@@ -322,14 +321,10 @@ def run(args: argparse.Namespace) -> int:
     with RunStore(args.db) as store:
         gate = _offline_gate(store, args)
         if args.command == "list":
-            known = robot_shift(gate.candidates, args.robot) if args.robot else None
+            predicted = predictions(gate.candidates, args.robot or "")
             if args.robot and not args.json:
-                print(_robot_line(args.robot, known))
-            robot = None
-            if args.robot and known is not None:
-                robot = {"robot": args.robot, "robot_outcomes": known[1], "robot_shift": known[0]}
-            predicted = predictions(gate.candidates, known[0] if known else 0.0)
-            _print_list(gate.listing(), args.json, predicted, robot)
+                print(_robot_line(args.robot, predicted))
+            _print_list(gate.listing(), args.json, predicted, args.robot or "")
             return 0
         if args.command == "ledger":
             return _ledger(gate.candidates, args)

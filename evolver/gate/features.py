@@ -8,7 +8,7 @@ the one definition in :func:`models.gate.rules.outcome`) or a robot's execution
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -124,7 +124,7 @@ def _median(values: list[float]) -> float:
 
 
 def _engines(
-    store: GateStore, config: RunConfig | None, c: Candidate
+    store: GateStore, config: RunConfig | None, c: Candidate, trials: Sequence[Trial]
 ) -> tuple[float, float, float, float]:
     """The two engines' agreement where both played the motion unperturbed (evolution's
     speed, the gate's first stage against the primary's stored play): their ball travel
@@ -132,11 +132,7 @@ def _engines(
     primary = _primary_nominal(store, config, c)
     if config is None or primary is None:
         return math.nan, math.nan, math.nan, math.nan
-    first = [
-        t.episode
-        for t in store.trials(c.id)
-        if t.stage == 0 and t.trial == 0 and t.speed == config.speed
-    ]
+    first = [t.episode for t in trials if t.stage == 0 and t.trial == 0 and t.speed == config.speed]
     if not first:
         return math.nan, math.nan, math.nan, math.nan
     return (
@@ -156,13 +152,18 @@ def config_of(store: GateStore) -> RunConfig | None:
         return None
 
 
-def candidate_features(
-    store: GateStore,
-) -> dict[tuple[str, float], tuple[tuple[float, ...], bool]]:
-    """Per (candidate, speed the gate judged): its features and whether it was validated."""
+#: What :func:`candidate_features` gives: per (candidate, speed), features and verdict.
+Features = dict[tuple[str, float], tuple[tuple[float, ...], bool]]
+
+
+def candidate_features(store: GateStore, only: Collection[str] | None = None) -> Features:
+    """Per (candidate, speed the gate judged): its features and whether it was validated;
+    of the ``only`` candidates, if given."""
     config = config_of(store)
-    out: dict[tuple[str, float], tuple[tuple[float, ...], bool]] = {}
+    out: Features = {}
     for c in store.all():
+        if only is not None and c.id not in only:
+            continue
         trials = store.trials(c.id)
         for v in store.speeds(c.id):
             if v.verdict is None:
@@ -189,26 +190,31 @@ def features_at(
     at = [t for t in trials if t.speed == speed]
     if not at:
         return None
-    engines = _engines(store, config, c)
+    engines = _engines(store, config, c, trials)
     return speed_features(speed, at, reference_fitness, predicted_ball_dx, engines)
 
 
-def samples(store: GateStore, name: str) -> list[Sample]:
-    """Every labelled outcome of a store: its study plays and its robots' finished
-    executions (an aborted one says nothing of transfer and is left out)."""
-    features = candidate_features(store)
+def samples(
+    store: GateStore, name: str, reality: str | None = None, features: Features | None = None
+) -> list[Sample]:
+    """Every labelled outcome of a store (or only those on ``reality``, a robot or a study
+    reality): its study plays and its robots' finished executions (an aborted one says
+    nothing of transfer and is left out). ``features``: the store's, if already built."""
     hashes = {c.id: c.motion_hash for c in store.all()}
     verdicts = {(cid, v.speed): v for cid in hashes for v in store.speeds(cid)}
     labelled: list[tuple[str, float, str, bool]] = []
-    for row in store.studies():
+    for row in store.studies(reality):
         v = verdicts.get((row.candidate, row.speed))
         if v is not None:
             won = outcome(row.episode, v.predicted_ball_dx) == "transferred"
             labelled.append((row.candidate, row.speed, row.reality, won))
     for cid in hashes:
         for x in store.executions(cid):
-            if x.state in (ExecutionState.TRANSFERRED, ExecutionState.FELL):
+            finished = x.state in (ExecutionState.TRANSFERRED, ExecutionState.FELL)
+            if finished and reality in (None, x.robot):
                 labelled.append((cid, x.speed, x.robot, x.state == ExecutionState.TRANSFERRED))
+    if features is None:
+        features = candidate_features(store, {cid for cid, *_ in labelled})
     out = []
     for cid, speed, reality, won in labelled:
         known = features.get((cid, speed))

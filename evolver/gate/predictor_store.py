@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from evolver.gate.features import FEATURES, Sample, candidate_features, samples
+from evolver.gate.features import FEATURES, candidate_features, samples
 from evolver.gate.predictor import Model, by_reality, by_run, fit, split
 from evolver.gate.robot_offset import by_reality_after, outcome_shift, shifted
 from evolver.gate.tables import GateStore
@@ -76,36 +76,34 @@ class ModelStore:
         )
 
 
-def predictions(
-    store: GateStore, robot_logit_shift: float = 0.0
-) -> tuple[int, dict[tuple[str, float], float]] | None:
-    """The latest model's version and P(transfer) per (candidate, judged speed), or None
-    when the store holds no model, or only one fitted on other features (fit it again).
-    On a robot, shifted by its :func:`robot_shift`."""
+@dataclass(frozen=True)
+class Predicted:
+    """The latest model's P(transfer) per (candidate, judged speed); on a robot, shifted
+    by the logit its own outcomes (executions, and study plays of a reality of that name)
+    gave."""
+
+    version: int
+    p: dict[tuple[str, float], float]
+    robot_shift: float = 0.0
+    robot_outcomes: int = 0
+
+
+def predictions(store: GateStore, robot: str = "") -> Predicted | None:
+    """None when the store holds no model, or only one fitted on other features (fit it
+    again)."""
     stored = ModelStore(store.store).latest()
     if stored is None or stored.model.feature_names != FEATURES:
         return None
     rows = candidate_features(store)
+    shift, n = 0.0, 0
+    if robot:
+        own = samples(store, "", robot, rows)
+        shift, n = outcome_shift(stored.model, own), len(own)
     keys = list(rows)
     if not keys:
-        return stored.version, {}
-    p = shifted(stored.model.probability(np.array([rows[k][0] for k in keys])), robot_logit_shift)
-    return stored.version, {k: float(q) for k, q in zip(keys, p, strict=True)}
-
-
-def robot_outcomes(store: GateStore, robot: str) -> list[Sample]:
-    """The store's labelled outcomes on ``robot``: its executions (and study plays of a
-    reality of that name)."""
-    return [s for s in samples(store, "") if s.reality == robot]
-
-
-def robot_shift(store: GateStore, robot: str) -> tuple[float, int] | None:
-    """The latest model's logit shift for ``robot`` and the outcomes it rests on."""
-    stored = ModelStore(store.store).latest()
-    if stored is None or stored.model.feature_names != FEATURES:
-        return None
-    own = robot_outcomes(store, robot)
-    return outcome_shift(stored.model, own), len(own)
+        return Predicted(stored.version, {}, shift, n)
+    p = shifted(stored.model.probability(np.array([rows[k][0] for k in keys])), shift)
+    return Predicted(stored.version, {k: float(q) for k, q in zip(keys, p, strict=True)}, shift, n)
 
 
 def train(

@@ -297,10 +297,13 @@ class GateStore(ExecutionTable):
                 ],
             )
 
-    def studies(self) -> list[StudyRow]:
+    def studies(self, reality: str | None = None) -> list[StudyRow]:
+        """Every study play, or only those on ``reality``."""
+        where, args = ("WHERE reality = ?", (reality,)) if reality is not None else ("", ())
         with self.store._tx() as db:
             rows = db.execute(
-                "SELECT candidate, reality, speed, repeat, episode FROM studies"
-                " ORDER BY reality, speed, candidate, repeat"
+                f"SELECT candidate, reality, speed, repeat, episode FROM studies {where}"
+                " ORDER BY reality, speed, candidate, repeat",
+                args,
             ).fetchall()
         return [StudyRow(c, r, s, k, Episode.from_dict(json.loads(e))) for c, r, s, k, e in rows]

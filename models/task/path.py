@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -106,9 +107,37 @@ def sample(tilt_deg: float, com: Sequence[float] | np.ndarray, margin: float) ->
 
 
 def checked(value: object) -> tuple[Sample, ...]:
-    """A path as it arrives from another process: at most a few hundred 4-number rows."""
+    """A path as it arrives from another process: at most a few hundred 4-number rows.
+    Checked all at once (a store holds thousands); a faulty one is then named by row."""
     if not isinstance(value, list | tuple) or len(value) > 10 * SAMPLES:
         raise InputError(f"episode path: must be a list of at most {10 * SAMPLES} samples")
+    rows = _within_bounds(value)
+    return rows if rows is not None else _checked_by_row(value)
+
+
+_LOW = np.array([0.0, -1e3, -1e3, -NO_SUPPORT])
+_HIGH = np.array([180.0, 1e3, 1e3, NO_SUPPORT])
+
+
+def _within_bounds(value: list[Any] | tuple[Any, ...]) -> tuple[Sample, ...] | None:
+    shaped = all(
+        isinstance(row, list | tuple)
+        and len(row) == 4
+        and all(type(v) in (int, float) for v in row)
+        for row in value
+    )
+    if not shaped:
+        return None
+    try:
+        a = np.array(value, dtype=float).reshape(-1, 4)
+    except OverflowError:
+        return None
+    if not (np.isfinite(a).all() and (a >= _LOW).all() and (a <= _HIGH).all()):
+        return None
+    return tuple((r[0], r[1], r[2], r[3]) for r in a.tolist())
+
+
+def _checked_by_row(value: list[Any] | tuple[Any, ...]) -> tuple[Sample, ...]:
     out = []
     for k, row in enumerate(value):
         if not isinstance(row, list | tuple) or len(row) != 4:

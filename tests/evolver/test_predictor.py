@@ -149,8 +149,11 @@ def test_labels_are_the_studys_outcomes_and_the_robots_finished_executions(separ
         for eid, state in (("x1", "transferred"), ("x2", "fell"), ("x3", "aborted")):
             gate.put_execution(eid, "c0019-sep", "nao-7", "nao", 0.25, state, {})
         rows = samples(gate, "sep")
+        on_robot = samples(gate, "sep", "nao-7")
+        on_reality = samples(gate, "sep", REALITIES[0])
     assert len(rows) == 20 * len(REALITIES) * len(SPEEDS) * 2 + 2
     robot = [s for s in rows if s.reality == "nao-7"]
+    assert on_robot == robot and on_reality == [s for s in rows if s.reality == REALITIES[0]]
     assert sorted(s.transferred for s in robot) == [False, True]
     assert all(s.transferred == (int(s.candidate[1:5]) / 19 > 0.5) for s in rows if s not in robot)
 
@@ -231,7 +234,9 @@ def test_the_model_is_versioned_in_the_store_and_predicts_the_same_after(separab
         first, report = train([("sep", gate)])
         second, _ = train([("sep", gate)])
         stored = ModelStore(store).latest()
-        version, p = predictions(gate)
+        predicted = predictions(gate)
+    assert predicted is not None
+    version, p = predicted.version, predicted.p
     assert (first, second, version) == (1, 2, 2)
     assert stored is not None and stored.version == 2
     assert stored.model.to_dict() == report["model"]

@@ -89,3 +89,13 @@ def test_a_path_survives_the_wire_and_a_malformed_one_is_named():
         checked([[1.0, 0.0, 0.0, 3.0]])
     with pytest.raises(InputError, match="at most"):
         checked([[1.0, 0.0, 0.0, 0.0]] * (10 * SAMPLES + 1))
+    assert checked([]) == () and checked([[1, 0, 0, 0]]) == ((1.0, 0.0, 0.0, 0.0),)
+    for bad, named in [
+        (True, "tilt_deg: True is not a number"),
+        (float("nan"), "tilt_deg: nan is not a number"),
+        (10**400, "tilt_deg: .* is not a number"),
+        ("1", "tilt_deg: '1' is not a number"),
+        (181.0, r"tilt_deg: 181.0 is outside"),
+    ]:
+        with pytest.raises(InputError, match=rf"path\[1\] {named}"):
+            checked([[1.0, 0.0, 0.0, 0.0], [bad, 0.0, 0.0, 0.0]])
