@@ -10,6 +10,7 @@ import sys
 import time
 from collections.abc import Callable
 from dataclasses import replace
+from itertools import zip_longest
 from pathlib import Path
 
 import zenoh
@@ -18,7 +19,7 @@ from evolver.daemon import Daemon
 from evolver.pool.scheduler import PoolError
 from evolver.progress_bar import ConsoleProgress
 from evolver.search.evolution import Evolution
-from evolver.store import RunStore, exclusive
+from evolver.store import RunRecord, RunStore, exclusive
 from models.errors import InputError
 from models.gate.tickets import load_or_create_key
 from models.runconfig import RunConfig
@@ -122,6 +123,21 @@ def _differences(a: dict, b: dict, prefix: str = "") -> list[str]:
     return out
 
 
+def _physics_changes(store: RunStore, record: RunRecord, config: RunConfig) -> list[str]:
+    """What this dualsim would play the stored run's evolution in differently: the primary
+    engine's settings, or the worlds every genome plays in (when the store kept them)."""
+    out = []
+    here = config.sim_settings().settings_id()
+    if record.settings_id != here:
+        out.append(f"the primary engine's settings (id {record.settings_id} there, {here} here)")
+    began = store.evolution_worlds()
+    ours = [s.scenario_id() for s in config.evolution_scenarios()]
+    if began is not None and began != ours:
+        differ = sum(a != b for a, b in zip_longest(began, ours))
+        out.append(f"evolution's worlds ({differ} of {len(ours)} differ)")
+    return out
+
+
 def _open_run(args: argparse.Namespace, store: RunStore) -> tuple[str, RunConfig]:
     record = store.run()
     given = args.config is not None or any(
@@ -132,6 +148,13 @@ def _open_run(args: argparse.Namespace, store: RunStore) -> tuple[str, RunConfig
         if record is None:
             raise InputError(f"{args.db} holds no run to resume")
         stored = RunConfig.from_dict(record.config)
+        changed = _physics_changes(store, record, stored)
+        if changed and record.state != "finished":
+            raise InputError(
+                f"{args.db} holds run {record.id}, begun by a dualsim whose physics differ from "
+                f"this one's: {'; '.join(changed)}. Resumed here, it would go on in other worlds "
+                "than it began in; resume it with the dualsim that began it, or start a new run"
+            )
         if given:
             wanted = _config(args, stored)
             diff = _differences(stored.to_file_dict(), wanted.to_file_dict())
@@ -152,6 +175,7 @@ def _open_run(args: argparse.Namespace, store: RunStore) -> tuple[str, RunConfig
         config.config_id(),
         settings.to_dict(),
         settings.settings_id(),
+        [s.scenario_id() for s in config.evolution_scenarios()],
     )
     return run_id, config
 

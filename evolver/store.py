@@ -17,7 +17,7 @@ import os
 import sqlite3
 import threading
 import time
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import astuple, dataclass, fields, replace
 from pathlib import Path
 from typing import Any
@@ -160,8 +160,16 @@ class RunStore:
         return RunRecord(row[0], json.loads(row[1]), row[2], json.loads(row[3]), row[4], row[5])
 
     def create_run(
-        self, run_id: str, config: dict, config_id: str, settings: dict, settings_id: str
+        self,
+        run_id: str,
+        config: dict,
+        config_id: str,
+        settings: dict,
+        settings_id: str,
+        worlds: Sequence[str] = (),
     ) -> None:
+        """``worlds``: the scenario ids evolution plays every genome in, kept so that a
+        resume can tell whether this dualsim would go on in the same worlds."""
         with self._tx() as db:
             if db.execute("SELECT COUNT(*) FROM run").fetchone()[0]:
                 raise InputError(f"{self.path} already holds a run")
@@ -176,7 +184,18 @@ class RunStore:
                     settings_id,
                 ),
             )
+            db.execute(
+                "INSERT OR REPLACE INTO meta VALUES ('evolution_worlds', ?)",
+                (json.dumps(list(worlds)),),
+            )
             _audit(db, "evolver", "run.created", {"run": run_id, "config_id": config_id})
+
+    def evolution_worlds(self) -> list[str] | None:
+        """The scenario ids the run's evolution began in (None: a store from before they
+        were kept)."""
+        with self._tx() as db:
+            row = db.execute("SELECT value FROM meta WHERE key='evolution_worlds'").fetchone()
+        return None if row is None else list(json.loads(row[0]))
 
     def set_state(self, state: str) -> None:
         with self._tx() as db:

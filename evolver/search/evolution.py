@@ -75,6 +75,11 @@ class Evolution:
         else:
             start, population = checkpoint.generation, checkpoint.population
             rng.bit_generator.state = checkpoint.rng_state
+            stored = {s.generation: s for s in self.store.generations()}.get(start)
+            if stored is not None:  # stopped after the last generation, before "finished"
+                log.info("all %d generations are stored", start + 1)
+                self._tell(stored)
+                return "finished"
             log.info("resuming at generation %d", start)
         for g in range(start, self.config.generations):
             t0 = time.monotonic()
@@ -99,17 +104,20 @@ class Evolution:
             )
             stats = self.store.finish_generation(stats, fitness, nxt, rng.bit_generator.state)
             self._walls.append(wall)
-            progress = self._progress(stats)
-            for hook in self.hooks:
-                hook(progress)
+            self._tell(stats)
             if nxt is not None:
                 population = nxt
         return "finished"
 
+    def _tell(self, stats: GenerationStats) -> None:
+        progress = self._progress(stats)
+        for hook in self.hooks:
+            hook(progress)
+
     def _progress(self, stats: GenerationStats) -> Progress:
         recent = self._walls[-5:]
         left = self.config.generations - stats.generation - 1
-        eta = left * sum(recent) / len(recent)
+        eta = left * sum(recent) / len(recent) if recent else 0.0
         return Progress.of(self.run_id, self.config.generations, stats, eta)
 
     def _evaluate(self, population: np.ndarray) -> tuple[np.ndarray, int, int] | None:

@@ -250,6 +250,37 @@ def test_resume_refuses_a_different_config_and_a_missing_run(tmp_path, endpoint)
     assert code == 2 and "already holds run" in err
 
 
+def test_resume_refuses_a_run_begun_in_other_physics(tmp_path, endpoint):
+    """A run begun by a dualsim whose engine settings or evolution worlds differ (as an
+    older version stored them) is not continued in this one's: it would not be the run
+    it began as. A store from before the worlds were kept is checked by its settings; and
+    one stopped after its last generation was stored, before it was marked finished, ends
+    finished without playing a generation again."""
+    db = tmp_path / "old.db"
+    code, err = finish(
+        evolver(db, "--config", str(run_file(tmp_path, generations=2)), endpoint=endpoint)
+    )
+    assert code == 0, err
+    (settings_id,) = rows(db, "SELECT settings_id FROM run")[0]
+    assert json.loads(rows(db, "SELECT value FROM meta WHERE key='evolution_worlds'")[0][0])
+    with sqlite3.connect(db) as con:
+        con.execute("UPDATE run SET state = 'running', settings_id = '0ld'")
+        con.execute("UPDATE meta SET value = '[\"w-older\"]' WHERE key = 'evolution_worlds'")
+    code, err = finish(evolver(db, "--resume", endpoint=endpoint))
+    assert code == 2 and "Traceback" not in err, err
+    assert "physics differ" in err and "settings (id 0ld there" in err
+    assert "evolution's worlds (1 of 1 differ)" in err
+    with sqlite3.connect(db) as con:
+        con.execute("UPDATE run SET settings_id = ?", (settings_id,))
+        con.execute("DELETE FROM meta WHERE key = 'evolution_worlds'")
+    before = rows(db, STATS), rows(db, "SELECT COUNT(*) FROM evaluations")
+    code, err = finish(evolver(db, "--resume", "--local-workers", "1", endpoint=endpoint))
+    assert code == 0, err
+    assert "all 2 generations are stored" in err
+    assert rows(db, "SELECT state FROM run") == [("finished",)]
+    assert (rows(db, STATS), rows(db, "SELECT COUNT(*) FROM evaluations")) == before
+
+
 def test_report_json_matches_the_store(tmp_path, endpoint):
     db = tmp_path / "rep.db"
     code, err = finish(
