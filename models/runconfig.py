@@ -10,7 +10,8 @@
     speed = 1.0             # playback evolution scores at (the paper: 1; models/motion/speed.py)
     settle_s = 0.0          # s held after the motion, in evolution (the paper: none)
     perturbed_trials = 0    # also play each genome in this many worlds of the envelope
-                            # (the first gate stage's); fitness is the mean (the paper: 0)
+                            # (the first gate stage's) (the paper: 0)
+    world_fitness = "mean"  # a genome's fitness over its worlds: "mean" or "min" (its worst)
 
     [ga]
     tournament_size = 3     # the paper gives none; 3 is mild pressure for 120
@@ -90,7 +91,11 @@ from models.wire.evaluation import MAX_REQUEST_STEPS, EvalItem, request_steps
 #: The ``[run]`` section's keys.
 RUN_KEYS = (
     "seed", "population", "generations", "engine", "speed", "settle_s", "perturbed_trials",
+    "world_fitness",
 )  # fmt: skip
+#: How a genome's fitnesses over evolution's worlds become one: their mean, or the worst
+#: (a kick then counts only as far as it holds in every world).
+WORLD_FITNESS = ("mean", "min")
 
 
 @dataclass(frozen=True)
@@ -116,8 +121,10 @@ class RunConfig:
     engine: str = "bullet"
     speed: float = 1.0
     settle_s: float = 0.0
-    #: Worlds of the gate's envelope each genome also plays in (fitness: the mean).
+    #: Worlds of the gate's envelope each genome also plays in.
     perturbed_trials: int = 0
+    #: How its fitnesses over the worlds become one (:data:`WORLD_FITNESS`).
+    world_fitness: str = "mean"
     ga: GAConfig = field(default_factory=GAConfig)
     genome: GenomeCoding = field(default_factory=GenomeCoding)
     sim: dict[str, Any] = field(default_factory=dict)
@@ -142,6 +149,11 @@ class RunConfig:
         _check_range("run.speed", self.speed, 0.01, 1.0)
         _check_range("run.settle_s", self.settle_s, 0.0, 60.0)
         _check_range("run.perturbed_trials", self.perturbed_trials, 0, 100)
+        if self.world_fitness not in WORLD_FITNESS:
+            raise InputError(
+                f"run.world_fitness: {self.world_fitness!r} is not one of "
+                + ", ".join(WORLD_FITNESS)
+            )
         item = EvalItem(0, genome="", speed=self.speed, settle_s=self.settle_s)
         steps = request_steps(self.sim_settings(), [item])  # refuses a bad [sim] table now
         if steps > MAX_REQUEST_STEPS:

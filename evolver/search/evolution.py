@@ -122,7 +122,8 @@ class Evolution:
 
     def _evaluate(self, population: np.ndarray) -> tuple[np.ndarray, int, int] | None:
         """Each genome in each of the run's worlds (cached ones skipped); its fitness is
-        the mean over the worlds (the paper: one world, the nominal one)."""
+        the mean over the worlds, or the worst (``world_fitness``; the paper: one world,
+        the nominal one)."""
         hexes = [genome.to_hex(bits) for bits in population]
         motions = [genome.decode(bits, self.config.genome) for bits in population]
         worlds = len(self._scenarios)
@@ -165,4 +166,5 @@ class Evolution:
         for i, (episode, _) in results.items():
             known[keys[i]] = episode
         scores = np.array([known[k].fitness for k in keys]).reshape(len(population), worlds)
-        return scores.mean(axis=1), len(items), len(keys) - len(items)
+        combined = scores.min(axis=1) if self.config.world_fitness == "min" else scores.mean(axis=1)
+        return combined, len(items), len(keys) - len(items)

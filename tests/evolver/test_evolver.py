@@ -103,11 +103,12 @@ def test_elitism_keeps_the_best_and_the_cache_skips_repeats(tmp_path, endpoint):
     assert stored == sum(sim for _, sim, _ in gens)  # every simulation stored once, none twice
 
 
-def test_perturbed_trials_score_each_genome_by_its_mean_over_the_runs_worlds(tmp_path, endpoint):
+@pytest.mark.parametrize("combine", ["mean", "min"])
+def test_perturbed_trials_score_each_genome_over_the_runs_worlds(tmp_path, endpoint, combine):
     path = tmp_path / "robust.toml"
     path.write_text(
         RUN_FILE.format(population=8, generations=3, seed=2).replace(
-            "seed = 2", "seed = 2\nperturbed_trials = 2"
+            "seed = 2", f'seed = 2\nperturbed_trials = 2\nworld_fitness = "{combine}"'
         )
     )
     db = tmp_path / "r.db"
@@ -122,7 +123,7 @@ def test_perturbed_trials_score_each_genome_by_its_mean_over_the_runs_worlds(tmp
         played = rows(db, f"SELECT episode FROM evaluations WHERE genome = '{genome_hex}'")
         fitness = [json.loads(e)["fitness"] for (e,) in played]
         assert len(fitness) == 3 and len(set(fitness)) > 1  # the worlds differ
-        assert best == pytest.approx(sum(fitness) / 3)
+        assert best == pytest.approx(sum(fitness) / 3 if combine == "mean" else min(fitness))
 
 
 def test_kill_9_mid_generation_then_resume_equals_the_uninterrupted_run(tmp_path, endpoint):

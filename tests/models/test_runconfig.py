@@ -71,6 +71,7 @@ def test_a_toml_file_loads_with_its_overrides(tmp_path):
         generations = 20
         engine = "mujoco"
         perturbed_trials = 2
+        world_fitness = "min"
 
         [ga]
         tournament_size = 5
@@ -102,6 +103,7 @@ def test_a_toml_file_loads_with_its_overrides(tmp_path):
     assert c.gate.stages[0].perturb.friction_cones == ("pyramidal",)
     assert (c.seed, c.population, c.generations, c.engine) == (7, 50, 20, "mujoco")
     assert c.perturbed_trials == 2 and len(c.evolution_scenarios()) == 3
+    assert c.world_fitness == "min" and RunConfig().world_fitness == "mean"
     assert c.gate.thresholds.kick_share == 0.4
     # what the store keeps (JSON) gives the same config back
     assert RunConfig.from_dict(json.loads(json.dumps(c.to_file_dict()))) == c
@@ -144,6 +146,10 @@ def test_an_unknown_friction_cone_is_refused_by_its_dotted_name(tmp_path):
     )
     with pytest.raises(InputError, match=r"gate\.perturb\.friction_cones: \['round'\]"):
         RunConfig.load(path)
+
+
+def test_an_unknown_world_fitness_is_refused_by_its_dotted_name(tmp_path):
+    refused(tmp_path, '[run]\nworld_fitness = "median"\n', "run.world_fitness", "'median'", "min")
 
 
 def test_an_unknown_section_is_refused(tmp_path):
@@ -343,6 +349,7 @@ def test_config_id_is_stable_and_changes_with_any_value(tmp_path):
         RunConfig(genome=GenomeCoding(d_step=0.2)),
         RunConfig(sim={"episode_s": 4.0}),
         RunConfig(pool=PoolConfig(pipeline=3)),
+        RunConfig(world_fitness="min"),
     ]
     ids = [v.config_id() for v in variants]
     assert a.config_id() not in ids
