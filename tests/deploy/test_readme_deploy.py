@@ -102,6 +102,13 @@ def test_the_readme_deploy_commands_alone_give_a_working_secure_deployment(tmp_p
 
     commands = deploy_commands()
     assert [m for m, _ in commands].count("worker") >= 1, commands
+    console: zenoh.Session | None = None
+    subs: list[zenoh.Subscriber] = []
+    seen: dict[str, int] = {"progress": 0, "state": 0}
+
+    def count(what: str):
+        return lambda _sample: seen.__setitem__(what, seen[what] + 1)
+
     try:
         for machine, argv in commands:
             argv = localised(argv)
@@ -113,6 +120,14 @@ def test_the_readme_deploy_commands_alone_give_a_working_secure_deployment(tmp_p
                         shutil.copytree(dirs[machine] / "lab-pki", d / "lab-pki")
             elif tool == "dualsim-router":
                 start(machine, argv, " up")
+                # The operator's session listens from the start: a short run's progress
+                # is all published before the robot's side is up.
+                monkeypatch.chdir(dirs["operator"])  # the configs name their files from there
+                console = zenoh.open(zenoh.Config.from_file("lab-pki/console.json5"))
+                subs = [
+                    console.declare_subscriber(RUN_PROGRESS.wildcard(), count("progress")),
+                    console.declare_subscriber(ROBOT_STATE.build(robot="nao"), count("state")),
+                ]
             elif tool == "dualsim-evolver":
                 start(machine, [*argv, "--population", "8", "--generations", "3", "--serve"])
             elif tool == "dualsim-bridge":
@@ -129,27 +144,12 @@ def test_the_readme_deploy_commands_alone_give_a_working_secure_deployment(tmp_p
             else:
                 raise AssertionError(f"the README's deploy section runs {tool}: test it here")
 
-        monkeypatch.chdir(dirs["operator"])  # the configs name their files from there
-        console = zenoh.open(zenoh.Config.from_file("lab-pki/console.json5"))
-        seen: dict[str, int] = {"progress": 0, "state": 0}
-
-        def count(what: str):
-            return lambda _sample: seen.__setitem__(what, seen[what] + 1)
-
-        subs = [
-            console.declare_subscriber(RUN_PROGRESS.wildcard(), count("progress")),
-            console.declare_subscriber(ROBOT_STATE.build(robot="nao"), count("state")),
-        ]
-        try:
-            wait_for(lambda: seen["state"] > 50, "the robot's state at the console", 60)
-            assert terminal is not None, "the README starts no console"
-            terminal.wait(lambda s: "nao (nao) standing" in s, "the robot in the console", 120)
-            terminal.wait(lambda s: "finished · gen 3/3" in s, "the finished run", 300)
-            assert seen["progress"] >= 1
-        finally:
-            for sub in subs:
-                sub.undeclare()
-            console.close()
+        assert console is not None, "the README starts no router"
+        wait_for(lambda: seen["state"] > 50, "the robot's state at the console", 60)
+        assert terminal is not None, "the README starts no console"
+        terminal.wait(lambda s: "nao (nao) standing" in s, "the robot in the console", 120)
+        terminal.wait(lambda s: "finished · gen 3/3" in s, "the finished run", 300)
+        assert seen["progress"] >= 1
         evolver = "".join(next(v for k, v in logs.items() if k.endswith("dualsim-evolver")))
         for worker in remote:  # their default ids are <host>-<pid>
             assert re.search(rf"worker \S+-{worker.pid} joined the", evolver), evolver[-3000:]
@@ -158,6 +158,10 @@ def test_the_readme_deploy_commands_alone_give_a_working_secure_deployment(tmp_p
             print(f"--- {name}", "".join(lines[-20:]), sep="\n")
         raise
     finally:
+        for sub in subs:
+            sub.undeclare()
+        if console is not None:
+            console.close()
         if terminal is not None:
             terminal.keys("q")
             terminal.close()
