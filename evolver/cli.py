@@ -131,7 +131,7 @@ def _physics_changes(store: RunStore, record: RunRecord, config: RunConfig) -> l
     if record.settings_id != here:
         out.append(f"the primary engine's settings (id {record.settings_id} there, {here} here)")
     began = store.evolution_worlds()
-    ours = [s.scenario_id() for s in config.evolution_scenarios()]
+    ours = config.evolution_world_ids()
     if began is not None and began != ours:
         differ = sum(a != b for a, b in zip_longest(began, ours))
         out.append(f"evolution's worlds ({differ} of {len(ours)} differ)")
@@ -175,7 +175,7 @@ def _open_run(args: argparse.Namespace, store: RunStore) -> tuple[str, RunConfig
         config.config_id(),
         settings.to_dict(),
         settings.settings_id(),
-        [s.scenario_id() for s in config.evolution_scenarios()],
+        config.evolution_world_ids(),
     )
     return run_id, config
 

@@ -187,6 +187,10 @@ class RunConfig:
         )
         return (Scenario(), *drawn)
 
+    def evolution_world_ids(self) -> list[str]:
+        """The scenario ids of :meth:`evolution_scenarios`: what a store keeps of them."""
+        return [s.scenario_id() for s in self.evolution_scenarios()]
+
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
