@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sqlite3
 
 from evolver.gate.cli import main
 from evolver.gate.tables import GateStore
@@ -39,3 +40,25 @@ def test_with_one_robot_the_ledger_is_its_own_and_with_two_it_asks_which(tmp_pat
     assert [e["peak_temperature"] for e in ledger["executions"]] == [41.0]
     assert main(["ledger", "--db", str(store_with(tmp_path / "none.db", []))]) == 0
     assert capsys.readouterr().out.strip().endswith("none.db: no executions stored")
+
+
+def test_a_damaged_summary_reads_as_its_reason_and_hides_no_other_execution(tmp_path, capsys):
+    path = store_with(tmp_path / "damaged.db", ["mock", "mock", "mock"])
+    with sqlite3.connect(path) as db:
+        db.execute("UPDATE executions SET summary = '{\"rms_error\": 0.0' WHERE id = 'x1'")
+        db.execute("UPDATE executions SET summary = '{\"rms_error\": \"far\"}' WHERE id = 'x2'")
+    assert main(["ledger", "--db", str(path), "--robot", "mock", "--json"]) == 0
+    entries = json.loads(capsys.readouterr().out)["executions"]
+    assert [(e["execution"], e["outcome"]) for e in entries] == [
+        ("x0", "transferred"), ("x1", "transferred"), ("x2", "transferred")
+    ]  # fmt: skip
+    assert entries[0]["reason"] == "" and entries[0]["peak_temperature"] == 40.0
+    assert entries[1]["reason"].startswith("stored summary unreadable: Expecting")
+    assert entries[2]["reason"] == (
+        "stored summary unreadable: execution x2 summary: field 'rms_error' must be a finite number"
+    )
+    assert entries[2]["peak_temperature"] is None
+    with RunStore(path) as store:
+        assert [x.reason[:25] for x in GateStore(store).executions("c0001-ab")] == [
+            "", "stored summary unreadable", "stored summary unreadable"
+        ]  # fmt: skip
