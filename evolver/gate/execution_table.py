@@ -10,7 +10,7 @@ from typing import Any
 
 from evolver.store import RunStore
 from models.vocab import ExecutionState, Target
-from models.wire.candidates import ExecutionRecord
+from models.wire.candidates import ExecutionRecord, summary_parts
 from models.wire.codec import Fields, MessageError
 from models.wire.robot_protocol import Summary
 
@@ -27,44 +27,30 @@ class RobotExecution:
     operator: str
 
 
-@dataclass(frozen=True)
-class _Stored:
-    """What a row's summary column holds besides the figures."""
-
-    summary: Summary
-    reason: str
-    progress: float
-    ticket: str
-
-
-def _stored(eid: str, text: str) -> _Stored:
-    """The row's summary column read, or the defaults with the reason it could not be:
-    a row damaged outside this program then hides neither its own state nor the rest
-    of a robot's history."""
+def _stored(eid: str, text: str) -> tuple[dict[str, Any], str]:
+    """The record's reason, progress and summary from a row's summary column, and the
+    ticket nonce; or the defaults with the reason it could not be read: a row damaged
+    outside this program then hides neither its own state nor a robot's other history."""
     where = f"execution {eid} summary"
     try:
         data = json.loads(text)
         if not isinstance(data, dict):
             raise MessageError(f"{where}: not a JSON object")
         # Older or partial records lack some figures: they read as the defaults.
-        defaults = Summary().to_dict() | {"reason": "", "progress": 0.0, "ticket": ""}
-        f = Fields(defaults | data, where)
-        return _Stored(
-            Summary.from_fields(f), f.str("reason"), f.float("progress", 0.0, 1.0), f.str("ticket")
-        )
+        f = Fields(Summary().to_dict() | data, where)
+        return summary_parts(f), f.str("ticket") if f.optional("ticket") else ""
     except ValueError as err:  # a JSONDecodeError or a MessageError
-        return _Stored(Summary(), f"stored summary unreadable: {err}", 0.0, "")
+        return {"reason": f"stored summary unreadable: {err}"}, ""
 
 
 def _read(row: tuple[Any, ...]) -> tuple[str, str, ExecutionRecord]:
     """(candidate, ticket nonce, record) of one row."""
     eid, cid, robot, target, speed, state, summary_json, started = row
-    s = _stored(eid, summary_json)
+    parts, ticket = _stored(eid, summary_json)
     record = ExecutionRecord(
-        eid, robot, Target(target), speed, ExecutionState(state), started, s.reason, s.progress,
-        s.summary,
-    )  # fmt: skip
-    return cid, s.ticket, record
+        eid, robot, Target(target), speed, ExecutionState(state), started, **parts
+    )
+    return cid, ticket, record
 
 
 class ExecutionTable:

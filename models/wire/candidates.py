@@ -212,7 +212,6 @@ class ExecutionRecord:
 
     @classmethod
     def from_fields(cls, f: Fields) -> ExecutionRecord:
-        s = f.map("summary")
         return cls(
             id=f.str("id", 200),
             robot=f.str("robot", 200),
@@ -220,10 +219,18 @@ class ExecutionRecord:
             speed=f.float("speed", 0.0, 1.0),
             state=_choice(f, "state", EXECUTION_STATES, ExecutionState),
             started=f.float("started", 0.0),
-            reason=s.str("reason") if s.optional("reason") else "",
-            progress=s.float("progress", 0.0, 1.0) if s.optional("progress") else 0.0,
-            summary=Summary.from_fields(s),
+            **summary_parts(f.map("summary")),
         )
+
+
+def summary_parts(s: Fields) -> dict[str, Any]:
+    """An execution's ``reason``, ``progress`` and ``summary`` from its summary map (the
+    first two optional), as :class:`ExecutionRecord` takes them."""
+    return {
+        "reason": s.str("reason") if s.optional("reason") else "",
+        "progress": s.float("progress", 0.0, 1.0) if s.optional("progress") else 0.0,
+        "summary": Summary.from_fields(s),
+    }
 
 
 @dataclass(frozen=True)
