@@ -379,9 +379,16 @@ async def test_reject_and_revalidate_keys(stack):
         views = app.candidates.views
         await until(pilot, lambda: views[cid].state == "rejected", "the rejection")
         await pilot.press("v")
-        await until(pilot, lambda: views[cid].state == "validating", "re-validation")
-        await until(pilot, lambda: views[cid].verdict, "a new verdict", timeout=60)
-        assert f"{cid} rejected -> validating" in log_text(app)
+
+        def revalidated() -> bool:
+            """The log, not a poll of the state, sees the transient 'validating': it may last
+            less than one poll under load."""
+            text = log_text(app)
+            again = text.rfind(f"{cid} rejected -> validating")
+            return -1 < again < text.rfind(f"{cid} validating -> ")
+
+        await until(pilot, revalidated, "re-validation and its new verdict")
+        assert views[cid].state == views[cid].verdict != "rejected"
 
 
 async def test_a_console_started_late_catches_up(stack, peer_session):
