@@ -43,9 +43,19 @@ class Daemon(contextlib.ExitStack):
         self.session, self.run_id = session, run_id
         settings = config.sim_settings().to_dict()
 
-        def pool(engine: str, local: int, use: str, suffix: str) -> WorkerPool:
-            """A pool of ``engine`` workers, wherever they are, with ``local`` of them
-            started here; closed with the daemon."""
+        # Every local worker starts before any pool and stops after every pool is closed,
+        # so that the end of a run is not logged as workers leaving.
+        specs = [(config.engine, local_workers, "primary", "local")] + [
+            (e, config.gate.validator_workers, "validation", f"validate-{e}")
+            for e in config.gate.engines
+        ]
+        for engine, local, _, suffix in specs:
+            self.enter_context(
+                LocalWorkers(local, engine, endpoint, log_path, f"{run_id}-{suffix}", worker_config)
+            )
+
+        def pool(engine: str, use: str) -> WorkerPool:
+            """A pool of ``engine`` workers, wherever they are; closed with the daemon."""
             made = WorkerPool(
                 session,
                 engine,
@@ -54,16 +64,10 @@ class Daemon(contextlib.ExitStack):
                 label=f"{engine} {use}",
             )
             self.callback(made.close)
-            self.enter_context(
-                LocalWorkers(local, engine, endpoint, log_path, f"{run_id}-{suffix}", worker_config)
-            )
             return made
 
-        self.pool = pool(config.engine, local_workers, "primary", "local")
-        self._validators = {
-            engine: pool(engine, config.gate.validator_workers, "validation", f"validate-{engine}")
-            for engine in config.gate.engines
-        }
+        self.pool = pool(config.engine, "primary")
+        self._validators = {engine: pool(engine, "validation") for engine in config.gate.engines}
         self.telemetry = Telemetry(
             session, run_id, config.to_dict(), settings, self.workers, history
         )

@@ -116,13 +116,14 @@ def local_pools(
     """``workers`` local workers per engine and a pool over them, for one-off jobs
     (the study, an offline re-validation)."""
     with contextlib.ExitStack() as stack:
-        pools = {}
         for engine in dict.fromkeys(engines):
-            pools[engine] = WorkerPool(session, engine, timeout_s=timeout_s)
-            stack.callback(pools[engine].close)
             stack.enter_context(
                 LocalWorkers(workers, engine, endpoint, log_path, f"{prefix}-{engine}")
             )
+        pools = {}  # closed before the workers stop: their end is not a worker leaving
+        for engine in dict.fromkeys(engines):
+            pools[engine] = WorkerPool(session, engine, timeout_s=timeout_s)
+            stack.callback(pools[engine].close)
         for engine, pool in pools.items():
             if not pool.wait_for_workers(1, 120):
                 raise WorkerStartError(f"no local {engine} worker started (see {log_path})")
