@@ -22,7 +22,7 @@ from evolver.search.evolution import Evolution
 from evolver.store import RunRecord, RunStore, exclusive
 from models.errors import InputError
 from models.gate.tickets import load_or_create_key
-from models.runconfig import RunConfig
+from models.runconfig import RunConfig, differences
 from models.vocab import ENGINES
 from models.wire.keys import RUN_PROGRESS
 from models.wire.telemetry import Progress
@@ -112,17 +112,6 @@ def _config(args: argparse.Namespace, base: RunConfig | None = None) -> RunConfi
     return config
 
 
-def _differences(a: dict, b: dict, prefix: str = "") -> list[str]:
-    out = []
-    for key in sorted(set(a) | set(b)):
-        x, y = a.get(key), b.get(key)
-        if isinstance(x, dict) and isinstance(y, dict):
-            out += _differences(x, y, f"{prefix}{key}.")
-        elif x != y:
-            out.append(f"{prefix}{key} = {y!r} (the database has {x!r})")
-    return out
-
-
 def _physics_changes(store: RunStore, record: RunRecord, config: RunConfig) -> list[str]:
     """What this dualsim would play the stored run's evolution in differently: the primary
     engine's settings, or the worlds every genome plays in (when the store kept them)."""
@@ -157,7 +146,7 @@ def _open_run(args: argparse.Namespace, store: RunStore) -> tuple[str, RunConfig
             )
         if given:
             wanted = _config(args, stored)
-            diff = _differences(stored.to_file_dict(), wanted.to_file_dict())
+            diff = differences(stored.to_file_dict(), wanted.to_file_dict())
             if diff:
                 raise InputError(
                     f"{args.db} holds run {record.id} with another config: {'; '.join(diff)}"

@@ -43,10 +43,13 @@ class ConsoleProgress:
 
 
 class StudyProgress:
-    """Episodes played of a study: a live count on a terminal, a log line per tenth
-    otherwise."""
+    """Things done of a long offline job (a study's episodes): a live count on a
+    terminal, a log line per tenth otherwise."""
 
-    def __init__(self, stream: TextIO = sys.stderr) -> None:
+    def __init__(
+        self, label: str = "study", unit: str = "episodes", stream: TextIO = sys.stderr
+    ) -> None:
+        self.label, self.unit = label, unit
         self.stream = stream
         self.tty = stream.isatty()
         self._start = time.monotonic()
@@ -55,7 +58,7 @@ class StudyProgress:
     def __call__(self, done: int, total: int) -> None:
         spent = time.monotonic() - self._start
         eta = spent * (total - done) / done if done else 0.0
-        text = f"study: {done}/{total} episodes  ETA {duration(eta)}"
+        text = f"{self.label}: {done}/{total} {self.unit}  ETA {duration(eta)}"
         if self.tty:
             self.stream.write(f"\r{text}\x1b[K")
         elif 10 * done // total > self._logged:

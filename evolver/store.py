@@ -202,6 +202,27 @@ class RunStore:
             db.execute("UPDATE run SET state = ?", (state,))
             _audit(db, "evolver", f"run.{state}", {})
 
+    def copy_to(self, path: Path) -> None:
+        """A consistent copy of the whole store at ``path`` (SQLite's backup, safe while an
+        evolver writes), written beside it and renamed: a crash leaves no half copy."""
+        if path.exists():
+            raise InputError(f"{path} exists: give a new file for the copy")
+        part = path.with_name(path.name + ".part")
+        part.unlink(missing_ok=True)
+        copy = sqlite3.connect(part)
+        try:
+            with self._lock:
+                self._db.backup(copy)
+        finally:
+            copy.close()
+        os.replace(part, path)
+
+    def replace_config(self, config: dict, config_id: str, actor: str, why: dict) -> None:
+        """Give the run another config (a copy re-judged under another gate)."""
+        with self._tx() as db:
+            db.execute("UPDATE run SET config = ?, config_id = ?", (json.dumps(config), config_id))
+            _audit(db, actor, "run.config_replaced", {"config_id": config_id, **why})
+
     # --- generations and checkpoints ---------------------------------------------
 
     def save_checkpoint(

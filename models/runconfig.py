@@ -72,6 +72,7 @@ dotted name.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
@@ -239,6 +240,40 @@ class RunConfig:
     @classmethod
     def load(cls, path: str | Path) -> RunConfig:
         return load_toml(path, cls.from_dict)
+
+
+def differences(a: Any, b: Any, prefix: str = "") -> list[str]:
+    """Each dotted key (or list index) whose value differs between two run files' tables
+    (``a`` the stored one), as ``key = <b's> (the database has <a's>)``."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return [
+            line
+            for key in sorted(set(a) | set(b))
+            for line in differences(a.get(key), b.get(key), f"{prefix}.{key}" if prefix else key)
+        ]
+    if _tables(a) and _tables(b):
+        return [
+            line
+            for i in range(max(len(a), len(b)))
+            for line in differences(_at(a, i), _at(b, i), f"{prefix}[{i}]")
+        ]
+    return [] if a == b else [f"{prefix} = {_toml(b)} (the database has {_toml(a)})"]
+
+
+def _tables(value: Any) -> bool:
+    """A list of tables (``[[gate.stages]]``), compared item by item."""
+    return isinstance(value, list | tuple) and all(isinstance(v, dict) for v in value)
+
+
+def _at(items: Any, i: int) -> Any:
+    return items[i] if i < len(items) else None
+
+
+def _toml(value: Any, width: int = 72) -> str:
+    """A value as a run file writes it (lists in brackets, strings in double quotes),
+    cut short past ``width`` characters."""
+    text = "absent" if value is None else json.dumps(value, default=str)
+    return text if len(text) <= width else text[: width - 1] + "…"
 
 
 def gate_from_dict(section: dict[str, Any]) -> GateConfig:

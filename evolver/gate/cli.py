@@ -6,7 +6,9 @@ over Zenoh when it answers, so it stays the only writer; with no evolver
 running they act on the store directly (``revalidate`` then starts local
 validator workers). ``study`` plays every candidate on reality profiles (the
 shipped fleet, or your own files) at each speed, and prints the paper's
-validation table with intervals. ``predictor`` fits the transfer predictor on
+validation table with intervals; ``ablate`` plays them on one reality with each
+of its differences from the model left out in turn, to say which refuses the
+kicks. ``predictor`` fits the transfer predictor on
 the stored outcomes of one or more run stores, cross-validates it and keeps
 it, versioned, in the first; list --robot NAME then predicts transfer on that robot,
 shifted by its own outcomes.
@@ -18,7 +20,6 @@ import argparse
 import contextlib
 import json
 import logging
-import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -27,21 +28,18 @@ import zenoh
 
 from evolver.gate.api import GateAPI
 from evolver.gate.ledger import format_ledger, ledger
+from evolver.gate.play_cli import PLAY_COMMANDS, add_play_commands
 from evolver.gate.predictor import calibration_text, figures_text
 from evolver.gate.predictor_store import Predicted, predictions, train
 from evolver.gate.robot_offset import describe
 from evolver.gate.service import Gate
-from evolver.gate.study import format_table, run_study, study_table
 from evolver.gate.tables import GateStore
 from evolver.pool.local import WorkerStartError, local_pools
-from evolver.progress_bar import StudyProgress
 from evolver.store import RunStore
-from models.checks import integer, number
 from models.errors import InputError
 from models.gate.speeds import speed_text
 from models.gate.tickets import load_or_create_key
 from models.runconfig import RunConfig
-from models.task.reality import fleet, reality, shipped
 from models.vocab import TARGETS
 from models.wire.candidates import CandidateView, GateReply, GateRequest
 from models.wire.evaluation import decode_error
@@ -106,34 +104,7 @@ def build_parser() -> argparse.ArgumentParser:
     reject = command("reject", "take a candidate out of the running")
     reject.add_argument("--reason", default="", help="why (recorded)")
     command("revalidate", "run the validation chain again")
-    study = command(
-        "study",
-        "every candidate on every reality at every speed, N times: the gate's verdict per "
-        "speed against what reality did, with 95-percent Wilson intervals and the lift",
-        False,
-    )
-    study.add_argument(
-        "--reality",
-        action="append",
-        metavar="FILE|NAME",
-        help="a reality file, or a shipped one's name (repeatable; default: the shipped "
-        f"fleet: {', '.join(shipped())})",
-    )
-    study.add_argument(
-        "--speed",
-        action="append",
-        type=float,
-        metavar="S",
-        help="a speed to play at (repeatable; default: the speeds the gate validates)",
-    )
-    study.add_argument("--repeats", type=int, default=3, help="seeded plays of each (default 3)")
-    study.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    study.add_argument(
-        "--local-workers",
-        type=int,
-        default=os.cpu_count() or 1,
-        help="local workers per engine family (default: one per core)",
-    )
+    add_play_commands(command)
     text = (
         "fit the transfer predictor on every stored study play and robot execution, print "
         "its figures cross-validated by reality (and by run), keep it in the first store"
@@ -231,24 +202,6 @@ def _offline(
         return True, GateReply(candidate=gate.view(validated))
 
 
-def _study(gate: Gate, args: argparse.Namespace, pools_at: Any) -> int:
-    realities = [reality(r) for r in args.reality] if args.reality else fleet()
-    speeds = args.speed or list(gate.config.gate.speeds)
-    for s in speeds:
-        number("--speed", s, 0.01, 1.0)
-    integer("--repeats", args.repeats, 1, 100)
-    integer("--local-workers", args.local_workers, 1, 256)
-    engines = list(dict.fromkeys(r.engine for r in realities))
-    bar = StudyProgress()
-    with pools_at(engines, args.local_workers, ".study.log") as pools:
-        played = run_study(gate, pools, realities, speeds, args.repeats, bar)
-    bar.close()
-    log.info("study: %d episodes on %d realities", played, len(realities))
-    result = study_table(gate.candidates, {(r.name, s) for r in realities for s in speeds})
-    print(json.dumps(result) if args.json else format_table(result))
-    return 0
-
-
 def _predictor(args: argparse.Namespace) -> int:
     for db in args.db:
         if not db.exists():
@@ -334,8 +287,8 @@ def run(args: argparse.Namespace) -> int:
                 log_path = args.db.with_name(args.db.name + suffix)
                 return local_pools(session, engines, local, workers, log_path, args.command)
 
-            if args.command == "study":
-                return _study(gate, args, pools_at)
+            if args.command in PLAY_COMMANDS:
+                return PLAY_COMMANDS[args.command](gate, args, pools_at)
             request = GateRequest(
                 args.command,
                 args.candidate,

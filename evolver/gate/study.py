@@ -7,7 +7,7 @@ engine predicted at that speed)."""
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Collection, Sequence
+from collections.abc import Callable, Collection, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -65,22 +65,24 @@ class Rate:
         return f"{self.hits}/{self.total} = {self.rate:.0%} [{lo:.0%}, {hi:.0%}]"
 
 
-def run_study(
+def play(
     gate: Gate,
     pools: dict[str, WorkerPool],
     realities: Sequence[Reality],
     speeds: Sequence[float],
     repeats: int,
     progress: Callable[[int, int], None] | None = None,
-) -> int:
-    """Play every candidate on each reality at each speed, ``repeats`` times (the
-    reality's seed, then the next ones: other mass draws), and store the episodes.
-    Returns the number of episodes played."""
+    keep: Callable[[list[StudyRow]], None] | None = None,
+) -> list[StudyRow]:
+    """Every candidate on each reality at each speed, ``repeats`` times (the reality's
+    seed, then the next ones: other mass draws), with the gate's episode and settle.
+    ``keep`` takes each reality's rows as soon as they are played."""
     candidates = gate.candidates.all()
     motions = {c.id: gate.motion_of(c.genome) for c in candidates}
     episode_s = gate.config.sim_settings().episode_s
     settle = gate.config.gate.settle_s
     total, done = len(candidates) * len(realities) * len(speeds) * repeats, 0
+    rows: list[StudyRow] = []
     for r in realities:
         plan = [(c, s, k) for c in candidates for s in speeds for k in range(repeats)]
         items = [
@@ -102,10 +104,24 @@ def run_study(
 
         settings = r.settings.with_(episode_s=episode_s)
         results = pools[r.engine].evaluate(items, settings, r.scenario, 1, tick)
-        gate.candidates.put_study(
-            [StudyRow(c.id, r.name, s, k, results[n][0]) for n, (c, s, k) in enumerate(plan)]
-        )
-    return total
+        played = [StudyRow(c.id, r.name, s, k, results[n][0]) for n, (c, s, k) in enumerate(plan)]
+        if keep is not None:
+            keep(played)
+        rows += played
+    return rows
+
+
+def run_study(
+    gate: Gate,
+    pools: dict[str, WorkerPool],
+    realities: Sequence[Reality],
+    speeds: Sequence[float],
+    repeats: int,
+    progress: Callable[[int, int], None] | None = None,
+) -> int:
+    """:func:`play`, storing the episodes; returns how many were played."""
+    rows = play(gate, pools, realities, speeds, repeats, progress, gate.candidates.put_study)
+    return len(rows)
 
 
 @dataclass(frozen=True)
@@ -117,29 +133,36 @@ class Play:
     speed: float
     verdict: str
     outcome: str
+    #: How far forward the ball went (m).
+    ball_dx: float
 
 
-def judged_plays(
-    store: GateStore, only: Collection[tuple[str, float]] | None = None
-) -> tuple[list[Play], int]:
-    """Every stored play with its verdict and outcome, and how many had no verdict to set
-    against (a speed the gate did not judge). ``only``: the (reality, speed) pairs to take
-    (default: every stored one)."""
+def judge(store: GateStore, rows: Iterable[StudyRow]) -> tuple[list[Play], int]:
+    """Each play with the gate's verdict at its speed and its outcome, and how many had
+    no verdict to set against (a speed the gate did not judge, a candidate not judged)."""
     verdicts: dict[tuple[str, float], SpeedVerdict] = {}
     for c in store.all():
         for v in store.speeds(c.id):
             verdicts[(c.id, v.speed)] = v
     plays, unjudged = [], 0
-    for row in store.studies():
-        if only is not None and (row.reality, row.speed) not in only:
-            continue
+    for row in rows:
         judged = verdicts.get((row.candidate, row.speed))
         if judged is None:
             unjudged += 1
             continue
         o = outcome(row.episode, judged.predicted_ball_dx)
-        plays.append(Play(row.candidate, row.reality, row.speed, str(judged.verdict), o))
+        verdict = str(judged.verdict)
+        plays.append(Play(row.candidate, row.reality, row.speed, verdict, o, row.episode.ball_dx))
     return plays, unjudged
+
+
+def judged_plays(
+    store: GateStore, only: Collection[tuple[str, float]] | None = None
+) -> tuple[list[Play], int]:
+    """:func:`judge` of the stored plays; ``only``: the (reality, speed) pairs to take
+    (default: every stored one)."""
+    rows = store.studies()
+    return judge(store, (r for r in rows if only is None or (r.reality, r.speed) in only))
 
 
 def study_rows(plays: list[Play]) -> list[dict[str, Any]]:

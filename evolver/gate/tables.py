@@ -297,6 +297,12 @@ class GateStore(ExecutionTable):
                 ],
             )
 
+    def clear_studies(self) -> int:
+        """Forget every study play (they were played under another gate's settle);
+        returns how many there were."""
+        with self.store._tx() as db:
+            return db.execute("DELETE FROM studies").rowcount
+
     def studies(self, reality: str | None = None) -> list[StudyRow]:
         """Every study play, or only those on ``reality``."""
         where, args = ("WHERE reality = ?", (reality,)) if reality is not None else ("", ())

@@ -221,14 +221,29 @@ def fleet() -> list[Reality]:
     return out
 
 
-def reality(name_or_path: str | Path = DEFAULT) -> Reality:
-    """A reality by the name of a shipped one, or from a file."""
+def _checked(data: dict[str, Any]) -> dict[str, Any]:
+    Reality.from_dict(data)
+    return data
+
+
+def reality_table(name_or_path: str | Path = DEFAULT) -> tuple[str, dict[str, Any]]:
+    """(where it came from, the file's table) of a shipped reality's name or a file,
+    checked to be a reality: what an ablation takes apart."""
     path = Path(name_or_path)
     if path.suffix == ".toml" or path.exists():
-        return Reality.load(path)
+        return str(path), load_toml(path, _checked)
     known = shipped()
     if str(name_or_path) not in known:
         raise InputError(
             f"no reality {str(name_or_path)!r}: give a file, or one of {', '.join(known)}"
         )
-    return Reality.from_dict(tomllib.loads(known[str(name_or_path)]))
+    return f"shipped reality {name_or_path}", tomllib.loads(known[str(name_or_path)])
+
+
+def reality(name_or_path: str | Path = DEFAULT) -> Reality:
+    """A reality by the name of a shipped one, or from a file."""
+    where, data = reality_table(name_or_path)
+    try:
+        return Reality.from_dict(data)
+    except InputError as exc:
+        raise InputError(f"{where}: {exc}") from None

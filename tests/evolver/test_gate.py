@@ -16,6 +16,9 @@ import zenoh
 from short_run import RAMP_GATE, SHORT_RUN
 
 from evolver.gate.ceiling import ceiling, ceiling_text
+from evolver.gate.study import judged_plays
+from evolver.gate.tables import GateStore
+from evolver.store import RunStore
 from models.gate.tickets import Ticket, load_key, verify
 from models.motion.keyframes import Motion
 from models.task.scenario import Scenario
@@ -250,6 +253,113 @@ def test_gate_cli_offline_and_the_study(tmp_path, served_run):
     assert {r["reality"] for r in rows} == {"soft-foam-mat"}
     last = listed_json(db)
     assert judged[0] <= sum(r[o] for r in rows for o in outcomes) <= len(last)
+
+
+def gate_cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [str(BIN / "dualsim-gate"), *args, "--local-workers", "1", "-l", "tcp/127.0.0.1:17765"],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=300,
+    )
+
+
+def test_an_ablation_plays_each_difference_left_out_as_a_study_of_that_file_would(
+    tmp_path, served_run
+):
+    db, _session, _ = served_run
+    head = 'format = "dualsim.reality/1"\nname = "{}"\nengine = "mujoco"\nseed = 2\n'
+    contacts = "[contacts]\nrobot_ground = 0.5\n"
+    own = tmp_path / "my-nao.toml"
+    own.write_text(
+        head.format("my-nao") + "[servo]\nstiffness_scale = 0.6\ntorque_scale = 0.7\n" + contacts
+    )
+    bare = tmp_path / "bare.toml"  # what "without [servo]" should be, written by hand
+    bare.write_text(head.format("bare") + contacts)
+
+    refused = gate_cli("ablate", str(own), "--db", str(db), "--speed", "0.4")
+    assert refused.returncode == 2
+    assert "--speed 0.4: the gate judges only 0.25, 0.3, 0.5, 1" in refused.stderr
+
+    done = gate_cli("ablate", str(own), "--db", str(db), "--speed", "0.25", "--json")
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout)
+    assert (result["reality"], result["repeats"]) == ("my-nao", 1)
+    assert [(v["label"], v["left_out"]) for v in result["variants"]] == [
+        ("as it is", []),
+        ("without [servo]", ["servo.stiffness_scale", "servo.torque_scale"]),
+        ("without servo.stiffness_scale", ["servo.stiffness_scale"]),
+        ("without servo.torque_scale", ["servo.torque_scale"]),
+        ("without [contacts]", ["contacts.robot_ground"]),
+    ]
+    for v in result["variants"]:
+        outcomes = [p["outcome"] for p in v["plays"]]
+        assert v["all"]["total"] == len(outcomes) >= 2 and v["speed"] == 0.25
+        assert v["all"]["hits"] == outcomes.count("transferred")
+    # Nothing of it is stored: the study table knows no ablation.
+    with RunStore(db) as store:
+        assert GateStore(store).studies() == []
+
+    studied_json(db, "--repeats", "1", "--reality", str(bare))
+    with RunStore(db) as store:
+        plays, _ = judged_plays(GateStore(store), {("bare", 0.25)})
+    by_hand = {p.candidate: (p.outcome, p.ball_dx) for p in plays}
+    whole, ablated = (
+        {p["candidate"]: (p["outcome"], p["ball_dx"]) for p in v["plays"]}
+        for v in result["variants"][:2]
+    )
+    common = sorted(set(by_hand) & set(ablated))
+    assert len(common) >= 2
+    assert [ablated[c] for c in common] == [by_hand[c] for c in common]
+    assert [whole[c] for c in common] != [by_hand[c] for c in common]  # the servo mattered
+
+
+def test_a_rejudge_judges_a_copy_under_another_gate_and_leaves_the_run_alone(tmp_path, served_run):
+    db, _session, _ = served_run
+    into = tmp_path / "rejudged.db"
+    other = tmp_path / "other.toml"
+    other.write_text(RUN.replace("population = 10", "population = 12"))
+    refused = gate_cli("rejudge", "--db", str(db), "--run-file", str(other), "--into", str(into))
+    assert refused.returncode == 2 and "run.population = 12" in refused.stderr
+    same = tmp_path / "same.toml"
+    same.write_text(RUN)
+    refused = gate_cli("rejudge", "--db", str(db), "--run-file", str(same), "--into", str(into))
+    assert refused.returncode == 2 and "nothing to rejudge" in refused.stderr
+    assert not into.exists()
+
+    fewer = tmp_path / "fewer.toml"  # two of the run's four speeds
+    fewer.write_text(RUN.replace("0.25, 0.3, 0.5, 1.0", "0.25, 1.0"))
+    done = gate_cli(
+        "rejudge", "--db", str(db), "--run-file", str(fewer), "--into", str(into), "--json"
+    )
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout)
+    assert result["gate_changes"] == [
+        "gate.ramp = [0.25, 1.0] (the database has [0.25, 0.3, 0.5, 1.0])",
+        "gate.speeds = [0.25, 1.0] (the database has [0.25, 0.3, 0.5, 1.0])",
+    ]
+    original = {c["id"]: c for c in listed_json(db)}
+    copy = listed_json(into)
+    assert copy and {c["id"] for c in copy} <= set(original)
+    for c in copy:
+        mine = {v["speed"]: v["verdict"] for v in c["speeds"]}
+        theirs = {v["speed"]: v["verdict"] for v in original[c["id"]]["speeds"]}
+        assert sorted(mine) == [0.25, 1.0] and sorted(theirs) == [0.25, 0.3, 0.5, 1.0]
+        assert mine == {s: theirs[s] for s in mine}  # the same plays give the same verdicts
+        assert {t["speed"] for t in c["trials"]} == {0.25, 1.0}
+        assert "rejudged under another [gate]" in {h["cause"] for h in c["history"]}
+        assert c["executions"] == original[c["id"]]["executions"]
+    after = {s["speed"]: s["after"] for s in result["speeds"]}
+    assert after == {
+        **{speed: sum({"speed": speed, "verdict": "validated"}.items() <= v.items()
+                      for c in copy for v in c["speeds"])
+           for speed in (0.25, 1.0)},
+        0.3: None,  # the new gate does not judge them
+        0.5: None,
+    }  # fmt: skip
+    refused = gate_cli("rejudge", "--db", str(db), "--run-file", str(fewer), "--into", str(into))
+    assert refused.returncode == 2 and "exists" in refused.stderr
 
 
 def test_the_ceiling_is_the_most_candidates_any_gate_could_validate_at_90_percent():

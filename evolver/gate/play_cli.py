@@ -1,0 +1,188 @@
+"""The gate commands that play the run's candidates on local workers: ``study`` (on
+realities, as the gate's evidence, stored), ``ablate`` (one reality taken apart, as a
+diagnosis, printed) and ``rejudge`` (under another gate, in a copy of the store)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from evolver.gate.ablation import check, format_ablation, run_ablation
+from evolver.gate.rejudge import (
+    comparison,
+    comparison_text,
+    copy_for,
+    rejudge_all,
+    validated_per_speed,
+)
+from evolver.gate.service import Gate
+from evolver.gate.study import format_table, run_study, study_table
+from evolver.gate.tables import GateStore
+from evolver.progress_bar import StudyProgress
+from evolver.store import RunStore, exclusive
+from models.checks import integer, number
+from models.gate.tickets import load_or_create_key
+from models.runconfig import RunConfig
+from models.task.ablation import ablations
+from models.task.reality import fleet, reality, reality_table, shipped
+
+log = logging.getLogger("gate")
+
+Command = Callable[..., argparse.ArgumentParser]
+
+
+def _play_arguments(p: argparse.ArgumentParser, repeats: int) -> None:
+    p.add_argument(
+        "--speed",
+        action="append",
+        type=float,
+        metavar="S",
+        help="a speed to play at (repeatable; default: the speeds the gate validates)",
+    )
+    p.add_argument(
+        "--repeats", type=int, default=repeats, help=f"seeded plays of each (default {repeats})"
+    )
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    p.add_argument(
+        "--local-workers",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="local workers per engine family (default: one per core)",
+    )
+
+
+def add_play_commands(command: Command) -> None:
+    """The three subcommands, made by the gate CLI's ``command`` (which adds --db and
+    the Zenoh options)."""
+    study = command(
+        "study",
+        "every candidate on every reality at every speed, N times: the gate's verdict per "
+        "speed against what reality did, with 95-percent Wilson intervals and the lift",
+        False,
+    )
+    study.add_argument(
+        "--reality",
+        action="append",
+        metavar="FILE|NAME",
+        help="a reality file, or a shipped one's name (repeatable; default: the shipped "
+        f"fleet: {', '.join(shipped())})",
+    )
+    _play_arguments(study, 3)
+    ablate = command(
+        "ablate",
+        "which of a reality's differences from the model refuses the kicks: every "
+        "candidate on the reality as it is, then with each section of its file, and each "
+        "key of a section with several, left out in turn (so the model's own; [sensors] "
+        "is not played: its noise reaches only the mock robot). Transfers per variant, of "
+        "every candidate and of those validated at that speed, and the change from the "
+        "reality as it is. The plays are printed, not stored: the study table and the "
+        "predictor see only the realities themselves",
+        False,
+    )
+    ablate.add_argument("reality", metavar="FILE|NAME", help="a reality file or a shipped name")
+    _play_arguments(ablate, 1)
+    rejudge = command(
+        "rejudge",
+        "judge the run's candidates again under another [gate], in a copy of the store: the "
+        "same evolution, primary plays and robot executions, and the study plays unless "
+        "the gate's settle changed; the candidates an operator rejected, or under "
+        "execution, stay as they are. Prints validated candidates per speed before and "
+        "after. The original store is only read; an interrupted rejudge is finished by "
+        "dualsim-evolver run --db INTO --config RUN_FILE --resume --serve",
+        False,
+    )
+    rejudge.add_argument(
+        "--run-file",
+        type=Path,
+        required=True,
+        help="a run file (TOML, as dualsim-evolver run --config takes) that differs from the "
+        "run's config only in [gate]",
+    )
+    rejudge.add_argument("--into", type=Path, required=True, help="the copy (a new file)")
+    rejudge.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    rejudge.add_argument(
+        "--local-workers",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="local workers per engine family (default: one per core)",
+    )
+
+
+def _checked(gate: Gate, args: argparse.Namespace) -> list[float]:
+    speeds = args.speed or list(gate.config.gate.speeds)
+    for s in speeds:
+        number("--speed", s, 0.01, 1.0)
+    integer("--repeats", args.repeats, 1, 100)
+    integer("--local-workers", args.local_workers, 1, 256)
+    return speeds
+
+
+def study(gate: Gate, args: argparse.Namespace, pools_at: Any) -> int:
+    realities = [reality(r) for r in args.reality] if args.reality else fleet()
+    speeds = _checked(gate, args)
+    engines = list(dict.fromkeys(r.engine for r in realities))
+    bar = StudyProgress()
+    with pools_at(engines, args.local_workers, ".study.log") as pools:
+        played = run_study(gate, pools, realities, speeds, args.repeats, bar)
+    bar.close()
+    log.info("study: %d episodes on %d realities", played, len(realities))
+    result = study_table(gate.candidates, {(r.name, s) for r in realities for s in speeds})
+    print(json.dumps(result) if args.json else format_table(result))
+    return 0
+
+
+def ablate(gate: Gate, args: argparse.Namespace, pools_at: Any) -> int:
+    _, data = reality_table(args.reality)
+    variants = ablations(data)
+    speeds = _checked(gate, args)
+    check(gate, speeds)
+    bar = StudyProgress("ablation")
+    with pools_at([variants[0].reality.engine], args.local_workers, ".study.log") as pools:
+        result = run_ablation(gate, pools, variants, speeds, args.repeats, bar)
+    bar.close()
+    print(json.dumps(result) if args.json else format_ablation(result))
+    return 0
+
+
+def rejudge(gate: Gate, args: argparse.Namespace, pools_at: Any) -> int:
+    integer("--local-workers", args.local_workers, 1, 256)
+    config = RunConfig.load(args.run_file)
+    source = gate.candidates.store
+    copied = copy_for(source, args.into, config, args.operator)
+    log.info(
+        "copied %s to %s; [gate] changes: %s", args.db, args.into, "; ".join(copied.gate_changes)
+    )
+    before = validated_per_speed(gate.candidates)
+    key = load_or_create_key(args.into.with_name(args.into.name + ".ticket-key"))
+    bar = StudyProgress("rejudge", "candidates")
+    with exclusive(args.into), RunStore(args.into) as store:
+        with pools_at(list(config.gate.engines), args.local_workers, ".rejudge.log") as pools:
+            left = rejudge_all(Gate(store, config, gate.run_id, key, pools), args.operator, bar)
+        bar.close()
+        after = validated_per_speed(GateStore(store))
+    result = {
+        "into": str(args.into),
+        "gate_changes": copied.gate_changes,
+        "studies_dropped": copied.studies_dropped,
+        "left_as_they_were": [{"candidate": c.id, "state": c.state} for c in left],
+        **comparison(before, after),
+    }
+    if args.json:
+        print(json.dumps(result))
+        return 0
+    print(f"{args.into}: run {gate.run_id} judged under {args.run_file}'s [gate]")
+    print("\n".join(f"  {c}" for c in copied.gate_changes))
+    print(comparison_text(result))
+    if copied.studies_dropped:
+        print(f"  {copied.studies_dropped} study plays dropped (another settle): study again")
+    for c in left:
+        print(f"  {c.id} left {c.state}")
+    return 0
+
+
+PLAY_COMMANDS = {"study": study, "ablate": ablate, "rejudge": rejudge}

@@ -1,0 +1,118 @@
+"""A run's candidates judged again under another gate, in a copy of its store: the same
+evolution, the same primary plays, robot executions and (if the gate's settle is the
+same) study plays, and new verdicts, so that two gates can be compared on the same
+candidates and the same evidence. The original store is only read."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from evolver.gate.service import Gate
+from evolver.gate.tables import Candidate, GateStore
+from evolver.store import RunStore
+from models.errors import InputError
+from models.gate.lifecycle import PENDING
+from models.gate.speeds import speed_text
+from models.runconfig import RunConfig, differences
+from models.vocab import CandidateState, Verdict
+
+#: States a rejudge leaves as they are: an operator's rejection stands, and an execution
+#: under way in the original belongs to it.
+KEPT = (CandidateState.REJECTED, CandidateState.EXECUTING)
+
+
+@dataclass(frozen=True)
+class Copied:
+    """What the copy changed: the gate's keys, and the study plays it dropped."""
+
+    gate_changes: list[str]
+    studies_dropped: int
+
+
+def copy_for(source: RunStore, into: Path, config: RunConfig, actor: str) -> Copied:
+    """Copy ``source`` to ``into`` with ``config``, which may differ from the run's only in
+    its ``[gate]``: the candidates are the evolution's, and it is not run again."""
+    record = source.run()
+    if record is None:
+        raise InputError(f"{source.path} holds no run")
+    stored = RunConfig.from_dict(record.config)
+    old, new = stored.to_file_dict(), config.to_file_dict()
+    other = [d for d in differences(old, new) if not d.startswith("gate.")]
+    if other:
+        raise InputError(
+            f"a rejudge changes only [gate]; the config differs from run {record.id}'s in: "
+            + "; ".join(other)
+        )
+    changes = differences(old, new)
+    if not changes:
+        raise InputError(f"the config's [gate] is run {record.id}'s own: nothing to rejudge")
+    source.copy_to(into)
+    with RunStore(into) as copy:
+        why = {"from": str(source.path), "changes": changes}
+        copy.replace_config(new, config.config_id(), actor, why)
+        dropped = 0
+        if stored.gate.settle_s != config.gate.settle_s:
+            dropped = GateStore(copy).clear_studies()
+    return Copied(changes, dropped)
+
+
+def rejudge_all(
+    gate: Gate, actor: str, progress: Callable[[int, int], None] | None = None
+) -> list[Candidate]:
+    """Validate again every candidate not in a :data:`KEPT` state; returns those left."""
+    candidates = gate.candidates.all()
+    left = [c for c in candidates if c.state in KEPT]
+    todo = [c for c in candidates if c.state not in KEPT]
+    for n, c in enumerate(todo):
+        if c.state not in PENDING:
+            gate.revalidate(c.id, actor, "rejudged under another [gate]")
+        gate.validate(c.id, actor)
+        if progress is not None:
+            progress(n + 1, len(todo))
+    return left
+
+
+def validated_per_speed(store: GateStore) -> dict[float, list[str]]:
+    """The candidates validated at each judged speed."""
+    out: dict[float, list[str]] = {}
+    for c in store.all():
+        for v in store.speeds(c.id):
+            out.setdefault(v.speed, [])
+            if v.verdict == Verdict.VALIDATED:
+                out[v.speed].append(c.id)
+    return out
+
+
+def comparison(before: dict[float, list[str]], after: dict[float, list[str]]) -> dict[str, Any]:
+    """Per speed: validated before and after (None: that gate did not judge the speed),
+    and which candidates passed or lost it."""
+    return {
+        "speeds": [
+            {
+                "speed": s,
+                "before": len(before[s]) if s in before else None,
+                "after": len(after[s]) if s in after else None,
+                "gained": sorted(set(after.get(s, [])) - set(before.get(s, []))),
+                "lost": sorted(set(before.get(s, [])) - set(after.get(s, []))),
+            }
+            for s in sorted(set(before) | set(after))
+        ]
+    }
+
+
+def comparison_text(result: dict[str, Any]) -> str:
+    lines = []
+    for s in result["speeds"]:
+        moved = [f"+{c}" for c in s["gained"]] + [f"-{c}" for c in s["lost"]]
+        lines.append(
+            f"  speed {speed_text(s['speed']):<5} validated {_count(s['before']):>3} -> "
+            f"{_count(s['after']):<12}" + (f"  {' '.join(moved)}" if moved else "")
+        )
+    return "\n".join(lines)
+
+
+def _count(n: int | None) -> str:
+    return "not judged" if n is None else str(n)
