@@ -12,7 +12,7 @@ import pytest
 
 from models.errors import InputError
 from models.motion.genome import GenomeCoding
-from models.runconfig import GAConfig, PoolConfig, RunConfig
+from models.runconfig import GAConfig, PoolConfig, RunConfig, differences
 from models.task.settings import default_settings
 
 
@@ -379,3 +379,20 @@ def test_an_episode_longer_than_a_worker_accepts_is_refused_before_the_run(tmp_p
     )
     c = RunConfig.load(write(tmp_path, "[sim]\nepisode_s = 60.0\ntimestep = 0.001\n"))
     assert c.sim_settings().episode_s == 60.0  # 60,000 steps: a long trial, but one a worker takes
+
+
+def test_differences_name_each_key_and_stage_as_a_run_file_writes_them():
+    stored = RunConfig.from_dict({"gate": {"speeds": [0.25, 1.0]}}).to_file_dict()
+    wanted = RunConfig.from_dict(
+        {
+            "run": {"engine": "mujoco"},
+            "gate": {"speeds": [0.25], "stages": [{"engine": "bullet"}, {"engine": "mujoco"}]},
+        }
+    ).to_file_dict()
+    lines = differences(stored, wanted)
+    assert 'gate.stages[0].engine = "bullet" (the database has "mujoco")' in lines
+    assert "gate.speeds = [0.25] (the database has [0.25, 1.0])" in lines
+    assert 'run.engine = "mujoco" (the database has "bullet")' in lines
+    (added,) = [d for d in lines if d.startswith("gate.stages[1] = ")]
+    assert added.endswith("… (the database has absent)") and len(added) < 130
+    assert differences(stored, stored) == []
