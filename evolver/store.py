@@ -217,11 +217,17 @@ class RunStore:
             copy.close()
         os.replace(part, path)
 
-    def replace_config(self, config: dict, config_id: str, actor: str, why: dict) -> None:
-        """Give the run another config (a copy re-judged under another gate)."""
+    def replace_run(self, run_id: str, config: dict, config_id: str, actor: str, why: dict) -> None:
+        """Give the run another id and config (a copy re-judged under another gate: its own
+        id, so that it and the original can be served at once)."""
         with self._tx() as db:
-            db.execute("UPDATE run SET config = ?, config_id = ?", (json.dumps(config), config_id))
-            _audit(db, actor, "run.config_replaced", {"config_id": config_id, **why})
+            old = db.execute("SELECT id FROM run").fetchone()
+            db.execute(
+                "UPDATE run SET id = ?, config = ?, config_id = ?",
+                (run_id, json.dumps(config), config_id),
+            )
+            detail = {"run": run_id, "was": old[0] if old else None, "config_id": config_id}
+            _audit(db, actor, "run.replaced", detail | why)
 
     # --- generations and checkpoints ---------------------------------------------
 

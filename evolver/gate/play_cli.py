@@ -21,7 +21,7 @@ from evolver.gate.rejudge import (
     validated_per_speed,
 )
 from evolver.gate.service import Gate
-from evolver.gate.study import format_table, run_study, study_table
+from evolver.gate.study import format_table, play, study_table
 from evolver.gate.tables import GateStore
 from evolver.progress_bar import StudyProgress
 from evolver.store import RunStore, exclusive
@@ -47,6 +47,10 @@ def _play_arguments(p: argparse.ArgumentParser, repeats: int) -> None:
     p.add_argument(
         "--repeats", type=int, default=repeats, help=f"seeded plays of each (default {repeats})"
     )
+    _output_and_workers(p)
+
+
+def _output_and_workers(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument(
         "--local-workers",
@@ -92,8 +96,9 @@ def add_play_commands(command: Command) -> None:
         "same evolution, primary plays and robot executions, and the study plays unless "
         "the gate's settle changed; the candidates an operator rejected, or under "
         "execution, stay as they are. Prints validated candidates per speed before and "
-        "after. The original store is only read; an interrupted rejudge is finished by "
-        "dualsim-evolver run --db INTO --config RUN_FILE --resume --serve",
+        "after. The copy is a run of its own id; the original store is only read. An "
+        "interrupted rejudge is finished by dualsim-evolver run --db INTO --config RUN_FILE "
+        "--resume --serve",
         False,
     )
     rejudge.add_argument(
@@ -104,13 +109,7 @@ def add_play_commands(command: Command) -> None:
         "run's config only in [gate]",
     )
     rejudge.add_argument("--into", type=Path, required=True, help="the copy (a new file)")
-    rejudge.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    rejudge.add_argument(
-        "--local-workers",
-        type=int,
-        default=os.cpu_count() or 1,
-        help="local workers per engine family (default: one per core)",
-    )
+    _output_and_workers(rejudge)
 
 
 def _checked(gate: Gate, args: argparse.Namespace) -> list[float]:
@@ -128,9 +127,9 @@ def study(gate: Gate, args: argparse.Namespace, pools_at: Any) -> int:
     engines = list(dict.fromkeys(r.engine for r in realities))
     bar = StudyProgress()
     with pools_at(engines, args.local_workers, ".study.log") as pools:
-        played = run_study(gate, pools, realities, speeds, args.repeats, bar)
+        rows = play(gate, pools, realities, speeds, args.repeats, bar, gate.candidates.put_study)
     bar.close()
-    log.info("study: %d episodes on %d realities", played, len(realities))
+    log.info("study: %d episodes on %d realities", len(rows), len(realities))
     result = study_table(gate.candidates, {(r.name, s) for r in realities for s in speeds})
     print(json.dumps(result) if args.json else format_table(result))
     return 0
@@ -157,16 +156,18 @@ def rejudge(gate: Gate, args: argparse.Namespace, pools_at: Any) -> int:
     log.info(
         "copied %s to %s; [gate] changes: %s", args.db, args.into, "; ".join(copied.gate_changes)
     )
-    before = validated_per_speed(gate.candidates)
     key = load_or_create_key(args.into.with_name(args.into.name + ".ticket-key"))
     bar = StudyProgress("rejudge", "candidates")
     with exclusive(args.into), RunStore(args.into) as store:
+        before = validated_per_speed(GateStore(store))
         with pools_at(list(config.gate.engines), args.local_workers, ".rejudge.log") as pools:
-            left = rejudge_all(Gate(store, config, gate.run_id, key, pools), args.operator, bar)
+            copy = Gate(store, config, copied.run_id, key, pools)
+            left = rejudge_all(copy, args.operator, bar)
         bar.close()
         after = validated_per_speed(GateStore(store))
     result = {
         "into": str(args.into),
+        "run": copied.run_id,
         "gate_changes": copied.gate_changes,
         "studies_dropped": copied.studies_dropped,
         "left_as_they_were": [{"candidate": c.id, "state": c.state} for c in left],
@@ -175,7 +176,10 @@ def rejudge(gate: Gate, args: argparse.Namespace, pools_at: Any) -> int:
     if args.json:
         print(json.dumps(result))
         return 0
-    print(f"{args.into}: run {gate.run_id} judged under {args.run_file}'s [gate]")
+    print(
+        f"{args.into}: run {copied.run_id}, {gate.run_id}'s candidates judged under "
+        f"{args.run_file}'s [gate]"
+    )
     print("\n".join(f"  {c}" for c in copied.gate_changes))
     print(comparison_text(result))
     if copied.studies_dropped:

@@ -1,10 +1,12 @@
 """A run's candidates judged again under another gate, in a copy of its store: the same
 evolution, the same primary plays, robot executions and (if the gate's settle is the
 same) study plays, and new verdicts, so that two gates can be compared on the same
-candidates and the same evidence. The original store is only read."""
+candidates and the same evidence. The copy is a run of its own (another id), so that
+both can be served at once. The original store is only read."""
 
 from __future__ import annotations
 
+import secrets
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,6 +20,7 @@ from models.gate.lifecycle import PENDING
 from models.gate.speeds import speed_text
 from models.runconfig import RunConfig, differences
 from models.vocab import CandidateState, Verdict
+from models.wire.keys import RUN_PROGRESS
 
 #: States a rejudge leaves as they are: an operator's rejection stands, and an execution
 #: under way in the original belongs to it.
@@ -26,8 +29,9 @@ KEPT = (CandidateState.REJECTED, CandidateState.EXECUTING)
 
 @dataclass(frozen=True)
 class Copied:
-    """What the copy changed: the gate's keys, and the study plays it dropped."""
+    """What the copy changed: its run id, the gate's keys, and the study plays it dropped."""
 
+    run_id: str
     gate_changes: list[str]
     studies_dropped: int
 
@@ -49,26 +53,31 @@ def copy_for(source: RunStore, into: Path, config: RunConfig, actor: str) -> Cop
     changes = differences(old, new)
     if not changes:
         raise InputError(f"the config's [gate] is run {record.id}'s own: nothing to rejudge")
+    run_id = f"{record.id}-rejudged-{secrets.token_hex(2)}"
+    RUN_PROGRESS.build(run=run_id)  # the id must be a valid key chunk
     source.copy_to(into)
     with RunStore(into) as copy:
         why = {"from": str(source.path), "changes": changes}
-        copy.replace_config(new, config.config_id(), actor, why)
+        copy.replace_run(run_id, new, config.config_id(), actor, why)
         dropped = 0
         if stored.gate.settle_s != config.gate.settle_s:
             dropped = GateStore(copy).clear_studies()
-    return Copied(changes, dropped)
+    return Copied(run_id, changes, dropped)
 
 
 def rejudge_all(
     gate: Gate, actor: str, progress: Callable[[int, int], None] | None = None
 ) -> list[Candidate]:
-    """Validate again every candidate not in a :data:`KEPT` state; returns those left."""
+    """Validate again every candidate not in a :data:`KEPT` state; returns those left.
+    Every verdict is cleared before the first is judged again: an interrupted rejudge
+    leaves no old verdict beside new ones, and a served resume finishes it."""
     candidates = gate.candidates.all()
     left = [c for c in candidates if c.state in KEPT]
     todo = [c for c in candidates if c.state not in KEPT]
-    for n, c in enumerate(todo):
+    for c in todo:
         if c.state not in PENDING:
             gate.revalidate(c.id, actor, "rejudged under another [gate]")
+    for n, c in enumerate(todo):
         gate.validate(c.id, actor)
         if progress is not None:
             progress(n + 1, len(todo))

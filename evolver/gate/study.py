@@ -111,19 +111,6 @@ def play(
     return rows
 
 
-def run_study(
-    gate: Gate,
-    pools: dict[str, WorkerPool],
-    realities: Sequence[Reality],
-    speeds: Sequence[float],
-    repeats: int,
-    progress: Callable[[int, int], None] | None = None,
-) -> int:
-    """:func:`play`, storing the episodes; returns how many were played."""
-    rows = play(gate, pools, realities, speeds, repeats, progress, gate.candidates.put_study)
-    return len(rows)
-
-
 @dataclass(frozen=True)
 class Play:
     """One study play set against the gate's verdict at its speed."""

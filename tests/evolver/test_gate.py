@@ -335,6 +335,8 @@ def test_a_rejudge_judges_a_copy_under_another_gate_and_leaves_the_run_alone(tmp
     )
     assert done.returncode == 0, done.stderr
     result = json.loads(done.stdout)
+    with RunStore(into) as store:  # a run of its own, to be served beside the original
+        assert store.run().id == result["run"] and result["run"].startswith("grun-rejudged-")
     assert result["gate_changes"] == [
         "gate.ramp = [0.25, 1.0] (the database has [0.25, 0.3, 0.5, 1.0])",
         "gate.speeds = [0.25, 1.0] (the database has [0.25, 0.3, 0.5, 1.0])",
