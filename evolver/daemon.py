@@ -40,45 +40,53 @@ class Daemon(contextlib.ExitStack):
         worker_config: Path | None = None,
     ) -> None:
         super().__init__()
-        self.session, self.run_id = session, run_id
-        settings = config.sim_settings().to_dict()
+        try:
+            self.session, self.run_id = session, run_id
+            settings = config.sim_settings().to_dict()
 
-        # Every local worker starts before any pool and stops after every pool is closed,
-        # so that the end of a run is not logged as workers leaving.
-        specs = [(config.engine, local_workers, "primary", "local")] + [
-            (e, config.gate.validator_workers, "validation", f"validate-{e}")
-            for e in config.gate.engines
-        ]
-        for engine, local, _, suffix in specs:
-            self.enter_context(
-                LocalWorkers(local, engine, endpoint, log_path, f"{run_id}-{suffix}", worker_config)
+            # Every local worker starts before any pool and stops after every pool is closed,
+            # so that the end of a run is not logged as workers leaving.
+            specs = [(config.engine, local_workers, "primary", "local")] + [
+                (e, config.gate.validator_workers, "validation", f"validate-{e}")
+                for e in config.gate.engines
+            ]
+            for engine, local, _, suffix in specs:
+                self.enter_context(
+                    LocalWorkers(
+                        local, engine, endpoint, log_path, f"{run_id}-{suffix}", worker_config
+                    )
+                )
+
+            def pool(engine: str, use: str) -> WorkerPool:
+                """A pool of ``engine`` workers, wherever they are; closed with the daemon."""
+                made = WorkerPool(
+                    session,
+                    engine,
+                    timeout_s=config.pool.batch_timeout_s,
+                    pipeline=config.pool.pipeline,
+                    label=f"{engine} {use}",
+                )
+                self.callback(made.close)
+                return made
+
+            self.pool = pool(config.engine, "primary")
+            self._validators = {
+                engine: pool(engine, "validation") for engine in config.gate.engines
+            }
+            self.telemetry = Telemetry(
+                session, run_id, config.to_dict(), settings, self.workers, history
             )
-
-        def pool(engine: str, use: str) -> WorkerPool:
-            """A pool of ``engine`` workers, wherever they are; closed with the daemon."""
-            made = WorkerPool(
-                session,
-                engine,
-                timeout_s=config.pool.batch_timeout_s,
-                pipeline=config.pool.pipeline,
-                label=f"{engine} {use}",
-            )
-            self.callback(made.close)
-            return made
-
-        self.pool = pool(config.engine, "primary")
-        self._validators = {engine: pool(engine, "validation") for engine in config.gate.engines}
-        self.telemetry = Telemetry(
-            session, run_id, config.to_dict(), settings, self.workers, history
-        )
-        self.callback(self.telemetry.close)
-        self.gate = Gate(store, config, run_id, key, self._validators, self._publish_candidate)
-        self.callback(self.gate.close)
-        self.gate.start()
-        self.api = GateAPI(session, run_id, self.gate)
-        self.callback(self.api.close)
-        self.outcomes = OutcomeListener(session, self.gate)
-        self.callback(self.outcomes.close)
+            self.callback(self.telemetry.close)
+            self.gate = Gate(store, config, run_id, key, self._validators, self._publish_candidate)
+            self.callback(self.gate.close)
+            self.gate.start()
+            self.api = GateAPI(session, run_id, self.gate)
+            self.callback(self.api.close)
+            self.outcomes = OutcomeListener(session, self.gate)
+            self.callback(self.outcomes.close)
+        except BaseException:
+            self.close()  # what started before the failure: no worker outlives it
+            raise
 
     def workers(self) -> list[dict]:
         """Every pool's workers, each tagged with what it is used for."""

@@ -207,15 +207,21 @@ class RunStore:
         evolver writes), written beside it and renamed: a crash leaves no half copy."""
         if path.exists():
             raise InputError(f"{path} exists: give a new file for the copy")
+        if not path.parent.is_dir():
+            raise InputError(f"{path.parent}: no such folder for the copy")
         part = path.with_name(path.name + ".part")
         part.unlink(missing_ok=True)
-        copy = sqlite3.connect(part)
         try:
-            with self._lock:
-                self._db.backup(copy)
-        finally:
-            copy.close()
-        os.replace(part, path)
+            copy = sqlite3.connect(part)
+            try:
+                with self._lock:
+                    self._db.backup(copy)
+            finally:
+                copy.close()
+            os.replace(part, path)
+        except (OSError, sqlite3.Error) as exc:
+            part.unlink(missing_ok=True)
+            raise InputError(f"{path}: cannot write the copy ({exc})") from None
 
     def replace_run(self, run_id: str, config: dict, config_id: str, actor: str, why: dict) -> None:
         """Give the run another id and config (a copy re-judged under another gate: its own

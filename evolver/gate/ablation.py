@@ -86,12 +86,12 @@ def _variant(a: Ablation, speed: float, plays: list[Play]) -> dict[str, Any]:
 def format_ablation(result: dict[str, Any]) -> str:
     """The ablation for a terminal: per speed, each variant's transfers and their change
     from the reality as it is."""
-    head = f"  {'':<40}{'speed':>6}  {'every candidate':<32}  validated at that speed"
+    head = f"  {'':<40}{'speed':>6}  {'every judged candidate':<32}  validated at that speed"
     n = result["repeats"]
     lines = [
         f"ablation of {result['reality']} ({result['engine']}), {n} play{'s' if n > 1 else ''} "
-        "of each candidate: the transfers with one difference left out of the file (so the "
-        "model's own)",
+        "of each judged candidate: the transfers with one difference left out of the file "
+        "(so the model's own, or the format's default)",
         result["definition"],
         "",
         head,

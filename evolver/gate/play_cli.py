@@ -81,10 +81,11 @@ def add_play_commands(command: Command) -> None:
         "ablate",
         "which of a reality's differences from the model refuses the kicks: every "
         "candidate on the reality as it is, then with each section of its file, and each "
-        "key of a section with several, left out in turn (so the model's own; [sensors] "
-        "is not played: its noise reaches only the mock robot). Transfers per variant, of "
-        "every candidate and of those validated at that speed, and the change from the "
-        "reality as it is. The plays are printed, not stored: the study table and the "
+        "key of a section with several, left out in turn (so the model's own; for "
+        "[physics], the reality format's default; [sensors] is not played: its noise "
+        "reaches only the mock robot). Transfers per variant, of every candidate the gate "
+        "judged and of those validated at that speed, and the change from the reality as "
+        "it is. The plays are printed, not stored: the study table and the "
         "predictor see only the realities themselves",
         False,
     )
@@ -92,7 +93,8 @@ def add_play_commands(command: Command) -> None:
     _play_arguments(ablate, 1)
     rejudge = command(
         "rejudge",
-        "judge the run's candidates again under another [gate], in a copy of the store: the "
+        "judge a finished run's candidates again under another [gate], in a copy of the "
+        "store: the "
         "same evolution, primary plays and robot executions, and the study plays unless "
         "the gate's settle changed; the candidates an operator rejected, or under "
         "execution, stay as they are. Prints validated candidates per speed before and "
@@ -113,7 +115,7 @@ def add_play_commands(command: Command) -> None:
 
 
 def _checked(gate: Gate, args: argparse.Namespace) -> list[float]:
-    speeds = args.speed or list(gate.config.gate.speeds)
+    speeds = list(dict.fromkeys(args.speed or gate.config.gate.speeds))
     for s in speeds:
         number("--speed", s, 0.01, 1.0)
     integer("--repeats", args.repeats, 1, 100)
@@ -152,6 +154,7 @@ def rejudge(gate: Gate, args: argparse.Namespace, pools_at: Any) -> int:
     integer("--local-workers", args.local_workers, 1, 256)
     config = RunConfig.load(args.run_file)
     source = gate.candidates.store
+    before = validated_per_speed(gate.candidates)
     copied = copy_for(source, args.into, config, args.operator)
     log.info(
         "copied %s to %s; [gate] changes: %s", args.db, args.into, "; ".join(copied.gate_changes)
@@ -159,10 +162,19 @@ def rejudge(gate: Gate, args: argparse.Namespace, pools_at: Any) -> int:
     key = load_or_create_key(args.into.with_name(args.into.name + ".ticket-key"))
     bar = StudyProgress("rejudge", "candidates")
     with exclusive(args.into), RunStore(args.into) as store:
-        before = validated_per_speed(GateStore(store))
-        with pools_at(list(config.gate.engines), args.local_workers, ".rejudge.log") as pools:
-            copy = Gate(store, config, copied.run_id, key, pools)
-            left = rejudge_all(copy, args.operator, bar)
+        try:
+            with pools_at(list(config.gate.engines), args.local_workers, ".rejudge.log") as pools:
+                copy = Gate(store, config, copied.run_id, key, pools)
+                left = rejudge_all(copy, args.operator, bar)
+        except BaseException:
+            log.error(
+                "rejudge stopped; %s keeps what is judged so far, the rest waits: finish it "
+                "with dualsim-evolver run --db %s --config %s --resume --serve",
+                args.into,
+                args.into,
+                args.run_file,
+            )
+            raise
         bar.close()
         after = validated_per_speed(GateStore(store))
     result = {

@@ -25,6 +25,7 @@ from models.wire.keys import RUN_PROGRESS
 #: States a rejudge leaves as they are: an operator's rejection stands, and an execution
 #: under way in the original belongs to it.
 KEPT = (CandidateState.REJECTED, CandidateState.EXECUTING)
+REJUDGED = "rejudged under another [gate]"
 
 
 @dataclass(frozen=True)
@@ -38,10 +39,20 @@ class Copied:
 
 def copy_for(source: RunStore, into: Path, config: RunConfig, actor: str) -> Copied:
     """Copy ``source`` to ``into`` with ``config``, which may differ from the run's only in
-    its ``[gate]``: the candidates are the evolution's, and it is not run again."""
+    its ``[gate]``: the candidates are the evolution's, and it is not run again. In the
+    copy every candidate to judge again is already waiting for validation, its old trials
+    and verdicts gone, before any is played: a rejudge that stops at any point after this
+    leaves no old verdict beside new ones, and a served resume of the copy finishes it."""
     record = source.run()
     if record is None:
         raise InputError(f"{source.path} holds no run")
+    if record.state != "finished":
+        raise InputError(
+            f"run {record.id} in {source.path} is {record.state}, not finished: rejudge its "
+            "candidates when its evolution has ended (a copy would go on evolving if resumed)"
+        )
+    if not GateStore(source).all():
+        raise InputError(f"run {record.id} has no candidates to rejudge")
     stored = RunConfig.from_dict(record.config)
     old, new = stored.to_file_dict(), config.to_file_dict()
     other = [d for d in differences(old, new) if not d.startswith("gate.")]
@@ -59,35 +70,40 @@ def copy_for(source: RunStore, into: Path, config: RunConfig, actor: str) -> Cop
     with RunStore(into) as copy:
         why = {"from": str(source.path), "changes": changes}
         copy.replace_run(run_id, new, config.config_id(), actor, why)
+        gate = GateStore(copy)
         dropped = 0
         if stored.gate.settle_s != config.gate.settle_s:
-            dropped = GateStore(copy).clear_studies()
+            dropped = gate.clear_studies()
+        for c in gate.all():
+            if c.state in KEPT:
+                continue
+            if c.state not in PENDING:
+                gate.transition(c.id, "validating", REJUDGED, actor, clear_verdict=True)
+            gate.clear_trials(c.id)
     return Copied(run_id, changes, dropped)
 
 
 def rejudge_all(
     gate: Gate, actor: str, progress: Callable[[int, int], None] | None = None
 ) -> list[Candidate]:
-    """Validate again every candidate not in a :data:`KEPT` state; returns those left.
-    Every verdict is cleared before the first is judged again: an interrupted rejudge
-    leaves no old verdict beside new ones, and a served resume finishes it."""
+    """Validate every candidate :func:`copy_for` left waiting; returns those it kept as
+    they were."""
     candidates = gate.candidates.all()
-    left = [c for c in candidates if c.state in KEPT]
-    todo = [c for c in candidates if c.state not in KEPT]
-    for c in todo:
-        if c.state not in PENDING:
-            gate.revalidate(c.id, actor, "rejudged under another [gate]")
+    todo = [c for c in candidates if c.state in PENDING]
     for n, c in enumerate(todo):
         gate.validate(c.id, actor)
         if progress is not None:
             progress(n + 1, len(todo))
-    return left
+    return [c for c in candidates if c.state in KEPT]
 
 
 def validated_per_speed(store: GateStore) -> dict[float, list[str]]:
-    """The candidates validated at each judged speed."""
+    """The candidates validated at each judged speed, of those a rejudge judges again
+    (the kept ones would carry the old gate's verdicts into the new gate's figures)."""
     out: dict[float, list[str]] = {}
     for c in store.all():
+        if c.state in KEPT:
+            continue
         for v in store.speeds(c.id):
             out.setdefault(v.speed, [])
             if v.verdict == Verdict.VALIDATED:

@@ -16,11 +16,14 @@ import zenoh
 from short_run import RAMP_GATE, SHORT_RUN
 
 from evolver.gate.ceiling import ceiling, ceiling_text
+from evolver.gate.rejudge import copy_for
 from evolver.gate.study import judged_plays
 from evolver.gate.tables import GateStore
 from evolver.store import RunStore
+from models.errors import InputError
 from models.gate.tickets import Ticket, load_key, verify
 from models.motion.keyframes import Motion
+from models.runconfig import RunConfig
 from models.task.scenario import Scenario
 from models.wire.candidates import CandidateView, GateReply, GateRequest
 from models.wire.evaluation import decode_error
@@ -318,6 +321,15 @@ def test_an_ablation_plays_each_difference_left_out_as_a_study_of_that_file_woul
 def test_a_rejudge_judges_a_copy_under_another_gate_and_leaves_the_run_alone(tmp_path, served_run):
     db, _session, _ = served_run
     into = tmp_path / "rejudged.db"
+    deadline = time.monotonic() + 180  # a rejudge takes a finished run, all judged
+
+    def finished() -> bool:
+        with RunStore(db) as store:
+            return store.run().state == "finished"
+
+    while not (finished() and all(c["verdict"] for c in listed_json(db))):
+        assert time.monotonic() < deadline, "the served run did not finish in time"
+        time.sleep(1)
     other = tmp_path / "other.toml"
     other.write_text(RUN.replace("population = 10", "population = 12"))
     refused = gate_cli("rejudge", "--db", str(db), "--run-file", str(other), "--into", str(into))
@@ -330,6 +342,9 @@ def test_a_rejudge_judges_a_copy_under_another_gate_and_leaves_the_run_alone(tmp
 
     fewer = tmp_path / "fewer.toml"  # two of the run's four speeds
     fewer.write_text(RUN.replace("0.25, 0.3, 0.5, 1.0", "0.25, 1.0"))
+    nowhere = tmp_path / "no" / "x.db"
+    refused = gate_cli("rejudge", "--db", str(db), "--run-file", str(fewer), "--into", str(nowhere))
+    assert refused.returncode == 2 and f"{nowhere.parent}: no such folder" in refused.stderr
     done = gate_cli(
         "rejudge", "--db", str(db), "--run-file", str(fewer), "--into", str(into), "--json"
     )
@@ -519,3 +534,16 @@ def test_the_speed_ramp_opens_per_robot_on_transfers_through_the_gate_verbs(serv
     report("r1-b", 0.3, "fell")
     ok, why = ask(session, "approve", candidate=cid, target="mock", speed=0.3, robot="r1")
     assert not ok and "fell at 0.3" in why
+
+
+def test_a_rejudge_refuses_a_run_still_evolving_or_without_candidates(tmp_path):
+    config = RunConfig()
+    other = RunConfig.from_dict({"gate": {"trials": 2}})
+    with RunStore(tmp_path / "run.db") as store:
+        store.create_run("r1", config.to_file_dict(), config.config_id(), {}, "set")
+        with pytest.raises(InputError, match="is running, not finished"):
+            copy_for(store, tmp_path / "copy.db", other, "tester")
+        store.set_state("finished")
+        with pytest.raises(InputError, match="has no candidates"):
+            copy_for(store, tmp_path / "copy.db", other, "tester")
+    assert not (tmp_path / "copy.db").exists()
