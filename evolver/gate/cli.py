@@ -8,7 +8,8 @@ validator workers). ``study`` plays every candidate on reality profiles (the
 shipped fleet, or your own files) at each speed, and prints the paper's
 validation table with intervals; ``ablate`` plays them on one reality with each
 of its differences from the model left out in turn, to say which refuses the
-kicks. ``predictor`` fits the transfer predictor on
+kicks; ``rejudge`` judges a finished run's candidates again under another
+``[gate]``, in a copy of the store. ``predictor`` fits the transfer predictor on
 the stored outcomes of one or more run stores, cross-validates it and keeps
 it, versioned, in the first; list --robot NAME then predicts transfer on that robot,
 shifted by its own outcomes.

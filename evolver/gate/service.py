@@ -293,8 +293,8 @@ class Gate:
     def reject(self, cid: str, reason: str, actor: str) -> Candidate:
         return self._move(cid, "rejected", reason or "rejected by the operator", actor)
 
-    def revalidate(self, cid: str, actor: str, cause: str = "re-validation requested") -> Candidate:
-        c = self._move(cid, "validating", cause, actor, clear_verdict=True)
+    def revalidate(self, cid: str, actor: str) -> Candidate:
+        c = self._move(cid, "validating", "re-validation requested", actor, clear_verdict=True)
         self.candidates.clear_trials(cid)
         self._queue.put(cid)
         return c
