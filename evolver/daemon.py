@@ -46,11 +46,10 @@ class Daemon(contextlib.ExitStack):
 
             # Every local worker starts before any pool and stops after every pool is closed,
             # so that the end of a run is not logged as workers leaving.
-            specs = [(config.engine, local_workers, "primary", "local")] + [
-                (e, config.gate.validator_workers, "validation", f"validate-{e}")
-                for e in config.gate.engines
+            specs = [(config.engine, local_workers, "local")] + [
+                (e, config.gate.validator_workers, f"validate-{e}") for e in config.gate.engines
             ]
-            for engine, local, _, suffix in specs:
+            for engine, local, suffix in specs:
                 self.enter_context(
                     LocalWorkers(
                         local, engine, endpoint, log_path, f"{run_id}-{suffix}", worker_config

@@ -9,10 +9,9 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from evolver.gate.service import Gate
-from evolver.gate.study import Play, Rate, judge, play
+from evolver.gate.study import Play, Rate, definition, judge, play
 from evolver.pool.scheduler import WorkerPool
 from models.errors import InputError
-from models.gate.rules import MIN_KICK_M, TRANSFER_SHARE
 from models.gate.speeds import speed_text
 from models.task.ablation import Ablation
 from models.vocab import Verdict
@@ -39,8 +38,8 @@ def run_ablation(
     progress: Callable[[int, int], None] | None = None,
 ) -> dict[str, Any]:
     """Play, judge and count: per ablation and speed, the transfers of every judged
-    candidate and of those the gate validated at that speed."""
-    check(gate, speeds)
+    candidate and of those the gate validated at that speed (:func:`check` them first,
+    before starting workers)."""
     rows = play(gate, pools, [a.reality for a in ablations], speeds, repeats, progress)
     plays, unjudged = judge(gate.candidates, rows)
     whole = ablations[0].reality
@@ -48,7 +47,7 @@ def run_ablation(
         "reality": whole.name,
         "engine": whole.engine,
         "repeats": repeats,
-        "definition": _definition(),
+        "definition": definition(),
         "variants": [
             _variant(a, s, [p for p in plays if (p.reality, p.speed) == (a.reality.name, s)])
             for a in ablations
@@ -56,13 +55,6 @@ def run_ablation(
         ],
         "unjudged_episodes": unjudged,
     }
-
-
-def _definition() -> str:
-    return (
-        f"transferred = no fall and the ball at least {TRANSFER_SHARE:.0%} as far forward as "
-        f"the gate's engine predicted at that speed (and at least {MIN_KICK_M * 100:g} cm)"
-    )
 
 
 def _rate(plays: list[Play]) -> Rate:

@@ -55,13 +55,13 @@ def copy_for(source: RunStore, into: Path, config: RunConfig, actor: str) -> Cop
         raise InputError(f"run {record.id} has no candidates to rejudge")
     stored = RunConfig.from_dict(record.config)
     old, new = stored.to_file_dict(), config.to_file_dict()
-    other = [d for d in differences(old, new) if not d.startswith("gate.")]
+    changes = differences(old, new)
+    other = [d for d in changes if not d.startswith("gate.")]
     if other:
         raise InputError(
             f"a rejudge changes only [gate]; the config differs from run {record.id}'s in: "
             + "; ".join(other)
         )
-    changes = differences(old, new)
     if not changes:
         raise InputError(f"the config's [gate] is run {record.id}'s own: nothing to rejudge")
     run_id = f"{record.id}-rejudged-{secrets.token_hex(2)}"

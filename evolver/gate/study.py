@@ -209,11 +209,16 @@ def study_table(
         "ceiling": ceilings([(p.candidate, p.speed, p.outcome) for p in plays]),
         "predictor": by_reality(samples(store, "this run")),
         "unjudged_episodes": unjudged,
-        "definition": (
-            f"transferred = no fall and the ball at least {TRANSFER_SHARE:.0%} as far forward "
-            f"as the gate's engine predicted at that speed (and at least {MIN_KICK_M * 100:g} cm)"
-        ),
+        "definition": definition(),
     }
+
+
+def definition() -> str:
+    """What the study counts as a transfer, in words."""
+    return (
+        f"transferred = no fall and the ball at least {TRANSFER_SHARE:.0%} as far forward "
+        f"as the gate's engine predicted at that speed (and at least {MIN_KICK_M * 100:g} cm)"
+    )
 
 
 def _rate_text(r: dict[str, Any]) -> str:

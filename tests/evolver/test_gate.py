@@ -200,19 +200,19 @@ def listed_json(db: Path) -> list[dict]:
 
 def studied_json(db: Path, *args: str) -> dict:
     """``dualsim-gate study --json`` at speed 0.25 on one local worker per family."""
-    study = subprocess.run(
-        [
-            str(BIN / "dualsim-gate"),
-            *("study", "--db", str(db), "--json", "--speed", "0.25", *args),
-            *("--local-workers", "1", "-l", "tcp/127.0.0.1:17765"),
-        ],
+    study = gate_cli("study", "--db", str(db), "--json", "--speed", "0.25", *args)
+    assert study.returncode == 0, study.stderr
+    return json.loads(study.stdout)
+
+
+def gate_cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [str(BIN / "dualsim-gate"), *args, "--local-workers", "1", "-l", "tcp/127.0.0.1:17765"],
         capture_output=True,
         text=True,
         check=False,
         timeout=300,
     )
-    assert study.returncode == 0, study.stderr
-    return json.loads(study.stdout)
 
 
 def test_gate_cli_offline_and_the_study(tmp_path, served_run):
@@ -256,16 +256,6 @@ def test_gate_cli_offline_and_the_study(tmp_path, served_run):
     assert {r["reality"] for r in rows} == {"soft-foam-mat"}
     last = listed_json(db)
     assert judged[0] <= sum(r[o] for r in rows for o in outcomes) <= len(last)
-
-
-def gate_cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [str(BIN / "dualsim-gate"), *args, "--local-workers", "1", "-l", "tcp/127.0.0.1:17765"],
-        capture_output=True,
-        text=True,
-        check=False,
-        timeout=300,
-    )
 
 
 def test_an_ablation_plays_each_difference_left_out_as_a_study_of_that_file_would(
