@@ -12,6 +12,8 @@
     perturbed_trials = 0    # also play each genome in this many worlds of the envelope
                             # (the first gate stage's) (the paper: 0)
     world_fitness = "mean"  # a genome's fitness over its worlds: "mean" or "min" (its worst)
+    seeds = []              # genomes (hex) evolved earlier, put first into generation 0; each
+                            # that reaches the gate's threshold there becomes a candidate
 
     [ga]
     tournament_size = 3     # the paper gives none; 3 is mild pressure for 120
@@ -82,7 +84,7 @@ from models.errors import InputError
 from models.files import load_toml
 from models.gate.rules import GateConfig, Perturbation, Stage, Thresholds
 from models.ids import content_id
-from models.motion.genome import GenomeCoding
+from models.motion.genome import GenomeCoding, from_hex
 from models.tables import table, typed
 from models.task.scenario import Scenario
 from models.task.settings import SimSettings, default_settings
@@ -92,7 +94,7 @@ from models.wire.evaluation import MAX_REQUEST_STEPS, EvalItem, request_steps
 #: The ``[run]`` section's keys.
 RUN_KEYS = (
     "seed", "population", "generations", "engine", "speed", "settle_s", "perturbed_trials",
-    "world_fitness",
+    "world_fitness", "seeds",
 )  # fmt: skip
 #: How a genome's fitnesses over evolution's worlds become one: their mean, or the worst
 #: (a kick then counts only as far as it holds in every world).
@@ -126,6 +128,8 @@ class RunConfig:
     perturbed_trials: int = 0
     #: How its fitnesses over the worlds become one (:data:`WORLD_FITNESS`).
     world_fitness: str = "mean"
+    #: Genomes evolved earlier (hex), the first members of generation 0.
+    seeds: tuple[str, ...] = ()
     ga: GAConfig = field(default_factory=GAConfig)
     genome: GenomeCoding = field(default_factory=GenomeCoding)
     sim: dict[str, Any] = field(default_factory=dict)
@@ -155,6 +159,7 @@ class RunConfig:
                 f"run.world_fitness: {self.world_fitness!r} is not one of "
                 + ", ".join(WORLD_FITNESS)
             )
+        _check_seeds(self.seeds, self.population)
         item = EvalItem(0, genome="", speed=self.speed, settle_s=self.settle_s)
         steps = request_steps(self.sim_settings(), [item])  # refuses a bad [sim] table now
         if steps > MAX_REQUEST_STEPS:
@@ -225,10 +230,14 @@ class RunConfig:
         for key in data:
             if key not in sections:
                 raise InputError(f"{key}: unknown section (known: {', '.join(sorted(sections))})")
-        run = typed(
-            data.get("run", {}), "run", {k: v for k, v in _types(cls).items() if k in RUN_KEYS}
-        )
+        run_table = dict(table(data.get("run", {}), "run"))
+        seeds = run_table.pop("seeds", [])
+        if not isinstance(seeds, list | tuple) or not all(isinstance(g, str) for g in seeds):
+            raise InputError("run.seeds: must be a list of genomes (hex strings)")
+        plain = {k: v for k, v in _types(cls).items() if k in RUN_KEYS and k != "seeds"}
+        run = typed(run_table, "run", plain)
         return cls(
+            seeds=tuple(seeds),
             **run,
             ga=GAConfig(**typed(data.get("ga", {}), "ga", _types(GAConfig))),
             genome=GenomeCoding(**typed(data.get("genome", {}), "genome", _types(GenomeCoding))),
@@ -320,6 +329,16 @@ def gate_from_dict(section: dict[str, Any]) -> GateConfig:
 def _types(cls: type) -> dict[str, str]:
     """Field name -> annotation text (``from __future__ import annotations`` keeps them strings)."""
     return {f.name: str(f.type) for f in fields(cls)}
+
+
+def _check_seeds(seeds: tuple[str, ...], population: int) -> None:
+    if len(seeds) > population:
+        raise InputError(f"run.seeds: {len(seeds)} genomes, more than the population {population}")
+    for i, text in enumerate(seeds):
+        try:
+            from_hex(text)
+        except (InputError, ValueError) as exc:
+            raise InputError(f"run.seeds[{i}]: {exc}") from None
 
 
 def _check_range(name: str, value: float, lo: float, hi: float) -> None:

@@ -17,24 +17,23 @@ a killed console leaves none behind.
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import json
 import os
 import signal
 import subprocess
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO
 
 from models.gate.rules import GateConfig
 from models.gate.speeds import speed_text
 from models.gate.tickets import load_or_create_key
+from models.motion.seeds import shipped_seeds
 from models.vocab import ENGINE_NAMES
-from runtime.process import child_env
+from runtime.process import child_env, die_with_parent
 from runtime.zenoh_cli import ZenohOptions, free_port
 
-PR_SET_PDEATHSIG = 1
 STOP_TIMEOUT_S = 20.0
 
 
@@ -57,14 +56,26 @@ class DemoSettings:
     nice: int = 10
     #: More ``dualsim-bridge`` flags (the tests shorten the motion and lower its maximum).
     bridge_args: tuple[str, ...] = ()
+    #: Kicks an earlier run of these settings evolved (``python -m tools.demo_seeds``):
+    #: generation 0 starts from them and the gate judges them at once, so the demo has
+    #: a validated kick to run within a minute while its own evolution goes on.
+    seeds: tuple[str, ...] = field(default_factory=lambda: shipped_seeds("demo").genomes)
+
+    def speeds(self) -> list[float]:
+        """The gate's speeds the demo's robot may be offered (no faster than its maximum)."""
+        return [v for v in GateConfig().speeds if v <= self.max_speed]
 
     def run_file(self) -> str:
+        seeds = "".join(f'  "{g}",\n' for g in self.seeds)
+        speeds = ", ".join(f"{v:g}" for v in self.speeds())
         return (
             f"[run]\npopulation = {self.population}\ngenerations = {self.generations}\n"
             f'seed = {self.seed}\nengine = "{self.engine}"\n'
-            f"speed = {self.speed}\nsettle_s = {self.settle_s}\n\n"
+            f"speed = {self.speed}\nsettle_s = {self.settle_s}\n"
+            f"seeds = [\n{seeds}]\n\n"
             f"[gate]\nthreshold = {self.threshold}\ntrials = {self.trials}\n"
-            f"validator_workers = 1\nmax_speed = {self.max_speed}\n\n"
+            f"validator_workers = 1\nmax_speed = {self.max_speed}\n"
+            f"speeds = [{speeds}]\nramp = [{speeds}]\n\n"
             f'[[gate.stages]]\nengine = "{self.validator}"\n'
         )
 
@@ -74,7 +85,7 @@ class DemoSettings:
             f"{self.generations} generations, at speed {self.speed:g}), "
             f"{ENGINE_NAMES[self.validator]} validates "
             f"(its unperturbed play and {self.trials} perturbed trials at each speed "
-            f"{', '.join(speed_text(v) for v in GateConfig().speeds)}); "
+            f"{', '.join(speed_text(v) for v in self.speeds())}); "
             f"a generation's best becomes a candidate from fitness {self.threshold:.0f} (standing "
             f"still scores 500). Mock robot [b]{self.robot}[/], speed at most "
             f"{self.max_speed:g}. When a candidate is [green]validated[/], select it in the Gate "
@@ -84,8 +95,7 @@ class DemoSettings:
 
 def _child_setup(nice: int) -> None:
     """In the child before exec: stop when the console dies; lower the priority."""
-    if sys.platform.startswith("linux"):
-        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    die_with_parent()
     if nice:
         os.nice(nice)
 

@@ -59,13 +59,23 @@ class Gate:
 
     def consider(self, p: Progress) -> None:
         """Evolution hook: a generation's best that reaches the threshold becomes a
-        candidate, once per genome."""
-        if p.best < self.config.gate.threshold:
+        candidate, once per genome; in generation 0, so does every seed that reaches it
+        (genomes evolved earlier: the gate judges them while evolution goes on)."""
+        if p.generation == 0 and self.config.seeds:
+            _, fitness = self._store.checkpoint_fitness(0)
+            for seed, f in zip(
+                self.config.seeds, fitness if fitness is not None else (), strict=False
+            ):
+                self._offer(seed, 0, float(f))
+        self._offer(p.best_genome, p.generation, p.best)
+
+    def _offer(self, genome_hex: str, generation: int, fitness: float) -> None:
+        if fitness < self.config.gate.threshold:
             return
-        motion = self.motion_of(p.best_genome)
-        cid = f"c{p.generation:04d}-{motion.content_hash()[:8]}"
-        if self.candidates.add(cid, p.best_genome, motion.content_hash(), p.generation, p.best):
-            log.info("candidate %s (generation %d, fitness %.0f)", cid, p.generation, p.best)
+        motion = self.motion_of(genome_hex)
+        cid = f"c{generation:04d}-{motion.content_hash()[:8]}"
+        if self.candidates.add(cid, genome_hex, motion.content_hash(), generation, fitness):
+            log.info("candidate %s (generation %d, fitness %.0f)", cid, generation, fitness)
             self._changed(cid)
             self._queue.put(cid)
 

@@ -70,6 +70,8 @@ class Evolution:
         checkpoint = self.store.latest_checkpoint()
         if checkpoint is None:
             population = initial_population(self.config.population, rng)
+            for i, seed in enumerate(self.config.seeds):
+                population[i] = genome.from_hex(seed)
             self.store.save_checkpoint(0, population, rng.bit_generator.state)
             start = 0
         else:

@@ -396,3 +396,27 @@ def test_differences_name_each_key_and_stage_as_a_run_file_writes_them():
     (added,) = [d for d in lines if d.startswith("gate.stages[1] = ")]
     assert added.endswith("… (the database has absent)") and len(added) < 130
     assert differences(stored, stored) == []
+
+
+GENOME = "8" * 104
+
+
+def test_seeds_are_genomes_kept_in_the_config_and_its_file(tmp_path):
+    config = RunConfig.load(write(tmp_path, f'[run]\npopulation = 4\nseeds = ["{GENOME}"]\n'))
+    assert config.seeds == (GENOME,)
+    assert RunConfig.from_dict(json.loads(json.dumps(config.to_file_dict()))) == config
+    assert config.config_id() != RunConfig(population=4).config_id()
+
+
+@pytest.mark.parametrize(
+    ("line", "words"),
+    [
+        ('seeds = "8888"', ("run.seeds", "list of genomes")),
+        ("seeds = [1]", ("run.seeds", "list of genomes")),
+        ('seeds = ["88zz"]', ("run.seeds[0]", "non-hex")),
+        ('seeds = ["888"]', ("run.seeds[0]", "104 digits")),
+        (f"seeds = [{', '.join([repr(GENOME)] * 5)}]", ("run.seeds", "population 4")),
+    ],
+)
+def test_bad_seeds_are_refused_by_their_key(tmp_path, line, words):
+    refused(tmp_path, f"[run]\npopulation = 4\n{line}\n", *words)
