@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import ctypes
 import logging
 import os
 import signal
+import sys
 import threading
 
 log = logging.getLogger(__name__)
@@ -18,6 +20,7 @@ def stop_event(exit_with_parent: bool = False) -> threading.Event:
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
     if exit_with_parent:
+        die_with_parent()
         watch_parent(stop)
     return stop
 
@@ -32,9 +35,23 @@ def child_env() -> dict[str, str]:
     return {**os.environ, PARENT_ENV: str(os.getpid())}
 
 
+#: How long a process whose parent is gone may take to shut down cleanly before it
+#: ends at once (a shutdown that hangs must not leave it running for good).
+ORPHAN_EXIT_S = 3.0
+PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent(sig: int = signal.SIGTERM) -> None:
+    """Have the kernel send ``sig`` to this process when its parent ends, however it
+    ends (Linux; for a child, called before exec). Elsewhere it does nothing."""
+    if sys.platform.startswith("linux"):
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, sig)
+
+
 def watch_parent(stop: threading.Event, every_s: float = 0.5) -> None:
     """Set ``stop`` once the process that started this one is gone (this one is then
-    adopted by another), however it ended: a parent killed outright sends no signal."""
+    adopted by another), however it ended: a parent killed outright sends no signal.
+    A process that has not ended ``ORPHAN_EXIT_S`` after that ends at once."""
     named = os.environ.get(PARENT_ENV, "")
     parent = int(named) if named.isdigit() else os.getppid()
 
@@ -43,6 +60,9 @@ def watch_parent(stop: threading.Event, every_s: float = 0.5) -> None:
             return False
         log.warning("parent process %d is gone; stopping", parent)
         stop.set()
+        deadline = threading.Timer(ORPHAN_EXIT_S, _exit_orphaned)
+        deadline.daemon = True
+        deadline.start()
         return True
 
     def watch() -> None:
@@ -51,6 +71,12 @@ def watch_parent(stop: threading.Event, every_s: float = 0.5) -> None:
 
     if not gone():
         threading.Thread(target=watch, name="watch-parent", daemon=True).start()
+
+
+def _exit_orphaned() -> None:
+    log.error("still running %g s after the parent went away; exiting now", ORPHAN_EXIT_S)
+    logging.shutdown()
+    os._exit(1)
 
 
 def add_exit_with_parent(parser: argparse.ArgumentParser) -> None:

@@ -16,7 +16,9 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import random
 import socket
+import time
 from dataclasses import dataclass
 from typing import Protocol, TypeVar
 
@@ -128,11 +130,28 @@ def zenoh_options(args: argparse.Namespace) -> ZenohOptions:
     return ZenohOptions(config_file, tuple(settings))
 
 
+#: Where :func:`free_port` takes ports: below Linux's ephemeral range (32768-60999), so
+#: that no outgoing connection can be given one between the check and the bind.
+PORT_RANGE = range(20000, 32768)
+_handed_out: set[int] = set()
+_ports = random.Random(os.getpid() ^ time.monotonic_ns())
+
+
 def free_port() -> int:
-    """A TCP port free on loopback right now (for local stacks and tests)."""
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return int(sock.getsockname()[1])
+    """A TCP port free on loopback now, that this process never handed out before (for
+    local stacks and tests: two stacks, or two test processes, draw different ones)."""
+    for _ in range(1000):
+        port = _ports.choice(PORT_RANGE)
+        if port in _handed_out:
+            continue
+        with socket.socket() as sock:
+            try:
+                sock.bind(("127.0.0.1", port))
+            except OSError:
+                continue
+        _handed_out.add(port)
+        return port
+    raise OSError(f"no free loopback port in {PORT_RANGE.start}-{PORT_RANGE.stop - 1}")
 
 
 def free_endpoint() -> str:

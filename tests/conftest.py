@@ -3,29 +3,40 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Iterator
 
 import pytest
+import tiers
+from reaper import _children_die_with_the_tests  # noqa: F401 (autouse, every test)
+from tiers import _kernel_guard  # noqa: F401 (autouse, every test)
 
 from models.vocab import ENGINES
 from sims.engines.base import Engine
 from sims.task.evaluator import make_engine
 
-_cache: dict[str, Engine] = {}
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    tiers.add_option(parser)
 
 
-@pytest.fixture(params=ENGINES)
-def engine(request: pytest.FixtureRequest) -> Engine:
-    """One loaded engine per kind, reused across tests (every episode resets it)."""
-    name = request.param
-    if name not in _cache:
-        _cache[name] = make_engine(name)
-    return _cache[name]
+def pytest_make_parametrize_id(config: pytest.Config, val: object, argname: str) -> str | None:
+    """Encoded messages (which hold a fresh nonce and expiry) get an id of their size, so
+    that every process of a parallel run collects the same test names."""
+    if isinstance(val, bytes):
+        return f"{argname}-{len(val)}B"
+    return None
 
 
-def pytest_sessionfinish(session: pytest.Session) -> None:
-    for e in _cache.values():
-        e.close()
-    _cache.clear()
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    tiers.deselect(config, items)
+
+
+@pytest.fixture(scope="session", params=ENGINES)
+def engine(request: pytest.FixtureRequest) -> Iterator[Engine]:
+    """One loaded engine per kind for the whole test run (every episode resets it)."""
+    e = make_engine(request.param)
+    yield e
+    e.close()
 
 
 # --- real Zenoh on loopback, real worker processes ----------------------------------
@@ -34,7 +45,6 @@ import contextlib  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
 import threading  # noqa: E402
-from collections.abc import Iterator  # noqa: E402
 
 import zenoh  # noqa: E402
 
@@ -219,19 +229,47 @@ def make_router() -> Iterator:
         router.stop()
 
 
+#: The fault rows every test reported, gathered from the reports (so from every process
+#: of a parallel run too).
 FAULTS: list[dict] = []
+#: Figures a test reports for the people who read the run (never asserted on).
+FIGURES: list[str] = []
 
 
 @pytest.fixture
-def fault_table() -> list[dict]:
+def fault_table(request: pytest.FixtureRequest) -> Iterator[list[dict]]:
     """Fault tests add a row each: fault, survived, evaluations lost and duplicated,
     robot moves without a ticket. The table is printed at the end of the run."""
-    return FAULTS
+    rows: list[dict] = []
+    yield rows
+    request.node.user_properties.extend(("fault", row) for row in rows)
+
+
+@pytest.fixture
+def figures(request: pytest.FixtureRequest) -> Iterator[list[str]]:
+    """Lines of figures a test measured on the way; printed at the end of the run."""
+    lines: list[str] = []
+    yield lines
+    request.node.user_properties.extend(("figure", line) for line in lines)
+
+
+def pytest_runtest_logreport(report: pytest.TestReport) -> None:
+    if report.when != "teardown":
+        return
+    for name, value in report.user_properties:
+        if name == "fault":
+            FAULTS.append(value)
+        elif name == "figure":
+            FIGURES.append(value)
 
 
 def pytest_terminal_summary(terminalreporter) -> None:
-    """The fault table; ``-`` where a fault does not concern that figure (no evaluations
-    in a robot fault, no robot in an evolution fault)."""
+    """The figures, and the fault table; ``-`` where a fault does not concern that figure
+    (no evaluations in a robot fault, no robot in an evolution fault)."""
+    if FIGURES:
+        terminalreporter.write_sep("-", "figures measured on the way")
+        for line in FIGURES:
+            terminalreporter.write_line(line)
     if not FAULTS:
         return
 

@@ -33,6 +33,7 @@ def secure(secure_router):
     return secure_router.directory
 
 
+@pytest.mark.world
 def test_pki_init_gives_each_role_a_private_key_and_a_certificate_from_the_ca(tmp_path):
     directory = tmp_path / "lab"
 

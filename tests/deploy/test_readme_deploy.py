@@ -28,6 +28,7 @@ from runtime.zenoh_cli import free_port
 from tools.doubles.robot_stack import wait_for
 
 pytestmark = [
+    pytest.mark.world,
     pytest.mark.slow,
     pytest.mark.skipif(shutil.which("tmux") is None, reason="needs tmux"),
 ]

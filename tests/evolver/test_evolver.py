@@ -12,9 +12,13 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import zenoh
 
+from evolver.store import unpack_population
+from models.motion import genome
+from models.motion.seeds import shipped_seeds
 from models.wire.keys import RUN_PROGRESS, RUN_STATUS
 from models.wire.telemetry import Progress, Status
 
@@ -59,6 +63,7 @@ STATS = "SELECT generation, best, mean, worst, best_genome FROM generations ORDE
 LAST_POPULATION = "SELECT population FROM checkpoints ORDER BY generation DESC LIMIT 1"
 
 
+@pytest.mark.world
 def test_same_seed_same_run_and_another_seed_another(tmp_path, endpoint):
     dbs = []
     for name, seed in (("a", 1), ("b", 1), ("c", 2)):
@@ -81,6 +86,7 @@ def test_same_seed_same_run_and_another_seed_another(tmp_path, endpoint):
     assert rows(dbs[0], LAST_POPULATION) == rows(dbs[1], LAST_POPULATION)
 
 
+@pytest.mark.world
 def test_elitism_keeps_the_best_and_the_cache_skips_repeats(tmp_path, endpoint):
     db = tmp_path / "e.db"
     code, err = finish(
@@ -103,6 +109,7 @@ def test_elitism_keeps_the_best_and_the_cache_skips_repeats(tmp_path, endpoint):
     assert stored == sum(sim for _, sim, _ in gens)  # every simulation stored once, none twice
 
 
+@pytest.mark.world
 @pytest.mark.parametrize("combine", ["mean", "min"])
 def test_perturbed_trials_score_each_genome_over_the_runs_worlds(tmp_path, endpoint, combine):
     path = tmp_path / "robust.toml"
@@ -126,6 +133,7 @@ def test_perturbed_trials_score_each_genome_over_the_runs_worlds(tmp_path, endpo
         assert best == pytest.approx(sum(fitness) / 3 if combine == "mean" else min(fitness))
 
 
+@pytest.mark.world
 def test_kill_9_mid_generation_then_resume_equals_the_uninterrupted_run(tmp_path, endpoint):
     config = run_file(tmp_path, population=16, generations=6, seed=3)
     whole = tmp_path / "whole.db"
@@ -220,6 +228,7 @@ def test_progress_is_published_and_status_serves_late_joiners(
         ("[runn]\n", "runn: unknown section"),
     ],
 )
+@pytest.mark.world
 def test_a_bad_run_file_is_refused_at_start_with_the_key(tmp_path, endpoint, text, expected):
     path = tmp_path / "bad.toml"
     path.write_text(text)
@@ -230,6 +239,7 @@ def test_a_bad_run_file_is_refused_at_start_with_the_key(tmp_path, endpoint, tex
     assert not db.exists()
 
 
+@pytest.mark.world
 def test_resume_refuses_a_different_config_and_a_missing_run(tmp_path, endpoint):
     db = tmp_path / "r.db"
     code, err = finish(
@@ -251,6 +261,7 @@ def test_resume_refuses_a_different_config_and_a_missing_run(tmp_path, endpoint)
     assert code == 2 and "already holds run" in err
 
 
+@pytest.mark.world
 def test_resume_refuses_a_run_begun_in_other_physics(tmp_path, endpoint):
     """A run begun by a dualsim whose engine settings or evolution worlds differ (as an
     older version stored them) is not continued in this one's: it would not be the run
@@ -282,6 +293,7 @@ def test_resume_refuses_a_run_begun_in_other_physics(tmp_path, endpoint):
     assert (rows(db, STATS), rows(db, "SELECT COUNT(*) FROM evaluations")) == before
 
 
+@pytest.mark.world
 def test_report_json_matches_the_store(tmp_path, endpoint):
     db = tmp_path / "rep.db"
     code, err = finish(
@@ -325,6 +337,7 @@ def _has_run(db: Path) -> bool:
         return False
 
 
+@pytest.mark.world
 def test_a_second_evolver_on_the_same_store_is_refused(tmp_path, endpoint, endpoint2):
     db = tmp_path / "one.db"
     first = evolver(
@@ -349,3 +362,31 @@ def test_a_second_evolver_on_the_same_store_is_refused(tmp_path, endpoint, endpo
     # The kernel released the lock with the killed process: --resume now proceeds.
     code, err = finish(evolver(db, "--resume", "--local-workers", "1", endpoint=endpoint2))
     assert code == 0, err
+
+
+@pytest.mark.world
+def test_seeds_open_generation_0_and_each_that_reaches_the_threshold_is_a_candidate(
+    tmp_path, endpoint
+):
+    seeds = shipped_seeds("demo").genomes[:2]
+    text = RUN_FILE.format(population=6, generations=1, seed=3).replace(
+        "[sim]", "seeds = [" + ", ".join(f'"{g}"' for g in seeds) + "]\n\n[sim]"
+    )
+    config = tmp_path / "seeded.toml"
+    config.write_text(text + "threshold = 0.0\ntrials = 1\nspeeds = [1.0]\nramp = [1.0]\n")
+    db = tmp_path / "seeded.db"
+    code, err = finish(
+        evolver(db, "--config", str(config), "--local-workers", "2", endpoint=endpoint)
+    )
+    assert code == 0, err
+
+    with sqlite3.connect(db) as con:
+        population, fitness = con.execute(
+            "SELECT population, fitness FROM checkpoints WHERE generation = 0"
+        ).fetchone()
+        candidates = dict(con.execute("SELECT genome, fitness FROM candidates").fetchall())
+    first = unpack_population(population)
+    assert [genome.to_hex(first[i]) for i in range(2)] == list(seeds)
+    scores = np.frombuffer(fitness, dtype="<f8")
+    for i, seed in enumerate(seeds):  # threshold 0: every seed is a candidate, at its fitness
+        assert candidates[seed] == pytest.approx(scores[i])

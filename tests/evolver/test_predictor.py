@@ -268,6 +268,7 @@ def listing(capsys, *args: str) -> str:
     return capsys.readouterr().out
 
 
+@pytest.mark.world
 def test_predictor_and_list_from_the_command_line(tmp_path, separable, capsys):
     other = build(tmp_path / "other.db", QUALITY[1::2], lambda q, rng: q > 0.5)
     report = json.loads(
@@ -319,6 +320,7 @@ def test_outcomes_that_only_the_reality_decides_are_learnt_from_a_few_of_them(se
     assert after["auc"] > 0.95 and after["predictor_balanced_accuracy"] > 0.95
 
 
+@pytest.mark.world
 def test_list_for_a_robot_shifts_p_by_its_executions(tmp_path, separable, capsys):
     gate_cli("predictor", "--db", str(separable))
     with RunStore(separable) as store:

@@ -18,6 +18,8 @@ import pytest
 
 from evolver.store import unpack_population
 
+pytestmark = pytest.mark.world
+
 BIN = Path(sys.executable).parent
 RUN = """
 [run]

@@ -102,6 +102,7 @@ def test_with_rotor_discs_adds_inertia_and_no_mass():
     assert added == pytest.approx(NOMINAL.armature[J["LKneePitch"]])
 
 
+@pytest.mark.world
 def test_joint_inertias_are_what_mujoco_computes():
     """The subtree inertia each servo drives, from the body alone, is the diagonal of
     MuJoCo's joint-space mass matrix at the same pose."""

@@ -17,6 +17,7 @@ from models.task.settings import default_settings
 from tools.model_files import main as model_main
 
 
+@pytest.mark.world
 def test_mjcf_reads_angles_as_radians_and_keeps_the_joint_order():
     world = World()
     text = mjcf(world, world.start_pose())
@@ -52,6 +53,7 @@ def test_urdf_parts_hold_the_robot_ball_and_ground():
     assert parts["ground"].find("link/contact/lateral_friction").get("value") == "1"
 
 
+@pytest.mark.world
 @pytest.mark.parametrize(("fmt", "part"), [("mjcf", None), ("urdf", "robot"), ("urdf", "ball")])
 def test_dualsim_model_writes_a_file_the_engine_loads(tmp_path, fmt, part, capsys):
     out = tmp_path / f"world.{fmt}"

@@ -373,6 +373,7 @@ def test_content_hash_is_stable():
     assert Motion.from_dict(shuffled(a.to_dict())).content_hash() == a.content_hash()
 
 
+@pytest.mark.world
 def test_content_hash_is_stable_across_processes():
     code = "from models.motion.keyframes import sample_kick; print(sample_kick().content_hash())"
     out = subprocess.run(

@@ -443,6 +443,7 @@ fuzz = st.one_of(
 )  # fmt: skip
 
 
+@pytest.mark.world
 @given(payloads=st.lists(fuzz, min_size=5, max_size=5))
 @settings(max_examples=12, deadline=None, database=None)
 def test_fuzz_on_every_key_gets_answers_and_never_moves_the_robot(stack, payloads):
@@ -504,6 +505,7 @@ def test_a_finished_execution_leaves_nothing_for_a_restarted_bridge_to_report(ro
     assert [r.ok for r in late if r.ok is not None] == []
 
 
+@pytest.mark.world
 def test_the_link_presents_credentials_and_reconnects_by_itself(stack, tmp_path):
     """NAOqi 2.8+ wants a user and token; the mock takes any, so this shows the session
     connects with an authenticator set, and comes back after the link is dropped."""
@@ -527,6 +529,7 @@ def test_the_link_presents_credentials_and_reconnects_by_itself(stack, tmp_path)
         Credentials.from_file("nao", token)
 
 
+@pytest.mark.world
 def test_the_bridge_command_refuses_bad_options(tmp_path):
     key = tmp_path / "k"
     key.write_text("ab" * 32)
@@ -559,6 +562,7 @@ def killable(tmp_path):
         yield s
 
 
+@pytest.mark.world
 def test_the_mock_killed_mid_execution_aborts_and_the_bridge_recovers(killable):
     s = killable
     reply = s.execute(sample_kick(), 0.5)
@@ -580,6 +584,7 @@ def test_the_mock_killed_mid_execution_aborts_and_the_bridge_recovers(killable):
     assert s.naoqi("ALMotion").getStiffnesses("Body") == [0.0] * 26
 
 
+@pytest.mark.world
 @pytest.mark.slow
 def test_the_robot_benchmark_reports_every_number():
     done = subprocess.run(
@@ -601,6 +606,7 @@ def test_the_robot_benchmark_reports_every_number():
     ], "the report is alone on stdout (libqi's logs go elsewhere)"
 
 
+@pytest.mark.world
 def test_the_bridge_logs_the_operator_taking_and_letting_go_of_the_dead_man(stack):
     def count(text: str) -> int:
         return sum(text in line for line in list(stack.bridge_log))
@@ -614,6 +620,7 @@ def test_the_bridge_logs_the_operator_taking_and_letting_go_of_the_dead_man(stac
     wait_for(lambda: count("harness holds the dead-man") > before, "the operator logged", 5)
 
 
+@pytest.mark.world
 def test_with_exit_with_parent_the_bridge_stops_when_its_parent_dies(tmp_path):
     """The demo starts its bridge so: a console killed outright leaves no bridge behind."""
     key, log = tmp_path / "ticket.key", tmp_path / "bridge.log"
@@ -687,6 +694,7 @@ def test_an_execution_reports_what_it_cost_the_robot_per_joint(robot):
     )
 
 
+@pytest.mark.world
 def test_a_hot_joint_refuses_executions_with_its_name_and_the_state_says_so(tmp_path):
     """The mock's motors sit at 30 deg C: with a limit of 25 every joint is too hot."""
     args = (*BRIDGE, "--max-joint-temperature", "25")
@@ -706,6 +714,7 @@ def test_a_hot_joint_refuses_executions_with_its_name_and_the_state_says_so(tmp_
         assert still(stack) == before
 
 
+@pytest.mark.world
 def test_falls_in_the_last_hour_refuse_executions_and_survive_a_killed_bridge(tmp_path):
     args = (*BRIDGE, "--max-falls-per-hour", "1")
     with RobotStack(tmp_path, bridge_args=args) as stack:

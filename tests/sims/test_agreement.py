@@ -15,6 +15,8 @@ from models.task.scenario import Scenario
 from sims.task.evaluator import Evaluator
 from tools.bench.agreement import battery, evolved_motions, reference_motions
 
+pytestmark = pytest.mark.world
+
 
 @pytest.mark.slow
 def test_reference_motions_agree_closely_at_every_speed():

@@ -82,6 +82,7 @@ def test_a_toppling_motion_falls_early_and_the_same_way_each_time(engine):
     assert (again.upright_time, again.fall_cause) == (first.upright_time, first.fall_cause)
 
 
+@pytest.mark.world
 def test_both_engines_see_the_topple_fall_at_about_the_same_time():
     engines = [make_engine(e) for e in ENGINES]
     try:
@@ -104,6 +105,7 @@ def test_total_mass_is_the_published_one_and_scales(engine):
     assert sum(engine.link_masses().values()) == pytest.approx(NAO_MASS, abs=1e-6)
 
 
+@pytest.mark.world
 @pytest.mark.parametrize("kind", [BulletEngine, MujocoEngine])
 def test_zero_pose_torso_stands_at_the_documented_height(kind):
     zero = posture("StandZero")
@@ -121,6 +123,7 @@ def test_zero_pose_torso_stands_at_the_documented_height(kind):
         eng.close()
 
 
+@pytest.mark.world
 def test_both_engines_start_in_the_same_pose_to_a_millimetre():
     a, b = engines = [make_engine(e) for e in ENGINES]
     try:
@@ -275,6 +278,7 @@ def test_a_tilted_floor_tilts_gravity_and_a_weaker_servo_sags_more(engine):
     assert soft > 2 * stiff  # the knees carry the weight: a softer P servo holds them lower
 
 
+@pytest.mark.world
 def test_centre_of_mass_offsets_move_mujoco_links_and_pybullet_refuses_them():
     shifted = Scenario(com_jitter=0.005, seed=3)
     with make_engine("mujoco") as mj:
@@ -309,6 +313,7 @@ def test_the_path_follows_the_centre_of_mass_out_of_the_support_in_a_topple(engi
     assert min_margin(topple.path) < -0.02
 
 
+@pytest.mark.world
 def test_standing_both_engines_agree_on_the_path():
     engines = [make_engine(e) for e in ENGINES]
     try:

@@ -311,6 +311,7 @@ def test_the_world_keeps_real_time_or_says_it_fell_behind(robot):
         assert ran >= expected - lag_ticks - 2 or w.overruns > overruns, "fell behind silently"
 
 
+@pytest.mark.world
 def test_the_pybullet_reality_serves_too():
     with MockRobot(reality("new-robot-on-grippy-carpet"), "tcp://127.0.0.1:0") as r:
         s = qi.Session()
@@ -324,6 +325,7 @@ def test_the_pybullet_reality_serves_too():
             s.close()
 
 
+@pytest.mark.world
 def test_the_command_serves_naoqi_and_refuses_bad_options(tmp_path):
     url = f"tcp://127.0.0.1:{free_port()}"
     proc = subprocess.Popen(

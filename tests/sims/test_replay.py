@@ -22,6 +22,8 @@ from models.vocab import ENGINES
 from sims.task.evaluator import make_engine
 from sims.task.kick import run_episode
 
+pytestmark = pytest.mark.world
+
 DATA = Path(__file__).parents[1] / "data"
 
 

@@ -125,6 +125,7 @@ def test_worker_refuses_a_request_of_too_many_physics_steps_and_keeps_serving(zs
     assert ok and len(EvalReply.decode(reply).episodes) == 1
 
 
+@pytest.mark.world
 def test_a_worker_whose_parent_died_before_it_started_stops_at_once():
     """The race a killed evolver leaves: its worker, adopted by init before it could look
     at its parent, must not take init for the parent it waits on."""

@@ -4,9 +4,17 @@ keys sent to it."""
 from __future__ import annotations
 
 import subprocess
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
+
+#: A watcher that ends the tmux session once its stdin reaches end of file: when the test
+#: process that holds the other end ends, however it ends (tmux's server is no child of it).
+WATCHER = (
+    "import subprocess, sys; sys.stdin.buffer.read(); "
+    "subprocess.run(['tmux', 'kill-session', '-t', sys.argv[1]], stderr=subprocess.DEVNULL)"
+)
 
 
 class Terminal:
@@ -20,6 +28,12 @@ class Terminal:
         shell = f"unset COLUMNS LINES; {env}{command}; echo CONSOLE-EXITED $?; sleep 120"
         subprocess.run(
             ["tmux", "new-session", "-d", "-s", name, "-x", "120", "-y", "36", shell], check=True
+        )
+        self._watcher = subprocess.Popen(  # it must outlive the test process, not die with it
+            [sys.executable, "-c", WATCHER, name],
+            stdin=subprocess.PIPE,
+            start_new_session=True,
+            preexec_fn=None,
         )
         self.pid = int(self._tmux("display", "-p", "-t", name, "#{pane_pid}"))
         size = self._tmux("display", "-p", "-t", name, "#{window_width}x#{window_height}")
@@ -45,3 +59,6 @@ class Terminal:
 
     def close(self) -> None:
         subprocess.run(["tmux", "kill-session", "-t", self.name], check=False)
+        assert self._watcher.stdin is not None
+        self._watcher.stdin.close()
+        self._watcher.wait(10)

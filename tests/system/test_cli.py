@@ -13,6 +13,8 @@ import pytest
 
 from models.motion.keyframes import sample_kick
 
+pytestmark = pytest.mark.world
+
 BIN = Path(sys.executable).parent
 
 

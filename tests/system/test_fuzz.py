@@ -514,6 +514,7 @@ def gate_requests(verb: str, candidates: list[str]) -> st.SearchStrategy[dict[st
     )
 
 
+@pytest.mark.world
 @pytest.mark.parametrize("verb", GATE_VERBS)
 def test_a_gate_verb_answers_every_payload_and_the_evolver_keeps_serving(evolver, verb):
     ids = [c["id"] for c in evolver.candidates()]
@@ -536,6 +537,7 @@ def test_a_gate_verb_answers_every_payload_and_the_evolver_keeps_serving(evolver
     evolver.check_healthy()
 
 
+@pytest.mark.world
 def test_the_status_answers_whatever_the_query_carries(evolver):
     @fuzz(30)
     @given(payload=payloads(st.just({"v": 1, "kind": "status"})))
@@ -572,6 +574,7 @@ def outcomes(candidates: list[str]) -> st.SearchStrategy[dict[str, Any]]:
     )
 
 
+@pytest.mark.world
 def test_the_outcome_subscriber_survives_every_payload(evolver):
     ids = [c["id"] for c in evolver.candidates()]
 
@@ -691,6 +694,7 @@ def execute_requests(draw: st.DrawFn, key: bytes) -> dict[str, Any]:
     return request | {"motion": motion, "ticket": ticket}
 
 
+@pytest.mark.world
 def test_execute_refuses_every_payload_and_nothing_moves(unmoved):
     stack = unmoved.stack
     stack.heartbeats(True)  # the dead-man held: only the ticket and the checks stand in the way
@@ -717,6 +721,7 @@ def test_execute_refuses_every_payload_and_nothing_moves(unmoved):
         stack.heartbeats(False)
 
 
+@pytest.mark.world
 def test_the_estop_subscriber_and_queryable_stop_on_anything(unmoved):
     stack, world = unmoved.stack, unmoved.stack.mock.world
     key = ROBOT_ESTOP.build(robot=stack.robot)
@@ -741,6 +746,7 @@ def test_the_estop_subscriber_and_queryable_stop_on_anything(unmoved):
     wait_for(lambda: any(t >= sent for t in world.generator.kills), "the e-stop's killAll", 10.0)
 
 
+@pytest.mark.world
 def test_the_heartbeat_subscriber_ignores_garbage_and_still_beats(unmoved):
     stack = unmoved.stack
     key = ROBOT_HEARTBEAT.build(robot=stack.robot)
@@ -759,6 +765,7 @@ def test_the_heartbeat_subscriber_ignores_garbage_and_still_beats(unmoved):
     stack.wait(lambda: 0 <= stack.state.heartbeat_age < 0.3, "a fresh heartbeat to count")
 
 
+@pytest.mark.world
 def test_the_outcome_queryable_answers_nothing_for_no_execution(unmoved):
     stack = unmoved.stack
 

@@ -22,7 +22,7 @@ from models.wire.keys import RUN_GATE
 from models.wire.robot_protocol import Accepted
 from tools.doubles.robot_stack import RobotStack, wait_for
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.world, pytest.mark.slow]
 BIN = Path(sys.executable).parent
 RUN = SHORT_RUN + RAMP_GATE
 BRIDGE = ("--episode", "1.0", "--settle", "0.2")

@@ -25,6 +25,8 @@ from models.vocab import Verdict
 from models.wire.telemetry import GenerationStats
 from runtime.zenoh_cli import free_port
 
+pytestmark = pytest.mark.world
+
 BIN = Path(sys.executable).parent
 
 

@@ -13,6 +13,8 @@ from PIL import Image
 
 from models.motion.keyframes import sample_kick
 
+pytestmark = pytest.mark.world
+
 BIN = Path(sys.executable).parent
 
 

@@ -34,13 +34,13 @@ from tui.dialogs import ConfirmNao
 from tui.options import ConsoleOptions
 from tui.views.robot import Figure
 
-pytestmark = pytest.mark.asyncio
+pytestmark = [pytest.mark.world, pytest.mark.asyncio]
 
 #: A run that has validated candidates within seconds; a bridge whose maximum speed is
 #: below the gate's (so the console must offer the bridge's), whose motion lasts 1.5 s, and whose
 #: dead-man allows 3 s, so a loaded test machine does not abort a motion under test.
-#: The bridge's falls per hour before it refuses executions: above what the tests before
-#: the last one may cause, which then falls the robot that often.
+#: The falls per hour before the fall test's own bridge refuses executions (the shared
+#: bridge's limit is far above what all the tests together make the robot fall).
 FALL_LIMIT = 5
 SETTINGS = DemoSettings(
     population=12,
@@ -52,7 +52,7 @@ SETTINGS = DemoSettings(
     bridge_args=(
         *("--max-speed", "0.4", "--episode", "1.5", "--settle", "0.5"),
         *("--heartbeat-timeout", "3"),
-        *("--max-falls-per-hour", str(FALL_LIMIT)),
+        *("--max-falls-per-hour", "1000"),
     ),
 )
 SIZE = (120, 40)
@@ -482,16 +482,19 @@ def loopback(endpoint: str) -> ZenohOptions:
     )
 
 
-@pytest.fixture
-def nao_bridge(stack: DemoStack, endpoint: str) -> Iterator[str]:
-    """A second bridge on the same mock robot that says it drives a real NAO."""
+@contextlib.contextmanager
+def another_bridge(stack: DemoStack, endpoint: str, robot: str, *args: str) -> Iterator[str]:
+    """A second bridge on the stack's mock robot, named ``robot``, with its own state
+    folder, listening on ``endpoint``."""
     key = stack.db.with_name(stack.db.name + ".ticket-key")
+    state = stack.folder / robot
+    state.mkdir(exist_ok=True)
     proc = subprocess.Popen(
         [
             *(sys.executable, "-m", "nao_bridge.cli", "--naoqi", stack.naoqi_url),
-            *("--robot", "nao1", "--target", "nao", "--ticket-key", str(key)),
-            *("--state-dir", str(stack.folder), "--episode", "1.5", "--heartbeat-timeout", "3"),
-            *("-l", endpoint, "-e", stack.evolver_endpoint),
+            *("--robot", robot, "--ticket-key", str(key), "--state-dir", str(state)),
+            *("--episode", "1.5", "--heartbeat-timeout", "3"),
+            *("-l", endpoint, "-e", stack.evolver_endpoint, *args),
         ],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
@@ -503,16 +506,27 @@ def nao_bridge(stack: DemoStack, endpoint: str) -> Iterator[str]:
         proc.wait(20)
 
 
-async def test_a_real_nao_target_asks_for_confirmation(stack, nao_bridge):
+def robot_console(stack: DemoStack, bridge_endpoint: str, robot: str) -> DualsimApp:
     zenoh_options = ZenohOptions(
         None,
         (
             ("mode", '"peer"'),
-            ("connect/endpoints", json.dumps([stack.evolver_endpoint, nao_bridge])),
+            ("connect/endpoints", json.dumps([stack.evolver_endpoint, bridge_endpoint])),
             ("scouting/multicast/enabled", "false"),
         ),
     )
-    app = make_app(ConsoleOptions(zenoh=zenoh_options, run="demo", robot="nao1"))
+    return make_app(ConsoleOptions(zenoh=zenoh_options, run="demo", robot=robot))
+
+
+@pytest.fixture
+def nao_bridge(stack: DemoStack, endpoint: str) -> Iterator[str]:
+    """A second bridge on the same mock robot that says it drives a real NAO."""
+    with another_bridge(stack, endpoint, "nao1", "--target", "nao") as bridge:
+        yield bridge
+
+
+async def test_a_real_nao_target_asks_for_confirmation(stack, nao_bridge):
+    app = robot_console(stack, nao_bridge, "nao1")
     async with app.run_test(size=SIZE) as pilot:
         robots = app.robots.robots
         await until(pilot, lambda: "nao1" in robots and robots["nao1"].state, "the NAO")
@@ -554,26 +568,42 @@ async def test_quitting_during_an_execution_stops_the_robot(stack, peer_session)
     assert "console quit" in outcomes[-1].reason or "heartbeat" in outcomes[-1].reason
 
 
-async def test_falls_past_the_bridges_limit_refuse_executions_and_the_console_says_why(stack):
-    """Last in the module: the bridge then refuses executions for the rest of the hour."""
-    for _ in range(FALL_LIMIT):  # the robot collapses, is stood up, collapses again, ...
-        with naoqi_service(stack, "ALMotion") as motion, naoqi_service(stack, "ALMemory") as m:
-            motion.setStiffnesses("Body", 0.0)
-            wait_for(lambda m=m: m.getData("robotHasFallen"), "the fall", 20.0)
-            time.sleep(0.2)  # the bridge samples at 100 Hz: let it see the robot down
-        with naoqi_service(stack, "ALRobotPosture") as posture:
-            posture.goToPosture("StandInit", 1.0)
-    app = console(stack)
+@pytest.fixture
+def falls_bridge(stack: DemoStack, endpoint: str) -> Iterator[str]:
+    """A bridge of its own on the stack's mock robot, with no fall on record yet."""
+    limit = ("--max-falls-per-hour", str(FALL_LIMIT))
+    with another_bridge(stack, endpoint, "falls", "--target", "mock", *limit) as bridge:
+        yield bridge
+
+
+async def test_falls_past_the_bridges_limit_refuse_executions_and_the_console_says_why(
+    stack, falls_bridge
+):
+    """On a bridge of its own: it then refuses executions for the rest of the hour."""
+    app = robot_console(stack, falls_bridge, "falls")
     async with app.run_test(size=SIZE) as pilot:
-        cid = await ready(pilot, app)
+        robot = app.robots.robots
+        await until(pilot, lambda: "falls" in robot and robot["falls"].state, "the bridge")
+        for _ in range(FALL_LIMIT):  # the robot collapses, is stood up, collapses again, ...
+            with (
+                naoqi_service(stack, "ALMotion") as motion,
+                naoqi_service(stack, "ALMemory") as m,
+            ):
+                motion.setStiffnesses("Body", 0.0)
+                wait_for(lambda m=m: m.getData("robotHasFallen"), "the fall", 20.0)
+                await until(pilot, lambda: robot["falls"].state.fallen, "the bridge to see it")
+            with naoqi_service(stack, "ALRobotPosture") as posture:
+                posture.goToPosture("StandInit", 1.0)
+            await until(pilot, lambda: not robot["falls"].state.fallen, "the robot up again")
+        cid = await until(pilot, lambda: validated(app), "a validated candidate", timeout=180)
         await pilot.press("3")
-        robot = app.robots.robots["mock"]
-        await until(pilot, lambda: robot.state.falls_last_hour >= FALL_LIMIT, "the falls counted")
+        state = robot["falls"]
+        await until(pilot, lambda: state.state.falls_last_hour >= FALL_LIMIT, "the falls counted")
         summary = plain(app, "#robot-summary")
         assert "Health: hottest motor" in summary and "falls in the last hour" in summary
-        assert f"executions refused: the robot fell {robot.state.falls_last_hour} times" in summary
+        assert f"executions refused: the robot fell {state.state.falls_last_hour} times" in summary
         await select(pilot, app, cid)
         await pilot.press("e")
-        await until(pilot, lambda: "Refused by mock (health)" in app.note, "the refusal")
+        await until(pilot, lambda: "Refused by falls (health)" in app.note, "the refusal")
         assert f"in the last hour (limit {FALL_LIMIT})" in app.note
         assert "check it and its floor" in log_text(app)

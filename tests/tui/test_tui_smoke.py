@@ -8,6 +8,7 @@ from __future__ import annotations
 import os
 import re
 import shutil
+import signal
 import statistics
 import sys
 import time
@@ -18,7 +19,10 @@ import pytest
 from terminal import Terminal
 
 BIN = Path(sys.executable).parent
-pytestmark = pytest.mark.skipif(shutil.which("tmux") is None, reason="needs tmux")
+pytestmark = [
+    pytest.mark.world,
+    pytest.mark.skipif(shutil.which("tmux") is None, reason="needs tmux"),
+]
 ROW = re.compile(r"^ ?(c\d{4}-[0-9a-f]{8})\s+\d+\s+(\w+)", re.M)
 OFFERED = re.compile(r"offered: ([\d., ]+)\)")
 GATE_HEADER = re.compile(r"candidate\s+gen\s+state\s+fitness")
@@ -80,8 +84,24 @@ def test_alone_the_console_says_what_is_missing_and_quits(terminal, endpoint):
     t.wait(lambda s: "CONSOLE-EXITED 0" in s, "the console to quit", timeout=20)
 
 
+def test_the_demo_killed_with_9_at_its_console_leaves_no_process_behind(terminal, tmp_path):
+    t = terminal(f"{BIN / 'dualsim-tui'} --demo --demo-dir {tmp_path / 'demo'}")
+    t.wait(lambda s: "run demo running" in s and "mock (mock) standing" in s, "the stack", 180)
+    stack = descendants(t.pid)
+    (console,) = map(int, Path(f"/proc/{t.pid}/task/{t.pid}/children").read_text().split())
+    assert len(stack) >= 7  # console, evolver, 3 workers, mock robot, bridge
+    os.kill(console, signal.SIGKILL)
+    deadline = time.monotonic() + 5
+    while alive(stack) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    left = alive(stack)
+    for pid in left:
+        os.kill(pid, signal.SIGKILL)
+    assert not left, f"alive 5 s after the console was killed: {sorted(left)}"
+
+
 @pytest.mark.slow
-def test_the_demo_from_start_to_a_motion_on_the_mock_robot(terminal, tmp_path, capsys):
+def test_the_demo_from_start_to_a_motion_on_the_mock_robot(terminal, tmp_path, figures):
     started = time.monotonic()
     t = terminal(f"{BIN / 'dualsim-tui'} --demo --demo-dir {tmp_path / 'demo'}")
     t.wait(lambda s: "run demo running" in s and "mock (mock) standing" in s, "the stack", 180)
@@ -125,13 +145,12 @@ def test_the_demo_from_start_to_a_motion_on_the_mock_robot(terminal, tmp_path, c
     t.keys("q")
     t.wait(lambda s: "CONSOLE-EXITED 0" in s, "the demo to stop", timeout=60)
     assert not alive(stack), f"left behind: {alive(stack)}"
-    with capsys.disabled():
-        print(
-            f"\ndemo: validated {cid} after {validated_at:.0f} s, executed it "
-            f"({result.group(1)}) after {executed_at:.0f} s (offered at {offered.group(1)}); "
-            f"key to screen under load "
-            f"{load:.1f}: median {1000 * statistics.median(latencies):.0f} ms, "
-            f"max {1000 * max(latencies):.0f} ms"
-        )
+    figures.append(
+        f"demo: validated {cid} after {validated_at:.0f} s, executed it "
+        f"({result.group(1)}) after {executed_at:.0f} s (offered at {offered.group(1)}); "
+        f"key to screen under load "
+        f"{load:.1f}: median {1000 * statistics.median(latencies):.0f} ms, "
+        f"max {1000 * max(latencies):.0f} ms"
+    )
     assert result.group(1) == "transferred", "the demo's first validated kick fell on the mock"
     assert statistics.median(latencies) < 0.5, "the console answers keys while evolution runs"
