@@ -38,6 +38,7 @@ bench: $(STAMP)
 	$(BIN)/dualsim-bench-pool
 	$(BIN)/dualsim-bench-scale
 	$(BIN)/dualsim-bench-robot
+	$(BIN)/dualsim-bench-console
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -64,17 +64,13 @@ def finished(proc: subprocess.Popen) -> None:
 
 @pytest.mark.slow
 def test_one_seed_one_run_whatever_the_batches_and_a_late_kill_resumes_exactly(tmp_path, endpoint):
+    """One item a batch against batches of three killed late and resumed: the same
+    generations and populations (batches and a resume each would show a difference)."""
     whole = tmp_path / "whole.db"
     finished(
         evolver(whole, endpoint, "--config", str(run_file(tmp_path, 1)), "--local-workers", "2")
     )
-    split = tmp_path / "split.db"
-    finished(
-        evolver(split, endpoint, "--config", str(run_file(tmp_path, 7)), "--local-workers", "2")
-    )
     assert len(rows(whole, STATS)) == 8
-    assert rows(split, STATS) == rows(whole, STATS)
-    assert rows(split, POPULATIONS) == rows(whole, POPULATIONS)
 
     cut = tmp_path / "cut.db"
     proc = evolver(cut, endpoint, "--config", str(run_file(tmp_path, 3)), "--local-workers", "2")

@@ -1,7 +1,8 @@
 """The console in a real terminal (tmux), read off the screen as an operator would: alone
 on an empty network, and ``dualsim-tui --demo`` from start to a motion run on the mock
-robot, with its key-to-screen latency while the evolver keeps both cores busy, and no
-process left behind after quitting."""
+robot (the key-to-screen times on the way are reported, not judged: that figure is
+``dualsim-bench-console``'s), no process left behind after quitting, and none after the
+console is killed with -9."""
 
 from __future__ import annotations
 
@@ -153,4 +154,3 @@ def test_the_demo_from_start_to_a_motion_on_the_mock_robot(terminal, tmp_path, f
         f"max {1000 * max(latencies):.0f} ms"
     )
     assert result.group(1) == "transferred", "the demo's first validated kick fell on the mock"
-    assert statistics.median(latencies) < 0.5, "the console answers keys while evolution runs"
