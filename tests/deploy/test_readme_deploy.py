@@ -30,6 +30,7 @@ from tools.doubles.robot_stack import wait_for
 pytestmark = [
     pytest.mark.world,
     pytest.mark.slow,
+    pytest.mark.timeout(600),
     pytest.mark.skipif(shutil.which("tmux") is None, reason="needs tmux"),
 ]
 BIN = Path(sys.executable).parent

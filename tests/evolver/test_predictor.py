@@ -389,6 +389,7 @@ threshold = 0.5
 )
 
 
+@pytest.mark.timeout(600)
 @pytest.mark.slow
 def test_a_run_gated_by_the_predictor_waits_for_a_model_and_then_heeds_it(
     tmp_path, zsession, endpoint

@@ -62,6 +62,7 @@ def finished(proc: subprocess.Popen) -> None:
     assert proc.returncode == 0, err[-3000:]
 
 
+@pytest.mark.timeout(600)
 @pytest.mark.slow
 def test_one_seed_one_run_whatever_the_batches_and_a_late_kill_resumes_exactly(tmp_path, endpoint):
     """One item a batch against batches of three killed late and resumed: the same

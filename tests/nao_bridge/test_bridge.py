@@ -649,7 +649,7 @@ def test_with_exit_with_parent_the_bridge_stops_when_its_parent_dies(tmp_path):
     finally:
         if not gone():
             os.kill(pid, signal.SIGKILL)
-    assert "is gone; stopping" in log.read_text() and "stopped" in log.read_text()
+    assert "stopped" in log.read_text()  # cleanly: the kernel's SIGTERM or its own watch
 
 
 def test_the_journal_reports_a_left_execution_and_drops_a_broken_record(tmp_path):

@@ -26,7 +26,7 @@ from models.wire.candidates import GateReply, GateRequest
 from models.wire.keys import ROBOT_OUTCOME, RUN_GATE, RUN_STATUS
 from models.wire.robot_protocol import Outcome
 from models.wire.telemetry import Status
-from runtime.zenoh_cli import ZenohOptions
+from runtime.zenoh_cli import ZenohOptions, free_port
 from tools.doubles.robot_stack import wait_for
 from tui.cli import DualsimApp, make_app
 from tui.demo import DemoSettings, DemoStack
@@ -34,7 +34,8 @@ from tui.dialogs import ConfirmNao
 from tui.options import ConsoleOptions
 from tui.views.robot import Figure
 
-pytestmark = [pytest.mark.world, pytest.mark.asyncio]
+#: The shared stack's start counts in the first test's time.
+pytestmark = [pytest.mark.world, pytest.mark.asyncio, pytest.mark.timeout(600)]
 
 #: A run that has validated candidates within seconds; a bridge whose maximum speed is
 #: below the gate's (so the console must offer the bridge's), whose motion lasts 1.5 s, and whose
@@ -65,14 +66,15 @@ def stack(tmp_path_factory: pytest.TempPathFactory) -> Iterator[DemoStack]:
 
 
 @contextlib.contextmanager
-def naoqi_service(stack: DemoStack, name: str) -> Iterator[Any]:
-    """A service of the demo's mock robot, straight over qi (as another NAOqi client),
-    once the robot listens (the stack may have just started)."""
+def naoqi_service(robot: DemoStack | str, name: str) -> Iterator[Any]:
+    """A service of the demo's mock robot (or the one at that NAOqi URL), straight over qi
+    (as another NAOqi client), once the robot listens (it may have just started)."""
+    url = robot if isinstance(robot, str) else robot.naoqi_url
     deadline = time.monotonic() + 60
     while True:
         session = qi.Session()
         try:
-            session.connect(stack.naoqi_url)
+            session.connect(url)
             service = session.service(name)
             break
         except RuntimeError:
@@ -483,15 +485,17 @@ def loopback(endpoint: str) -> ZenohOptions:
 
 
 @contextlib.contextmanager
-def another_bridge(stack: DemoStack, endpoint: str, robot: str, *args: str) -> Iterator[str]:
-    """A second bridge on the stack's mock robot, named ``robot``, with its own state
-    folder, listening on ``endpoint``."""
+def another_bridge(
+    stack: DemoStack, endpoint: str, robot: str, *args: str, naoqi: str = ""
+) -> Iterator[str]:
+    """A second bridge, named ``robot``, on the stack's mock robot (or the one at
+    ``naoqi``), with its own state folder, listening on ``endpoint``."""
     key = stack.db.with_name(stack.db.name + ".ticket-key")
     state = stack.folder / robot
     state.mkdir(exist_ok=True)
     proc = subprocess.Popen(
         [
-            *(sys.executable, "-m", "nao_bridge.cli", "--naoqi", stack.naoqi_url),
+            *(sys.executable, "-m", "nao_bridge.cli", "--naoqi", naoqi or stack.naoqi_url),
             *("--robot", robot, "--ticket-key", str(key), "--state-dir", str(state)),
             *("--episode", "1.5", "--heartbeat-timeout", "3"),
             *("-l", endpoint, "-e", stack.evolver_endpoint, *args),
@@ -569,30 +573,44 @@ async def test_quitting_during_an_execution_stops_the_robot(stack, peer_session)
 
 
 @pytest.fixture
-def falls_bridge(stack: DemoStack, endpoint: str) -> Iterator[str]:
-    """A bridge of its own on the stack's mock robot, with no fall on record yet."""
+def falls_robot(stack: DemoStack, endpoint: str) -> Iterator[tuple[str, str]]:
+    """A mock robot of its own (its falls and the heat of its stand-ups stay with it) and
+    a bridge on it with no fall on record: (bridge endpoint, NAOqi URL)."""
+    naoqi = f"tcp://127.0.0.1:{free_port()}"
+    mock = subprocess.Popen(
+        [sys.executable, "-m", "sims.mock_robot.cli", "--listen", naoqi],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     limit = ("--max-falls-per-hour", str(FALL_LIMIT))
-    with another_bridge(stack, endpoint, "falls", "--target", "mock", *limit) as bridge:
-        yield bridge
+    try:
+        with another_bridge(
+            stack, endpoint, "falls", "--target", "mock", *limit, naoqi=naoqi
+        ) as bridge:
+            yield bridge, naoqi
+    finally:
+        mock.terminate()
+        mock.wait(20)
 
 
 async def test_falls_past_the_bridges_limit_refuse_executions_and_the_console_says_why(
-    stack, falls_bridge
+    stack, falls_robot
 ):
-    """On a bridge of its own: it then refuses executions for the rest of the hour."""
+    """On a robot and bridge of their own: it then refuses executions for the hour."""
+    falls_bridge, naoqi = falls_robot
     app = robot_console(stack, falls_bridge, "falls")
     async with app.run_test(size=SIZE) as pilot:
         robot = app.robots.robots
         await until(pilot, lambda: "falls" in robot and robot["falls"].state, "the bridge")
         for _ in range(FALL_LIMIT):  # the robot collapses, is stood up, collapses again, ...
             with (
-                naoqi_service(stack, "ALMotion") as motion,
-                naoqi_service(stack, "ALMemory") as m,
+                naoqi_service(naoqi, "ALMotion") as motion,
+                naoqi_service(naoqi, "ALMemory") as m,
             ):
                 motion.setStiffnesses("Body", 0.0)
                 wait_for(lambda m=m: m.getData("robotHasFallen"), "the fall", 20.0)
                 await until(pilot, lambda: robot["falls"].state.fallen, "the bridge to see it")
-            with naoqi_service(stack, "ALRobotPosture") as posture:
+            with naoqi_service(naoqi, "ALRobotPosture") as posture:
                 posture.goToPosture("StandInit", 1.0)
             await until(pilot, lambda: not robot["falls"].state.fallen, "the robot up again")
         cid = await until(pilot, lambda: validated(app), "a validated candidate", timeout=180)

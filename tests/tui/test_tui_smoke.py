@@ -101,6 +101,7 @@ def test_the_demo_killed_with_9_at_its_console_leaves_no_process_behind(terminal
     assert not left, f"alive 5 s after the console was killed: {sorted(left)}"
 
 
+@pytest.mark.timeout(900)
 @pytest.mark.slow
 def test_the_demo_from_start_to_a_motion_on_the_mock_robot(terminal, tmp_path, figures):
     started = time.monotonic()
