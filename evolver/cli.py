@@ -29,6 +29,7 @@ from models.wire.telemetry import Progress
 from runtime.cli import run_command
 from runtime.logs import setup_logging
 from runtime.process import stop_event
+from runtime.sockets import announce
 from runtime.zenoh_cli import DEFAULT_ENDPOINT, add_zenoh_arguments, zenoh_options
 
 PROG = "dualsim-evolver"
@@ -195,6 +196,7 @@ def run(args: argparse.Namespace) -> int:
                 f"cannot open the Zenoh session ({exc}); is another evolver "
                 "listening there? choose an endpoint with -l"
             ) from None
+        announce(log, "the evolver")
         with (
             session,
             Daemon(

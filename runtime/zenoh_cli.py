@@ -8,7 +8,9 @@ applies them to a ``zenoh.Config`` (so this kernel never imports Zenoh).
 
 On one machine the default is peers on loopback with multicast scouting off:
 the evolver listens on :data:`DEFAULT_ENDPOINT`, every other role connects
-to it.
+to it and listens on :data:`LOOPBACK_ANY` (a free loopback port), never on Zenoh's
+own default of every interface: peers still find each other through gossip, and
+nothing is reachable from the network unless a flag or a config file says so.
 """
 
 from __future__ import annotations
@@ -25,6 +27,8 @@ from typing import Protocol, TypeVar
 from models.errors import InputError
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+#: Where a peer that only connects listens (Zenoh's own default is ``tcp/[::]:0``).
+LOOPBACK_ANY = "tcp/127.0.0.1:0"
 MODES = ("peer", "client", "router")
 
 
@@ -89,7 +93,8 @@ def add_zenoh_arguments(
         action="append",
         default=[],
         metavar="ENDPOINT",
-        help=f"listen on ENDPOINT (repeatable; default {DEFAULT_ENDPOINT if listen else 'none'})",
+        help="listen on ENDPOINT (repeatable; default "
+        f"{DEFAULT_ENDPOINT if listen else LOOPBACK_ANY}, loopback only, for a peer)",
     )
     group.add_argument(
         "--no-multicast-scouting",
@@ -114,8 +119,11 @@ def zenoh_options(args: argparse.Namespace) -> ZenohOptions:
     elif not config_file:
         settings.append(("mode", json.dumps("peer")))
     connect, listen = list(args.connect), list(args.listen)
-    if not config_file and not connect and not listen:
-        (listen if args._zenoh_listens else connect).append(DEFAULT_ENDPOINT)
+    if not config_file:
+        if not connect and not listen and not args._zenoh_listens:
+            connect.append(DEFAULT_ENDPOINT)
+        if not listen and args.mode != "client":  # a client listens on nothing
+            listen.append(DEFAULT_ENDPOINT if args._zenoh_listens else LOOPBACK_ANY)
     if connect:
         settings.append(("connect/endpoints", json.dumps(connect)))
     if listen:

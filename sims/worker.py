@@ -38,6 +38,7 @@ from runtime.cli import run_command
 from runtime.inbox import Inbox
 from runtime.logs import setup_logging
 from runtime.process import add_exit_with_parent, stop_event
+from runtime.sockets import announce
 from runtime.zenoh_cli import add_zenoh_arguments, zenoh_options
 from sims.task.evaluator import Evaluator
 
@@ -164,6 +165,7 @@ def work(args: argparse.Namespace, worker_id: str, stop: threading.Event) -> int
     service.evaluator(default_settings(args.engine))  # load the world before announcing
     started = time.monotonic()
     with zenoh.open(config) as session:
+        announce(log, f"worker {worker_id}")
         try:
             serve(session, service, stop)
         finally:

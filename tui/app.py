@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import asyncio
 import concurrent.futures
+import logging
 from typing import ClassVar
 
 import zenoh
@@ -23,6 +24,7 @@ from textual.widgets import Footer, Static, TabbedContent, TabPane
 from models.errors import InputError
 from models.gate.tickets import Ticket
 from models.motion.keyframes import Motion
+from runtime.sockets import listening
 from runtime.zenoh_cli import ZenohOptions
 from tui import status
 from tui.demo import DemoStack
@@ -144,6 +146,8 @@ class ConsoleBase(App[None]):
         except (zenoh.ZError, InputError) as exc:
             self.post_message(LinkNote(f"cannot open the Zenoh session: {exc}", "error"))
             return
+        level, line = listening("the console")
+        self.post_message(LinkNote(line, "warning" if level >= logging.WARNING else "info"))
         self.call_from_thread(self._start_loops, link)
 
     def _start_loops(self, link: Link) -> None:

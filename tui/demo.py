@@ -32,7 +32,7 @@ from models.gate.tickets import load_or_create_key
 from models.motion.seeds import shipped_seeds
 from models.vocab import ENGINE_NAMES
 from runtime.process import child_env, die_with_parent
-from runtime.zenoh_cli import ZenohOptions, free_port
+from runtime.zenoh_cli import LOOPBACK_ANY, ZenohOptions, free_port
 
 STOP_TIMEOUT_S = 20.0
 
@@ -118,14 +118,14 @@ class DemoStack:
     def zenoh_options(self, listen: bool = True) -> ZenohOptions:
         """A console's session: it connects to the evolver and the bridge and (the demo's
         own console) listens where they connect too, so whichever comes up second finds
-        the other at once. Another console (a test's) connects only."""
+        the other at once. Another console (a test's) listens on a free loopback port."""
+        here = self.console_endpoint if listen else LOOPBACK_ANY
         settings = [
             ("mode", '"peer"'),
             ("connect/endpoints", json.dumps([self.evolver_endpoint, self.bridge_endpoint])),
+            ("listen/endpoints", json.dumps([here])),
             ("scouting/multicast/enabled", "false"),
         ]
-        if listen:
-            settings.append(("listen/endpoints", json.dumps([self.console_endpoint])))
         return ZenohOptions(None, tuple(settings))
 
     @property

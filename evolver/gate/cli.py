@@ -47,6 +47,7 @@ from models.wire.evaluation import decode_error
 from models.wire.keys import RUN_GATE
 from runtime.cli import fail, run_command
 from runtime.logs import setup_logging
+from runtime.sockets import announce
 from runtime.zenoh_cli import DEFAULT_ENDPOINT, add_zenoh_arguments, zenoh_options
 
 PROG = "dualsim-gate"
@@ -283,6 +284,7 @@ def run(args: argparse.Namespace) -> int:
         if args.command == "ledger":
             return _ledger(gate.candidates, args)
         with zenoh.open(zenoh_options(args).apply(zenoh.Config)) as session:
+            announce(log, f"dualsim-gate {args.command}")
 
             def pools_at(engines: list[str], workers: int, suffix: str):
                 log_path = args.db.with_name(args.db.name + suffix)

@@ -21,6 +21,7 @@ from models.task.scenario import Scenario
 from runtime.cli import run_command
 from runtime.logs import exit_now, setup_logging
 from runtime.process import add_exit_with_parent, stop_event
+from runtime.sockets import announce
 from sims.mock_robot.server import MockRobot
 
 PROG = "dualsim-mock-robot"
@@ -90,6 +91,7 @@ def serve(args: argparse.Namespace) -> int:
     except RuntimeError as exc:
         raise InputError(f"cannot listen on {args.listen}: {exc}") from None
     with robot:
+        announce(log, "the mock robot")
         while not stop.wait(args.status_every):
             w = robot.world
             log.info("%d ticks, %d overruns, fallen: %s", w.ticks, w.overruns, w.snapshot.fallen)
