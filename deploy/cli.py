@@ -1,4 +1,9 @@
-"""``dualsim-pki init DIR``: a lab CA, one certificate per role, one Zenoh config per role."""
+"""``dualsim-pki``: a lab CA that stays where it is made, and one bundle per machine.
+
+``init CA_DIR`` makes the CA; ``issue CA_DIR ROLE`` makes one identity's bundle (its
+key and certificate, the CA's certificate, its Zenoh config) to copy to the one machine
+that runs it.
+"""
 
 from __future__ import annotations
 
@@ -6,27 +11,29 @@ import argparse
 import sys
 from pathlib import Path
 
-from deploy.profiles import write_profile
-from runtime.cli import ExitCode, fail
+from deploy.authority import Authority
+from models.identity import ROLES, Identity
+from runtime.cli import run_command
 
 PROG = "dualsim-pki"
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="dualsim-pki",
-        description="Create what a multi-machine deployment needs, in one directory to copy "
-        "to every machine: a lab CA, a certificate per role (router, evolver, worker, "
-        "bridge, console) and each role's Zenoh config file for the chosen profile.",
+        prog=PROG,
+        description="A lab CA whose key never leaves its folder, and for each machine a "
+        "bundle of its own: one role's key and certificate (a bridge's for one robot, a "
+        "console's for one operator), the CA's certificate and the role's Zenoh config.",
     )
     sub = parser.add_subparsers(dest="command", required=True)
-    init = sub.add_parser("init", help="create the CA, certificates and configs")
+    init = sub.add_parser("init", help="create the CA (keep its folder on this machine)")
     init.add_argument("directory", type=Path)
     init.add_argument(
         "--profile",
         choices=("secure", "lab"),
         default="secure",
-        help="secure: mutual TLS + access control per role; lab: TLS + passwords",
+        help="secure: mutual TLS; lab: TLS + a password per bundle; both: access control "
+        "per role, robot and operator",
     )
     init.add_argument(
         "--router",
@@ -40,18 +47,46 @@ def main(argv: list[str] | None = None) -> int:
         metavar="NAME",
         help="a name or address of the router machine (repeatable)",
     )
-    args = parser.parse_args(argv)
-    host = args.router.split("/", 1)[-1].rsplit(":", 1)[0]
-    if (args.directory / "ca-key.pem").exists():
-        return fail(
-            PROG, f"{args.directory} already holds a CA; use another directory", ExitCode.BAD_INPUT
-        )
-    files = write_profile(args.directory, args.profile, args.router, [host, *args.host])
+    iss = sub.add_parser("issue", help="one identity's bundle, for the machine that runs it")
+    iss.add_argument("directory", type=Path, help="the CA's folder (dualsim-pki init)")
+    iss.add_argument("role", choices=ROLES)
+    iss.add_argument("--robot", default="", help="the bridge's robot (its --robot)")
+    iss.add_argument("--operator", default="", help="the console's operator")
+    iss.add_argument("--out", type=Path, help="the bundle's new folder (default: its name)")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    return run_command(PROG, lambda: init(args) if args.command == "init" else issue(args))
+
+
+def init(args: argparse.Namespace) -> int:
+    Authority.create(args.directory, args.profile, args.router, args.host)
     print(
-        f"wrote the CA, 5 certificates and {len(files)} files to {args.directory} "
-        f"({args.profile} profile, clients connect to {args.router})",
+        f"made a CA in {args.directory} ({args.profile} profile, clients connect to "
+        f"{args.router}); keep that folder here, and give each machine a bundle: "
+        f"{PROG} issue {args.directory} ROLE",
         file=sys.stderr,
     )
+    return 0
+
+
+def issue(args: argparse.Namespace) -> int:
+    authority = Authority.open(args.directory)
+    who = Identity(args.role, robot=args.robot, operator=args.operator)
+    bundle = args.out or Path(who.name)
+    authority.issue(who, bundle)
+    print(f"issued {who.name} in {bundle}", file=sys.stderr)
+    if who.role == "router":
+        names = ", ".join(i.name for i in authority.admitted()) or "nobody yet"
+        print(f"the router admits: {names}", file=sys.stderr)
+    elif "router" in authority.issued():
+        print(
+            f"the router's bundle predates {who.name}: issue it again and restart the router "
+            "to admit it",
+            file=sys.stderr,
+        )
     return 0
 
 

@@ -1,9 +1,10 @@
-"""A lab certificate authority and one certificate per role (``cryptography``, EC P-256).
+"""A lab certificate authority and one certificate per identity (``cryptography``, EC P-256).
 
-Each role's certificate carries the role as its common name, which the
-router's access control matches (``secure`` profile), and names every host
-given (plus localhost and 127.0.0.1) so that TLS name checks pass wherever
-the router runs. Private keys are written with mode 0600.
+Each certificate carries its identity's name (:mod:`deploy.identity`: role, and robot
+or operator) as its common name, which the router's access control matches, and names
+every host given (plus localhost and 127.0.0.1) so that TLS name checks pass wherever
+the router runs. Private keys are written with mode 0600; the CA's key stays in the
+CA's folder and goes into no bundle.
 """
 
 from __future__ import annotations
@@ -19,7 +20,6 @@ from cryptography.hazmat.primitives import hashes, serialization
 from cryptography.hazmat.primitives.asymmetric import ec
 from cryptography.x509.oid import ExtendedKeyUsageOID, NameOID
 
-ROLES = ("router", "evolver", "worker", "bridge", "console")
 VALID_DAYS = 825
 
 
@@ -29,13 +29,18 @@ class Issued:
     key: Path
 
 
+def write_private(path: Path, data: bytes) -> None:
+    """Write ``data`` readable by its owner only (created so: never a moment world-readable)."""
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+    with os.fdopen(fd, "wb") as f:
+        f.write(data)
+
+
 def _write_key(path: Path, key: ec.EllipticCurvePrivateKey) -> None:
     pem = key.private_bytes(
         serialization.Encoding.PEM, serialization.PrivateFormat.PKCS8, serialization.NoEncryption()
     )
-    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
-    with os.fdopen(fd, "wb") as f:
-        f.write(pem)
+    write_private(path, pem)
 
 
 def _name(common_name: str) -> x509.Name:
@@ -58,7 +63,7 @@ def _sans(hosts: list[str]) -> x509.SubjectAlternativeName:
 
 
 def create_ca(directory: Path, name: str = "dualsim lab CA") -> Issued:
-    directory.mkdir(parents=True, exist_ok=True)
+    directory.mkdir(mode=0o700, parents=True, exist_ok=True)
     key = ec.generate_private_key(ec.SECP256R1())
     now = dt.datetime.now(dt.UTC)
     cert = (
@@ -92,7 +97,8 @@ def create_ca(directory: Path, name: str = "dualsim lab CA") -> Issued:
     return issued
 
 
-def issue(ca: Issued, directory: Path, role: str, hosts: list[str]) -> Issued:
+def issue(ca: Issued, directory: Path, name: str, hosts: list[str]) -> Issued:
+    """A key and a certificate with common name ``name``, in ``directory`` (cert.pem, key.pem)."""
     ca_cert = x509.load_pem_x509_certificate(ca.certificate.read_bytes())
     ca_key = serialization.load_pem_private_key(ca.key.read_bytes(), password=None)
     if not isinstance(ca_key, ec.EllipticCurvePrivateKey):  # create_ca writes EC P-256
@@ -101,7 +107,7 @@ def issue(ca: Issued, directory: Path, role: str, hosts: list[str]) -> Issued:
     now = dt.datetime.now(dt.UTC)
     cert = (
         x509.CertificateBuilder()
-        .subject_name(_name(role))
+        .subject_name(_name(name))
         .issuer_name(ca_cert.subject)
         .public_key(key.public_key())
         .serial_number(x509.random_serial_number())
@@ -117,7 +123,7 @@ def issue(ca: Issued, directory: Path, role: str, hosts: list[str]) -> Issued:
         )
         .sign(ca_key, hashes.SHA256())
     )
-    issued = Issued(directory / f"{role}.pem", directory / f"{role}-key.pem")
+    issued = Issued(directory / "cert.pem", directory / "key.pem")
     issued.certificate.write_bytes(cert.public_bytes(serialization.Encoding.PEM))
     _write_key(issued.key, key)
     return issued

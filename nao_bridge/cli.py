@@ -31,9 +31,11 @@ from nao_bridge.config import BridgeConfig
 from nao_bridge.health import HealthLimits
 from nao_bridge.naoqi import Credentials, NaoqiLink
 from nao_bridge.player import PlayConfig
+from runtime.certified import certified
 from runtime.cli import run_command
 from runtime.logs import exit_now, setup_logging
 from runtime.process import add_exit_with_parent, stop_event
+from runtime.sockets import announce
 from runtime.zenoh_cli import add_zenoh_arguments, zenoh_options
 
 PROG = "dualsim-bridge"
@@ -142,6 +144,11 @@ def configure(args: argparse.Namespace) -> tuple[BridgeConfig, Credentials | Non
         if not lo <= value <= hi:
             raise InputError(f"{flag} must be in [{lo:g}, {hi:g}], got {value:g}")
     ROBOT_TOKEN.build(robot=args.robot)  # a name that is one key chunk
+    bundle = certified(zenoh_options(args))
+    if bundle is not None and (bundle.role, bundle.robot) != ("bridge", args.robot):
+        raise InputError(
+            f"the Zenoh config is the bundle of {bundle.name}, not of the bridge of {args.robot}"
+        )
     key = load_key(args.ticket_key)
     state_dir = Path(args.state_dir) if args.state_dir else Path(args.ticket_key).parent
     if not state_dir.is_dir():
@@ -190,6 +197,7 @@ def serve(args: argparse.Namespace) -> int:
     link.start()
     try:
         with zenoh.open(zconfig) as session:
+            announce(log, f"bridge of {config.robot}")
             bridge = Bridge(session, link, config)
             bridge.start()
             try:

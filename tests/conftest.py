@@ -158,23 +158,27 @@ def workers(zsession: zenoh.Session, endpoint: str) -> Iterator[Workers]:
 
 from pathlib import Path  # noqa: E402
 
-from deploy.profiles import write_profile  # noqa: E402
-
 BIN = Path(sys.executable).parent
 
 
 class Router:
-    """A ``dualsim-router`` process with a deployment's config, on a loopback TLS port."""
+    """A ``dualsim-router`` process with a deployment's config, on a loopback TLS port.
+
+    ``directory`` is a deployment of :func:`write_deployment`: a bundle per identity."""
 
     def __init__(self, directory: Path, endpoint: str) -> None:
         self.directory, self.endpoint = directory, endpoint
         self.proc: subprocess.Popen | None = None
 
+    def config(self, name: str) -> Path:
+        """The Zenoh config of the bundle ``name`` (``worker``, ``bridge.nao``, ...)."""
+        return self.directory / name / "zenoh.json5"
+
     def start(self) -> None:
         cmd = [
             str(BIN / "dualsim-router"),
             "-c",
-            str(self.directory / "router.json5"),
+            str(self.config("router")),
             "-l",
             self.endpoint,
         ]
@@ -203,10 +207,13 @@ class Router:
 
 @pytest.fixture
 def secure_router(tmp_path: Path, endpoint: str) -> Iterator[Router]:
-    """The ``secure`` profile written for a loopback router, and the router running."""
+    """The ``secure`` profile written for a loopback router (bundles for the robots
+    ``nao`` and ``mock1`` and the operator ``operator``), and the router running."""
+    from deploy.authority import write_deployment  # here: the red-team files run on main too
+
     tls = endpoint.replace("tcp/", "tls/")
     directory = tmp_path / "pki"
-    write_profile(directory, "secure", tls, [])
+    write_deployment(directory, "secure", tls, [], robots=("nao", "mock1"))
     router = Router(directory, tls)
     router.start()
     try:

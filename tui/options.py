@@ -10,7 +10,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from models.errors import InputError
+from models.identity import Identity
 from models.wire.keys import ROBOT_TOKEN, RUN_STATUS
+from runtime.certified import certified
 from runtime.zenoh_cli import ZenohOptions, add_zenoh_arguments, zenoh_options
 
 DEFAULT_SPEED = 0.25
@@ -42,7 +44,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--demo-dir", type=Path, help="folder for the demo's files (default: new)")
     p.add_argument("--run", default="", help="run id to follow (default: the newest answering)")
     p.add_argument("--robot", default="", help="robot to target first (default: the first seen)")
-    p.add_argument("--operator", default="", help="name in the gate's records (default: $USER)")
+    p.add_argument(
+        "--operator",
+        default="",
+        help="name in the gate's records (default: the console bundle's operator, else $USER)",
+    )
     p.add_argument(
         "--speed",
         type=float,
@@ -63,15 +69,28 @@ def parse(argv: list[str] | None = None) -> ConsoleOptions:
         ROBOT_TOKEN.build(robot=args.robot)
     if args.demo_dir and not args.demo:
         raise InputError("--demo-dir goes with --demo")
+    zenoh = zenoh_options(args)
     return ConsoleOptions(
-        zenoh=zenoh_options(args),
+        zenoh=zenoh,
         run=args.run,
         robot=args.robot,
-        operator=args.operator or _user(),
+        operator=_operator(args.operator, certified(zenoh)),
         speed=args.speed,
         demo=args.demo,
         demo_dir=args.demo_dir,
     )
+
+
+def _operator(given: str, bundle: Identity | None) -> str:
+    """The operator's name: the console bundle's when there is one (``--operator`` may
+    only repeat it), else ``--operator``, else the login name."""
+    if bundle is None:
+        return given or _user()
+    if bundle.role != "console":
+        raise InputError(f"the Zenoh config is the bundle of {bundle.name}, not of a console")
+    if given and given != bundle.operator:
+        raise InputError(f"--operator {given}, but the console's bundle is {bundle.operator}'s")
+    return bundle.operator
 
 
 def _user() -> str:

@@ -18,48 +18,71 @@ from cryptography import x509
 from cryptography.hazmat.primitives import hashes
 from cryptography.hazmat.primitives.asymmetric import ec
 
-from deploy.pki import ROLES, common_name
-from deploy.profiles import write_profile
+from deploy.authority import write_deployment
+from deploy.pki import common_name
 
 BIN = Path(sys.executable).parent
 
 
-def role_session(directory: Path, role: str) -> zenoh.Session:
-    return zenoh.open(zenoh.Config.from_file(str(directory / f"{role}.json5")))
+def role_session(router, name: str) -> zenoh.Session:
+    return zenoh.open(zenoh.Config.from_file(str(router.config(name))))
 
 
 @pytest.fixture
 def secure(secure_router):
-    return secure_router.directory
+    return secure_router
+
+
+def pki(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [str(BIN / "dualsim-pki"), *args], capture_output=True, text=True, cwd=cwd, check=False
+    )
 
 
 @pytest.mark.world
-def test_pki_init_gives_each_role_a_private_key_and_a_certificate_from_the_ca(tmp_path):
-    directory = tmp_path / "lab"
-
-    def run():
-        return subprocess.run(
-            [str(BIN / "dualsim-pki"), "init", str(directory), "--host", "lab-pc"],
-            capture_output=True,
-            text=True,
-            check=False,
-        )
-
-    assert run().returncode == 0
-    ca = x509.load_pem_x509_certificate((directory / "ca.pem").read_bytes())
-    for role in ROLES:
-        assert common_name(directory / f"{role}.pem") == role
-        assert stat.S_IMODE(os.stat(directory / f"{role}-key.pem").st_mode) == 0o600
-        cert = x509.load_pem_x509_certificate((directory / f"{role}.pem").read_bytes())
+def test_pki_issues_each_machine_a_bundle_of_its_own_key_and_the_cas_certificate(tmp_path):
+    assert pki("init", "lab-ca", "--host", "lab-pc", cwd=tmp_path).returncode == 0
+    bundles = {
+        "router": ["router"],
+        "evolver": ["evolver"],
+        "worker": ["worker"],
+        "bridge.nao": ["bridge", "--robot", "nao"],
+        "console.alice": ["console", "--operator", "alice"],
+    }
+    for name, args in bundles.items():
+        done = pki("issue", "lab-ca", *args, "--out", f"{name}-pki", cwd=tmp_path)
+        assert done.returncode == 0, done.stderr
+    ca = x509.load_pem_x509_certificate((tmp_path / "lab-ca" / "ca.pem").read_bytes())
+    for name in bundles:
+        bundle = tmp_path / f"{name}-pki"
+        assert sorted(p.name for p in bundle.iterdir()) == [
+            "ca.pem",
+            "cert.pem",
+            "key.pem",
+            "zenoh.json5",
+        ]
+        assert (bundle / "ca.pem").read_bytes() == (tmp_path / "lab-ca" / "ca.pem").read_bytes()
+        assert common_name(bundle / "cert.pem") == name
+        assert stat.S_IMODE(os.stat(bundle / "key.pem").st_mode) == 0o600
+        cert = x509.load_pem_x509_certificate((bundle / "cert.pem").read_bytes())
         ca.public_key().verify(
             cert.signature, cert.tbs_certificate_bytes, ec.ECDSA(hashes.SHA256())
         )
         names = cert.extensions.get_extension_for_class(x509.SubjectAlternativeName).value
         assert "lab-pc" in names.get_values_for_type(x509.DNSName)
-        config = json.loads((directory / f"{role}.json5").read_text())
-        assert config["mode"] == ("router" if role == "router" else "client")
-    again = run()
+        config = json.loads((bundle / "zenoh.json5").read_text())
+        assert config["mode"] == ("router" if name == "router" else "client")
+        assert f"{name}-pki/key.pem" in json.dumps(config)  # relative to the bundle's folder
+    again = pki("init", "lab-ca", cwd=tmp_path)
     assert again.returncode == 2 and "already holds a CA" in again.stderr
+    for wrong, why in (
+        (["bridge"], "needs a --robot"),
+        (["worker", "--robot", "nao"], "goes with the bridge role"),
+        (["console", "--operator", "a/b"], "needs a --operator"),
+        (["worker", "--out", "lab-ca"], "exists"),
+    ):
+        done = pki("issue", "lab-ca", *wrong, cwd=tmp_path)
+        assert done.returncode == 2 and why in done.stderr, done.stderr
 
 
 def test_access_control_keeps_each_role_to_its_own_keys(secure, fault_table):
@@ -71,7 +94,13 @@ def test_access_control_keeps_each_role_to_its_own_keys(secure, fault_table):
             got.append((str(sample.key_expr), sample.payload.to_bytes()))
             arrived.notify_all()
 
-    sessions = {r: role_session(secure, r) for r in ("evolver", "worker", "bridge", "console")}
+    names = {
+        "evolver": "evolver",
+        "worker": "worker",
+        "bridge": "bridge.nao",
+        "console": "console.operator",
+    }
+    sessions = {r: role_session(secure, n) for r, n in names.items()}
     try:
         sub = sessions["console"].declare_subscriber("dualsim/**", on)
         serve = lambda q: (q.reply("dualsim/worker/mujoco/w1/eval", b"ok"), q.drop())  # noqa: E731
@@ -112,15 +141,16 @@ def test_access_control_keeps_each_role_to_its_own_keys(secure, fault_table):
 
 
 def test_strangers_are_refused(secure, tmp_path, endpoint, fault_table):
-    config = json.loads((secure / "console.json5").read_text())
+    config = json.loads(secure.config("console.operator").read_text())
     no_cert = json.loads(json.dumps(config))
     tls = no_cert["transport"]["link"]["tls"]
     del tls["connect_certificate"], tls["connect_private_key"]
     tls["enable_mtls"] = False
     other = tmp_path / "other"
-    write_profile(other, "secure", endpoint.replace("tcp/", "tls/"), [])
-    foreign = json.loads((other / "console.json5").read_text())
-    foreign["transport"]["link"]["tls"]["root_ca_certificate"] = str(secure / "ca.pem")
+    foreign_path = write_deployment(other, "secure", endpoint.replace("tcp/", "tls/"), [])
+    foreign = json.loads(foreign_path["console.operator"].read_text())
+    ca = secure.directory / "console.operator" / "ca.pem"
+    foreign["transport"]["link"]["tls"]["root_ca_certificate"] = str(ca)
     for name, c in (("no certificate", no_cert), ("another CA's certificate", foreign)):
         path = tmp_path / f"{name}.json5"
         path.write_text(json.dumps(c))
@@ -132,10 +162,11 @@ def test_strangers_are_refused(secure, tmp_path, endpoint, fault_table):
 def test_lab_profile_refuses_a_wrong_password(tmp_path, endpoint, make_router, fault_table):
     tls = endpoint.replace("tcp/", "tls/")
     directory = tmp_path / "lab"
-    write_profile(directory, "lab", tls, [])
-    make_router(directory, tls).start()
-    role_session(directory, "console").close()  # the right password gets in
-    config = json.loads((directory / "console.json5").read_text())
+    write_deployment(directory, "lab", tls, [])
+    router = make_router(directory, tls)
+    router.start()
+    role_session(router, "console.operator").close()  # the right password gets in
+    config = json.loads(router.config("console.operator").read_text())
     config["transport"]["auth"]["usrpwd"]["password"] = "not-the-password"
     path = tmp_path / "wrong.json5"
     path.write_text(json.dumps(config))
@@ -160,11 +191,11 @@ def test_a_secure_deployment_runs_an_evolution_through_the_router(secure, tmp_pa
             "--config",
             str(run_file),
             "--zenoh-config",
-            str(secure / "evolver.json5"),
+            str(secure.config("evolver")),
             "--local-workers",
             "2",
             "--worker-zenoh-config",
-            str(secure / "worker.json5"),
+            str(secure.config("worker")),
         ],
         capture_output=True,
         text=True,

@@ -1,9 +1,10 @@
 """The README's "Deploy on several machines", run as written, on loopback.
 
 Four folders stand for four machines (router, worker, robot laptop, operator), each
-running its own processes from its own copy of the PKI folder. Only what loopback
-forces is changed: the host name ``lab-pc`` becomes ``localhost``, port 7447 a free
-port, and the NAO at ``nao.local`` a mock robot; the evolver is given a short run
+running its own processes from the bundle the README copies to it (``scp -r BUNDLE
+host:``; no machine but the router's may then hold any key but its own). Only what
+loopback forces is changed: the host name ``lab-pc`` becomes ``localhost``, port 7447 a
+free port, and the NAO at ``nao.local`` a mock robot; the evolver is given a short run
 (``--population 8 --generations 3 --serve``). The operator's console runs in tmux and
 must show the run and the robot; a console-role session must see the run's progress
 and the robot's state through the router.
@@ -40,6 +41,8 @@ MACHINES = {
     "the robot's laptop": "robot",
     "the operator": "operator",
 }
+#: The hosts the README copies bundles to (``scp -r BUNDLE HOST:``), as machines here.
+HOSTS = {"worker-pc": "worker", "robot-laptop": "robot", "operator-pc": "operator"}
 
 
 def deploy_commands() -> list[tuple[str, list[str]]]:
@@ -54,6 +57,26 @@ def deploy_commands() -> list[tuple[str, list[str]]]:
             elif argv := shlex.split(line, comments=True):
                 out.append((machine, argv))
     return out
+
+
+def localised(argv: list[str], local: dict[str, str]) -> list[str]:
+    """``argv`` with each of ``local``'s names replaced by what stands for it here."""
+    out = []
+    for arg in argv:
+        for name, here in local.items():
+            arg = arg.replace(name, here)
+        out.append(arg)
+    return out
+
+
+def copy_bundle(argv: list[str], folders: dict[str, Path]) -> None:
+    """``scp -r BUNDLE HOST:``, from the router machine to HOST's folder."""
+    assert argv[:2] == ["scp", "-r"] and len(argv) == 4 and argv[3].endswith(":"), argv
+    shutil.copytree(folders["router"] / argv[2], folders[HOSTS[argv[3][:-1]]] / argv[2])
+
+
+def private_keys(folder: Path) -> list[Path]:
+    return [p for p in folder.rglob("*") if p.is_file() and b"PRIVATE KEY" in p.read_bytes()]
 
 
 def stop_all(procs: list[subprocess.Popen]) -> None:
@@ -93,16 +116,10 @@ def test_the_readme_deploy_commands_alone_give_a_working_secure_deployment(tmp_p
             wait_for(lambda: any(wait_for_line in x for x in lines), f"{argv[0]} to be up", 60)
         return proc
 
-    def localised(argv: list[str]) -> list[str]:
-        out = []
-        for arg in argv:
-            for name, here in local.items():
-                arg = arg.replace(name, here)
-            out.append(arg)
-        return out
-
     commands = deploy_commands()
     assert [m for m, _ in commands].count("worker") >= 1, commands
+    tui = next(argv for _, argv in commands if argv[0] == "dualsim-tui")
+    console_config = tui[tui.index("-c") + 1]
     console: zenoh.Session | None = None
     subs: list[zenoh.Subscriber] = []
     seen: dict[str, int] = {"progress": 0, "state": 0}
@@ -112,19 +129,21 @@ def test_the_readme_deploy_commands_alone_give_a_working_secure_deployment(tmp_p
 
     try:
         for machine, argv in commands:
-            argv = localised(argv)
+            argv = localised(argv, local)
             tool = argv[0]
             if tool == "dualsim-pki":
                 subprocess.run([str(BIN / tool), *argv[1:]], cwd=dirs[machine], check=True)
-                for d in dirs.values():  # "Copy the directory to every machine"
-                    if d != dirs[machine]:
-                        shutil.copytree(dirs[machine] / "lab-pki", d / "lab-pki")
+            elif tool == "scp":
+                copy_bundle(argv, dirs)
             elif tool == "dualsim-router":
+                for name, d in dirs.items():  # each machine holds its own key only
+                    if name != "router":
+                        assert len(private_keys(d)) == 1, (name, private_keys(d))
                 start(machine, argv, " up")
                 # The operator's session listens from the start: a short run's progress
                 # is all published before the robot's side is up.
                 monkeypatch.chdir(dirs["operator"])  # the configs name their files from there
-                console = zenoh.open(zenoh.Config.from_file("lab-pki/console.json5"))
+                console = zenoh.open(zenoh.Config.from_file(console_config))
                 subs = [
                     console.declare_subscriber(RUN_PROGRESS.wildcard(), count("progress")),
                     console.declare_subscriber(ROBOT_STATE.build(robot="nao"), count("state")),
@@ -176,12 +195,13 @@ def test_four_remote_workers_through_the_router_are_kept_busy(tmp_path, monkeypa
     port = free_port()
     local = {"lab-pc": "localhost", ":7447": f":{port}"}
     commands = [(m, a) for m, a in deploy_commands() if m in ("router", "worker")]
-    for d in ("router", "worker"):
-        (tmp_path / d).mkdir()
+    folders = {m: tmp_path / m for m in MACHINES.values()}
+    for d in folders.values():
+        d.mkdir()
     procs: list[subprocess.Popen] = []
 
     def start(machine: str, argv: list[str]) -> subprocess.Popen:
-        argv = [next((a.replace(k, v) for k, v in local.items() if k in a), a) for a in argv]
+        argv = localised(argv, local)
         proc = subprocess.Popen(
             [str(BIN / argv[0]), *argv[1:]],
             cwd=tmp_path / machine,
@@ -196,11 +216,10 @@ def test_four_remote_workers_through_the_router_are_kept_busy(tmp_path, monkeypa
         for machine, argv in commands:
             tool = argv[0]
             if tool == "dualsim-pki":
-                argv = [
-                    next((a.replace(k, v) for k, v in local.items() if k in a), a) for a in argv
-                ]
+                argv = localised(argv, local)
                 subprocess.run([str(BIN / tool), *argv[1:]], cwd=tmp_path / machine, check=True)
-                shutil.copytree(tmp_path / machine / "lab-pki", tmp_path / "worker" / "lab-pki")
+            elif tool == "scp":
+                copy_bundle(argv, folders)
             elif tool == "dualsim-router":
                 start(machine, argv)
             elif tool == "dualsim-evolver":

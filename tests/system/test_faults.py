@@ -51,7 +51,6 @@ threshold = 1e9
 class Deployment:
     def __init__(self, router, tmp_path: Path) -> None:
         self.router, self.tmp = router, tmp_path
-        self.pki = router.directory
         self.workers: list[subprocess.Popen] = []
         self.run_file = tmp_path / "run.toml"
         self.run_file.write_text(RUN)
@@ -66,7 +65,7 @@ class Deployment:
                 "--id",
                 f"w{i}",
                 "-c",
-                str(self.pki / "worker.json5"),
+                str(self.router.config("worker")),
             ],
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
@@ -84,7 +83,7 @@ class Deployment:
                 "--local-workers",
                 "0",
                 "--zenoh-config",
-                str(self.pki / "evolver.json5"),
+                str(self.router.config("evolver")),
                 *args,
             ],
             stdout=subprocess.DEVNULL,
@@ -233,7 +232,7 @@ BRIDGE = ("--episode", "1.0", "--settle", "0.2")
 
 
 def robot_stack(router, tmp_path: Path, **kwargs) -> RobotStack:
-    configs = (router.directory / "console.json5", router.directory / "bridge.json5")
+    configs = (router.config("console.operator"), router.config("bridge.mock1"))
     stack = RobotStack(tmp_path, bridge_args=BRIDGE, zenoh_configs=configs, **kwargs)
     stack.heartbeats(True)
     return stack
