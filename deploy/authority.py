@@ -73,8 +73,6 @@ class Authority:
         """Write ``who``'s bundle into the new folder ``bundle``; the files written."""
         if bundle.exists():
             raise InputError(f"{bundle} exists; a bundle goes into a new folder")
-        if bundle.resolve() == self.directory.resolve():
-            raise InputError("a bundle never goes into the CA's own folder")
         issued = self.issued()
         if who.name not in issued:  # a second bundle of one name logs in with the same password
             issued[who.name] = secrets.token_urlsafe(18) if self.profile == "lab" else ""

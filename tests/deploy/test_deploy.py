@@ -85,6 +85,22 @@ def test_pki_issues_each_machine_a_bundle_of_its_own_key_and_the_cas_certificate
         assert done.returncode == 2 and why in done.stderr, done.stderr
 
 
+def test_a_bridge_refuses_the_bundle_of_another_robot(tmp_path):
+    configs = write_deployment(tmp_path, "secure", "tls/localhost:7447", [], robots=("nao",))
+    for config, robot in ((configs["bridge.nao"], "nao2"), (configs["console.operator"], "nao")):
+        done = subprocess.run(
+            [
+                *(str(BIN / "dualsim-bridge"), "-c", str(config), "--naoqi", "tcp://127.0.0.1:1"),
+                *("--robot", robot, "--target", "mock", "--ticket-key", str(tmp_path / "none")),
+            ],
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+        assert done.returncode == 2, done.stderr
+        assert f"not of the bridge of {robot}" in done.stderr
+
+
 def test_access_control_keeps_each_role_to_its_own_keys(secure, fault_table):
     got: list[tuple[str, bytes]] = []
     arrived = threading.Condition()

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from deploy.authority import write_deployment
 from models.errors import InputError
 from models.robot.joints import JOINT_NAMES, STAND_INIT
 from models.runconfig import RunConfig
@@ -158,6 +159,18 @@ def test_command_line():
     for bad in (["--speed", "2"], ["--robot", "a/b"], ["--demo-dir", "x"]):
         with pytest.raises(InputError):
             parse(bad)
+
+
+@pytest.mark.parametrize("profile", ["secure", "lab"])
+def test_the_operator_is_the_console_bundles(tmp_path, profile):
+    configs = write_deployment(tmp_path, profile, "tls/localhost:7447", [], operators=("alice",))
+    console = str(configs["console.alice"])
+    assert parse(["-c", console]).operator == "alice"
+    assert parse(["-c", console, "--operator", "alice"]).operator == "alice"
+    with pytest.raises(InputError, match="the console's bundle is alice's"):
+        parse(["-c", console, "--operator", "bob"])
+    with pytest.raises(InputError, match="the bundle of worker, not of a console"):
+        parse(["-c", str(configs["worker"])])
 
 
 def test_the_demo_run_file_is_a_valid_run(tmp_path):
