@@ -156,6 +156,9 @@ def test_command_line():
         "ann",
     )
     assert ("connect/endpoints", '["tcp/127.0.0.1:7447"]') in options.zenoh.settings
+    assert ("listen/endpoints", '["tcp/127.0.0.1:0"]') in options.zenoh.settings  # loopback only
+    client = parse(["-m", "client"]).zenoh.settings
+    assert not [v for k, v in client if k == "listen/endpoints"]
     for bad in (["--speed", "2"], ["--robot", "a/b"], ["--demo-dir", "x"]):
         with pytest.raises(InputError):
             parse(bad)
