@@ -192,7 +192,8 @@ def test_every_role_started_with_its_defaults_listens_on_loopback_only(tmp_path)
 
 def test_every_process_of_the_demo_listens_on_loopback_only(tmp_path):
     """``dualsim-tui --demo`` as ``make demo`` runs it: the console, the evolver, its
-    local workers, the mock robot and the bridge."""
+    local workers, the mock robot and the bridge; and they still reach each other on
+    loopback (the console shows the robot standing and a generation done)."""
     roles = {
         "evolver": "evolver.cli",
         "worker": "sims.worker",
@@ -207,6 +208,8 @@ def test_every_process_of_the_demo_listens_on_loopback_only(tmp_path):
     try:
         console = poll(lambda: role_pids(terminal.pid, {"console": "dualsim-tui"}), "the console")
         poll(lambda: role_pids(console["console"], roles), "the demo's roles")
+        terminal.wait(lambda s: "mock (mock) standing" in s, "the robot in the console", 180)
+        terminal.wait(lambda s: re.search(r"gen [1-9]\d*/\d+", s), "a generation done", 300)
         found = opened(console)
     finally:
         terminal.keys("q")
