@@ -85,6 +85,7 @@ def test_pki_issues_each_machine_a_bundle_of_its_own_key_and_the_cas_certificate
         assert done.returncode == 2 and why in done.stderr, done.stderr
 
 
+@pytest.mark.world
 def test_a_bridge_refuses_the_bundle_of_another_robot(tmp_path):
     configs = write_deployment(tmp_path, "secure", "tls/localhost:7447", [], robots=("nao",))
     for config, robot in ((configs["bridge.nao"], "nao2"), (configs["console.operator"], "nao")):

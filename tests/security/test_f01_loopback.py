@@ -25,9 +25,13 @@ from terminal import Terminal
 from models.gate.tickets import load_or_create_key
 from runtime.zenoh_cli import free_endpoint, free_port
 
-pytestmark = pytest.mark.skipif(
-    shutil.which("ss") is None or shutil.which("tmux") is None, reason="needs ss and tmux"
-)
+pytestmark = [
+    pytest.mark.world,
+    pytest.mark.timeout(600),  # every role of the stack on a shared machine
+    pytest.mark.skipif(
+        shutil.which("ss") is None or shutil.which("tmux") is None, reason="needs ss and tmux"
+    ),
+]
 BIN = Path(sys.executable).parent
 RUN_FILE = (
     '[run]\npopulation = 4\ngenerations = 1\nengine = "mujoco"\n'
