@@ -35,11 +35,13 @@ SENDS: dict[str, list[tuple[list[str], list[str]]]] = {
     "evolver": [
         (_PUB + _SERVE, [f"{ROOT}/run/**"]),
         (["query"], [f"{ROOT}/worker/**", f"{ROOT}/robot/*/outcome/**"]),
+        (_PUB, [f"{ROOT}/robot/*/outcome-ack/*"]),
         (_LISTEN, [ALL]),
     ],
     "worker": [([*_SERVE, "liveliness_token"], [f"{ROOT}/worker/**"])],
     "bridge": [
         ([*_PUB, *_SERVE, "liveliness_token"], [f"{ROOT}/robot/**"]),
+        (["query"], [f"{ROOT}/run/*/ticket"]),
         (_LISTEN, [ALL]),
     ],
     "console": [

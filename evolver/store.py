@@ -122,11 +122,12 @@ class RunStore:
             self._db.execute("PRAGMA journal_mode=WAL")
             self._db.execute("PRAGMA synchronous=FULL")
             self._db.execute("PRAGMA busy_timeout=5000")
-            self._db.executescript(SCHEMA)
-            with self._tx() as db:
+            self._db.executescript(SCHEMA)  # no write (nor write lock) if the tables exist
+            with self._read() as db:
                 row = db.execute("SELECT value FROM meta WHERE key='schema'").fetchone()
-                if row is None:
-                    db.execute("INSERT INTO meta VALUES ('schema', ?)", (SCHEMA_VERSION,))
+            if row is None:
+                with self._tx() as db:
+                    db.execute("INSERT OR IGNORE INTO meta VALUES ('schema', ?)", (SCHEMA_VERSION,))
         except sqlite3.DatabaseError as exc:
             self._db.close()
             raise InputError(f"{self.path}: not a usable SQLite database ({exc})") from None
@@ -136,8 +137,14 @@ class RunStore:
                 f"{self.path}: store schema {row[0]}, this dualsim reads {SCHEMA_VERSION}"
             )
 
-    def _tx(self):
-        return _Transaction(self._db, self._lock)
+    def _tx(self) -> _Transaction:
+        """A write transaction: SQLite's write lock from its start (BEGIN IMMEDIATE)."""
+        return _Transaction(self._db, self._lock, "BEGIN IMMEDIATE", self.path)
+
+    def _read(self) -> _Transaction:
+        """A read transaction (BEGIN DEFERRED): one snapshot, without SQLite's write lock,
+        so a reader never waits for a writer (WAL) nor holds one up."""
+        return _Transaction(self._db, self._lock, "BEGIN", self.path)
 
     def close(self) -> None:
         self._db.close()
@@ -151,7 +158,7 @@ class RunStore:
     # --- the run ---------------------------------------------------------------
 
     def run(self) -> RunRecord | None:
-        with self._tx() as db:
+        with self._read() as db:
             row = db.execute(
                 "SELECT id, config, config_id, settings, settings_id, state FROM run"
             ).fetchone()
@@ -193,7 +200,7 @@ class RunStore:
     def evolution_worlds(self) -> list[str] | None:
         """The scenario ids the run's evolution began in (None: a store from before they
         were kept)."""
-        with self._tx() as db:
+        with self._read() as db:
             row = db.execute("SELECT value FROM meta WHERE key='evolution_worlds'").fetchone()
         return None if row is None else list(json.loads(row[0]))
 
@@ -268,7 +275,7 @@ class RunStore:
         return stats
 
     def latest_checkpoint(self) -> Checkpoint | None:
-        with self._tx() as db:
+        with self._read() as db:
             row = db.execute(
                 "SELECT generation, population, rng_state FROM checkpoints"
                 " ORDER BY generation DESC LIMIT 1"
@@ -278,7 +285,7 @@ class RunStore:
         return Checkpoint(row[0], unpack_population(row[1]), json.loads(row[2]))
 
     def checkpoint_fitness(self, generation: int) -> tuple[np.ndarray, np.ndarray | None]:
-        with self._tx() as db:
+        with self._read() as db:
             row = db.execute(
                 "SELECT population, fitness FROM checkpoints WHERE generation = ?", (generation,)
             ).fetchone()
@@ -288,7 +295,7 @@ class RunStore:
         return unpack_population(row[0]), fitness
 
     def generations(self) -> list[GenerationStats]:
-        with self._tx() as db:
+        with self._read() as db:
             rows = db.execute(
                 f"SELECT {_GENERATION_COLUMNS} FROM generations ORDER BY generation"
             ).fetchall()
@@ -299,7 +306,7 @@ class RunStore:
     def cached(self, keys: Iterable[EvalKey]) -> dict[EvalKey, Episode]:
         keys = list(keys)
         out = {}
-        with self._tx() as db:
+        with self._read() as db:
             for k in keys:
                 row = db.execute(
                     "SELECT episode FROM evaluations"
@@ -333,14 +340,14 @@ class RunStore:
         return added
 
     def count_evaluations(self) -> int:
-        with self._tx() as db:
+        with self._read() as db:
             return db.execute("SELECT COUNT(*) FROM evaluations").fetchone()[0]
 
     def worker_busy(self) -> dict[str, float]:
         """Each worker's share of the run's evaluating time it spent simulating: the wall
         time of its episodes over the span from the first episode's start to the last
         one's storing (how well the pool kept it fed)."""
-        with self._tx() as db:
+        with self._read() as db:
             rows = db.execute(
                 "SELECT worker, json_extract(episode, '$.wall_s'), created FROM evaluations"
             ).fetchall()
@@ -357,18 +364,34 @@ class RunStore:
             _audit(db, actor, event, detail)
 
     def audit_log(self) -> list[dict[str, Any]]:
-        with self._tx() as db:
+        with self._read() as db:
             rows = db.execute("SELECT time, actor, event, detail FROM audit ORDER BY id").fetchall()
         return [{"time": t, "actor": a, "event": e, "detail": json.loads(d)} for t, a, e, d in rows]
 
 
+class StoreBusy(InputError):
+    """Another connection held the store's write lock longer than the busy timeout."""
+
+
 class _Transaction:
-    def __init__(self, db: sqlite3.Connection, lock: threading.Lock) -> None:
-        self._db, self._lock = db, lock
+    """The connection's thread lock and one SQLite transaction; a transaction that cannot
+    begin releases the lock again (else every later store call would wait for ever)."""
+
+    def __init__(
+        self, db: sqlite3.Connection, lock: threading.Lock, begin: str, path: Path
+    ) -> None:
+        self._db, self._lock, self._begin, self._path = db, lock, begin, path
 
     def __enter__(self) -> sqlite3.Connection:
         self._lock.acquire()
-        self._db.execute("BEGIN IMMEDIATE")
+        try:
+            self._db.execute(self._begin)
+        except sqlite3.OperationalError as exc:
+            self._lock.release()
+            raise StoreBusy(f"{self._path}: {exc} (another process writes it)") from None
+        except BaseException:
+            self._lock.release()
+            raise
         return self._db
 
     def __exit__(self, exc_type, exc, tb) -> None:

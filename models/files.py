@@ -46,10 +46,20 @@ def load_toml(path: str | Path, build: Callable[[dict[str, Any]], T]) -> T:
 
 def write_atomic(path: Path, text: str) -> None:
     """Replace ``path`` with ``text`` so that a crash leaves the old or the new file,
-    never half of one."""
+    never half of one, and the new one is on the disk when this returns: the file and
+    then its folder's entry are fsynced (a used ticket nonce must survive a power cut
+    before the robot moves on it)."""
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, "utf-8")
+    with open(tmp, "w", encoding="utf-8") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
     os.replace(tmp, path)
+    folder = os.open(path.parent, os.O_RDONLY)
+    try:
+        os.fsync(folder)
+    finally:
+        os.close(folder)
 
 
 def is_number(value: Any) -> bool:

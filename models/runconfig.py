@@ -41,7 +41,7 @@
     hold_ratio = 0.6
     kick_share = 0.5        # median trial ball travel, share of the unperturbed trial's
     validator_workers = 1   # local workers per validation engine
-    ticket_ttl_s = 600.0
+    ticket_ttl_s = 600.0     # s, at most 600 (a bridge also asks the evolver at execute time)
     max_speed = 1.0         # fastest speed factor a ticket may carry
     speeds = [0.25, 0.5, 1.0]   # validated one by one; a ticket only for a validated one
     settle_s = 1.0          # s the robot must stay up after the motion

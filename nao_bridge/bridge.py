@@ -5,11 +5,15 @@
 - ``execute``: queries go from Zenoh's callback to one worker thread (a blocking
   callback would hold up every later query). Each is answered ``accepted`` or
   ``refused`` with the exact reason; only a request that passes every check in
-  :meth:`Bridge.handle_execute` moves the robot, and its ticket is then used up.
+  :meth:`Bridge.handle_execute` moves the robot (its ticket verified, its evolver saying
+  it still stands, :mod:`nao_bridge.standing`), and its ticket is then used up. The
+  robot plays the playback the ticket names (the gate's motion time and settle at the
+  ticket's speed), nothing of the bridge's own.
 - ``estop`` (put or query) and a lost operator heartbeat finish the execution at once
   and hand the ``killAll`` to a stopper thread, so a stop never waits behind anything.
-- ``outcome/<execution>``: see :mod:`nao_bridge.outcome_board`; an execution a killed bridge
-  left running is reported as aborted when it restarts (:mod:`nao_bridge.journal`).
+- ``outcome/<execution>``: see :mod:`nao_bridge.outcome_board` (final outcomes kept on
+  disk until the evolver acknowledges them); an execution a killed bridge left running is
+  reported as aborted when it restarts (:mod:`nao_bridge.journal`).
 """
 
 from __future__ import annotations
@@ -25,7 +29,6 @@ import numpy as np
 import zenoh
 
 from models.gate.tickets import TicketError, UsedNonces, verify
-from models.motion.speed import Playback
 from models.motion.timeline import Timeline
 from models.robot.joints import JOINT_NAMES
 from models.wire.codec import MessageError
@@ -57,7 +60,8 @@ from nao_bridge.outcome_board import OutcomeBoard
 from nao_bridge.player import Player
 from nao_bridge.posture import PostureDesk
 from nao_bridge.reader import Reader, Reading
-from nao_bridge.safety import Refusal, check_speed, check_velocity
+from nao_bridge.safety import Refusal, check_playback, check_speed, check_velocity
+from nao_bridge.standing import confirm
 from nao_bridge.stopper import Stopper
 from runtime.inbox import Inbox
 from runtime.throttle import Throttle
@@ -79,7 +83,7 @@ class Bridge:
             lambda ex: self._report(ex, False),
         )
         self.nonces = UsedNonces(config.nonces)
-        self.outcomes = OutcomeBoard(session, config.robot)
+        self.outcomes = OutcomeBoard(session, config.robot, config.key, config.outbox)
         self.journal = Journal(config.journal)
         self.falls = FallLog(config.falls)
         #: Whether the last reading was fallen (None before the first: a robot found
@@ -125,7 +129,7 @@ class Bridge:
         left = self.journal.leftover()
         if left is not None:
             log.warning("execution %s: %s", left.execution, left.reason)
-            self.outcomes.publish(left.execution, left.encode())
+            self.outcomes.publish(left.execution, left.encode(), final=True)
             self.journal.clear()
         self.stopper.start()
         for thread in self._threads:
@@ -189,11 +193,14 @@ class Bridge:
         check_speed(request.speed, cfg.max_speed)
         motion_hash = request.motion.content_hash()
         try:
-            verify(cfg.key, request.ticket, motion_hash, cfg.target, request.speed, robot=cfg.robot)
+            verify(cfg.key, request.ticket, motion_hash, cfg.target, request.speed, cfg.robot)
         except TicketError as exc:
             raise Refusal("ticket", str(exc)) from None
+        playback = request.ticket.playback
+        check_playback(playback, cfg.max_episode_s)
         timeline = Timeline(request.motion, request.speed)
         check_velocity(timeline, cfg.joint_speed_fraction)
+        confirm(self.session, cfg.key, request.ticket)
         self._let_last_report()
         with self._lock:
             self._check_ready()
@@ -209,7 +216,8 @@ class Bridge:
                 target=cfg.target,
                 speed=request.speed,
                 timeline=timeline,
-                duration_s=Playback(cfg.episode_s, request.speed).motion_wall_s,
+                duration_s=playback.motion_wall_s,
+                settle_s=playback.settle_s,
                 ticket=request.ticket.nonce,
             )
             self.journal.begin(ex)
@@ -419,7 +427,7 @@ class Bridge:
         payload = ex.outcome(final).encode()
         if final:
             self.journal.finish(payload)
-        self.outcomes.publish(ex.id, payload)
+        self.outcomes.publish(ex.id, payload, final)
         if final:
             self.journal.clear()
             ex.reported.set()

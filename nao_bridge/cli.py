@@ -6,7 +6,8 @@ evolver.key`` drives the mock robot; a NAO 2.8+ wants ``--naoqi tcps://<ip>:9503
 ``<state-dir>/<robot>.nonces.json`` (the key's folder unless ``--state-dir``), so a
 restarted bridge cannot honour a ticket twice; the execution under way is kept in
 ``<robot>.running.json`` there, so one cut short by a killed bridge is reported as
-aborted when it restarts, and every fall it saw in ``<robot>.falls``: executions are
+aborted when it restarts, final outcomes in ``<robot>.outcomes/`` until the evolver
+acknowledges them, and every fall it saw in ``<robot>.falls``: executions are
 refused while a joint is hotter than ``--max-joint-temperature`` or after
 ``--max-falls-per-hour`` falls in the last hour.
 """
@@ -23,7 +24,6 @@ import zenoh
 
 from models.errors import InputError
 from models.gate.tickets import load_key
-from models.motion.speed import SETTLE_S
 from models.vocab import TARGETS
 from models.wire.keys import ROBOT_TOKEN
 from nao_bridge.bridge import Bridge
@@ -47,9 +47,8 @@ RANGES = (
     ("--max-joint-speed", "max_joint_speed", 0.05, 1.0),
     ("--heartbeat-timeout", "heartbeat_timeout", 0.1, 10.0),
     ("--state-hz", "state_hz", 50.0, 500.0),
-    ("--episode", "episode", 0.1, 600.0),
+    ("--max-episode", "max_episode", 0.1, 60.0),
     ("--lead", "lead", 0.02, 0.5),
-    ("--settle", "settle", 0.0, 30.0),
     ("--fall-tilt", "fall_tilt", 5.0, 90.0),
     ("--max-joint-temperature", "max_joint_temperature", 20.0, 100.0),
     ("--max-falls-per-hour", "max_falls_per_hour", 1, 1000),
@@ -99,19 +98,19 @@ def build_parser() -> argparse.ArgumentParser:
         help="after an e-stop or abort: hold the pose stiff, or relax (hold)",
     )
     p.add_argument("--state-hz", type=float, default=100.0, help="state messages per second (100)")
-    p.add_argument("--episode", type=float, default=5.0, help="motion time played, s (T = 5)")
+    p.add_argument(
+        "--max-episode",
+        type=float,
+        default=5.0,
+        help="the longest motion time a ticket may play, s (5: the paper's T); the robot "
+        "plays what the ticket names: the gate's motion time and settle at its speed",
+    )
     p.add_argument(
         "--lead",
         type=float,
         default=PlayConfig.lead_s,
         help="how far ahead on the timeline each streamed pose is, s: what the robot plays "
         f"on if the bridge dies ({PlayConfig.lead_s:g})",
-    )
-    p.add_argument(
-        "--settle",
-        type=float,
-        default=SETTLE_S,
-        help=f"watch after the motion, s ({SETTLE_S:g}: the gate's settle)",
     )
     p.add_argument(
         "--fall-tilt", type=float, default=45.0, help="torso tilt counted as a fall, deg (45)"
@@ -158,17 +157,17 @@ def configure(args: argparse.Namespace) -> tuple[BridgeConfig, Credentials | Non
         nonces=state_dir / f"{args.robot}.nonces.json",
         journal=state_dir / f"{args.robot}.running.json",
         falls=state_dir / f"{args.robot}.falls",
+        outbox=state_dir / f"{args.robot}.outcomes",
         health=HealthLimits(args.max_joint_temperature, args.max_falls_per_hour),
         max_speed=args.max_speed,
         posture_max_speed=args.posture_max_speed,
         joint_speed_fraction=args.max_joint_speed,
         heartbeat_timeout_s=args.heartbeat_timeout,
         state_hz=args.state_hz,
-        episode_s=args.episode,
+        max_episode_s=args.max_episode,
         fall_tilt_deg=args.fall_tilt,
         play=PlayConfig(
             lead_s=args.lead,
-            settle_s=args.settle,
             relax_on_stop=args.on_stop == "relax",
         ),
     )

@@ -23,8 +23,8 @@ class BridgeConfig:
     joint_speed_fraction: float = 1.0
     heartbeat_timeout_s: float = 1.0
     state_hz: float = 100.0
-    #: Motion time played (the evaluators' T); the robot takes episode_s / speed.
-    episode_s: float = 5.0
+    #: The longest motion time a ticket may play (the ticket names what it plays).
+    max_episode_s: float = 5.0
     fall_tilt_deg: float = 45.0
     min_stiffness: float = 0.5
     #: Fastest posture command (fraction of the joints' maximum speed).
@@ -33,3 +33,5 @@ class BridgeConfig:
     health: HealthLimits = field(default_factory=HealthLimits)
     #: Where the falls the bridge saw are kept (see nao_bridge.health); None: in memory.
     falls: Path | None = None
+    #: Where final outcomes wait for the evolver's acknowledgement; None: in memory.
+    outbox: Path | None = None

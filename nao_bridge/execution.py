@@ -44,6 +44,8 @@ class Execution:
     speed: float
     timeline: Timeline
     duration_s: float
+    #: How long the robot is watched after the motion before it counts as transferred.
+    settle_s: float = 0.0
     #: The nonce of the ticket it runs on (the ledger finds the operator by it).
     ticket: str = ""
     #: Monotonic time the motion starts (after any lead-in to StandInit); None before.

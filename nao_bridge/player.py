@@ -10,8 +10,8 @@ is one ``killAll``. (Overlapping ``angleInterpolation`` chunks would not do: NAO
 postpones a motion task whose joints another task has booked, "Motion task", case 1.)
 
 If the robot is not at the timeline's start (StandInit) it first goes there with
-ALRobotPosture at a low speed. After the motion the robot is watched for
-``settle_s`` more before the execution counts as transferred.
+ALRobotPosture at a low speed. After the motion the robot is watched for the
+execution's ``settle_s`` (its ticket's) more before the execution counts as transferred.
 """
 
 from __future__ import annotations
@@ -25,7 +25,6 @@ from typing import Any
 
 import numpy as np
 
-from models.motion.speed import SETTLE_S
 from models.robot.joints import JOINT_NAMES, MAX_VELOCITY, STAND_INIT
 from nao_bridge.execution import Execution
 from nao_bridge.naoqi import LinkDown, NaoqiError, NaoqiLink
@@ -50,7 +49,6 @@ class PlayConfig:
     stream_every_s: float = 0.02
     #: The highest speed fraction a setAngles may carry (the bridge's joint speed cap).
     max_fraction: float = 1.0
-    settle_s: float = SETTLE_S
     #: Joints further than this (rad) from StandInit get a lead-in with ALRobotPosture.
     start_tolerance: float = 0.1
     lead_in_speed: float = 0.2
@@ -203,7 +201,7 @@ class Player:
 
     def _settle(self, ex: Execution) -> None:
         """Keep watching (falls, the dead-man) for a while after the last knot."""
-        until = time.monotonic() + self.config.settle_s
+        until = time.monotonic() + ex.settle_s
         while not ex.finished and time.monotonic() < until:
             self.watch(ex)
             ex.ended.wait(LOOP_S)

@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 
+from models.motion.speed import Playback
 from models.motion.timeline import Timeline
 from models.robot.joints import JOINT_NAMES, LOWER, MAX_VELOCITY, UPPER, couple
 
@@ -34,6 +35,16 @@ def clamp(q: np.ndarray) -> np.ndarray:
 def check_speed(speed: float, max_speed: float) -> None:
     if not 0.0 < speed <= max_speed:
         raise Refusal("speed", f"speed {speed:g} is above this bridge's maximum of {max_speed:g}")
+
+
+def check_playback(playback: Playback, max_episode_s: float) -> None:
+    """Refuse a ticket whose motion time is above what this bridge plays."""
+    if playback.motion_s > max_episode_s + 1e-9:
+        raise Refusal(
+            "ticket",
+            f"the ticket plays {playback.motion_s:g} s of motion time, above this bridge's "
+            f"--max-episode of {max_episode_s:g} s",
+        )
 
 
 def check_velocity(timeline: Timeline, fraction: float) -> None:

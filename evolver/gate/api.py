@@ -1,8 +1,10 @@
-"""The gate verbs on Zenoh: ``dualsim/run/<run>/gate/{list,approve,reject,revalidate}``.
+"""The gate verbs on Zenoh: ``dualsim/run/<run>/gate/{list,approve,reject,revalidate}``,
+and ``dualsim/run/<run>/ticket``, where a bridge asks whether a ticket still stands.
 
 Queries are answered from one thread (:class:`runtime.inbox.Inbox`), so decisions
-are taken one at a time and a slow one never holds up Zenoh. A refusal is an
-``error`` reply that says why; nothing changes.
+are taken one at a time and a slow one never holds up Zenoh; a ticket check is answered
+in the same order, so a rejection that arrived first has taken the ticket back. A
+refusal is an ``error`` reply that says why; nothing changes.
 """
 
 from __future__ import annotations
@@ -14,9 +16,10 @@ import zenoh
 
 from evolver.gate.service import Gate
 from models.errors import InputError
+from models.wire.attested import TicketCheck
 from models.wire.candidates import GATE_VERBS, GateReply, GateRequest
 from models.wire.evaluation import encode_error
-from models.wire.keys import RUN_GATE
+from models.wire.keys import RUN_GATE, RUN_TICKET
 from runtime.inbox import Inbox
 
 log = logging.getLogger("evolver.gate")
@@ -29,7 +32,21 @@ class GateAPI:
         for verb in GATE_VERBS:
             key = RUN_GATE.build(run=run_id, verb=verb)
             self._inbox.add(key, partial(self.handle, verb), reply_on=key)
+        tickets = RUN_TICKET.build(run=run_id)
+        self._inbox.add(tickets, self.check_ticket, reply_on=tickets)
         self._inbox.start()
+
+    def check_ticket(self, payload: bytes | None) -> tuple[bool, bytes]:
+        """A bridge's :class:`TicketCheck`, answered with the tagged standing."""
+        try:
+            check = TicketCheck.decode(payload)
+        except InputError as exc:
+            log.warning("ticket check refused: %s", exc)
+            return False, encode_error(str(exc))
+        refusal = self.gate.ticket_standing(check.nonce, check.robot)
+        if refusal is not None:
+            log.warning("ticket %s for %s does not stand: %s", check.nonce, check.robot, refusal)
+        return True, self.gate.answer_check(check, refusal).encode()
 
     def handle(self, verb: str, payload: bytes | None) -> tuple[bool, bytes]:
         try:

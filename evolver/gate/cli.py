@@ -1,17 +1,20 @@
 """``dualsim-gate``: the gate from a shell.
 
-``list`` and ``ledger`` (a robot's executions, falls and joint load) read the
-run store. ``approve``, ``reject`` and ``revalidate`` go to the running evolver
-over Zenoh when it answers, so it stays the only writer; with no evolver
-running they act on the store directly (``revalidate`` then starts local
-validator workers). ``study`` plays every candidate on reality profiles (the
-shipped fleet, or your own files) at each speed, and prints the paper's
-validation table with intervals; ``ablate`` plays them on one reality with each
-of its differences from the model left out in turn, to say which refuses the
+``list`` and ``ledger`` (a robot's executions, falls and joint load) read the run
+store. ``approve``, ``reject`` and ``revalidate`` go to the running evolver over
+Zenoh when it answers, so it stays the only writer; with no evolver running they act
+on the store directly (``revalidate`` then starts local validator workers), holding
+its owner lock, and refuse if an evolver holds it but does not answer. A ticket
+approved without an evolver is honoured only once one serves the run (a bridge asks
+it whether the ticket still stands). ``study`` plays every candidate on reality
+profiles (the shipped fleet, or your own files) at each speed, stores the plays
+(refused, like ``predictor``, while an evolver holds the store) and prints the
+paper's validation table with intervals; ``ablate`` plays them on one reality with
+each of its differences from the model left out in turn, to say which refuses the
 kicks; ``rejudge`` judges a finished run's candidates again under another
-``[gate]``, in a copy of the store. ``predictor`` fits the transfer predictor on
-the stored outcomes of one or more run stores, cross-validates it and keeps
-it, versioned, in the first; list --robot NAME then predicts transfer on that robot,
+``[gate]``, in a copy of the store. ``predictor`` fits the transfer predictor on the
+stored outcomes of one or more run stores, cross-validates it and keeps it,
+versioned, in the first; list --robot NAME then predicts transfer on that robot,
 shifted by its own outcomes.
 """
 
@@ -22,6 +25,7 @@ import contextlib
 import json
 import logging
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -36,7 +40,7 @@ from evolver.gate.robot_offset import describe
 from evolver.gate.service import Gate
 from evolver.gate.tables import GateStore
 from evolver.pool.local import WorkerStartError, local_pools
-from evolver.store import RunStore
+from evolver.store import RunStore, StoreLocked, exclusive
 from models.errors import InputError
 from models.gate.speeds import speed_text
 from models.gate.tickets import load_or_create_key
@@ -86,9 +90,9 @@ def build_parser() -> argparse.ArgumentParser:
     approve.add_argument("--speed", type=float, required=True, help="speed factor, e.g. 0.25")
     approve.add_argument(
         "--robot",
-        default="",
-        help="the robot (its bridge's --robot) the ticket is for: its speed ramp decides "
-        "speeds above the ramp's first step (default: any robot, first step only)",
+        required=True,
+        help="the robot (its bridge's --robot) the ticket is for: only that robot runs it, "
+        "and its speed ramp decides the speeds open",
     )
     ledger = command(
         "ledger",
@@ -203,11 +207,27 @@ def _offline(
         return True, GateReply(candidate=gate.view(validated))
 
 
+@contextlib.contextmanager
+def _owned(db: Path, why: str) -> Iterator[None]:
+    """Hold the store's owner lock (the one a running evolver holds, see
+    :func:`evolver.store.exclusive`) while this command writes it; refuse if an evolver
+    holds it: the store has one writer."""
+    try:
+        with exclusive(db):
+            yield
+    except StoreLocked as exc:
+        raise InputError(
+            f"{why}, and {exc}: it is the store's only writer, so nothing was written "
+            "(ask it over Zenoh: is this command on its Zenoh network? see -e)"
+        ) from None
+
+
 def _predictor(args: argparse.Namespace) -> int:
     for db in args.db:
         if not db.exists():
             raise InputError(f"{db}: no such file")
     with contextlib.ExitStack() as opened:
+        opened.enter_context(_owned(args.db[0], "the predictor is kept in the first store"))
         named = [(str(db), GateStore(opened.enter_context(RunStore(db)))) for db in args.db]
         version, report = train(named, args.hold_out)
     if args.json:
@@ -289,7 +309,10 @@ def run(args: argparse.Namespace) -> int:
                 return local_pools(session, engines, local, workers, log_path, args.command)
 
             if args.command in PLAY_COMMANDS:
-                return PLAY_COMMANDS[args.command](gate, args, pools_at)
+                if args.command != "study":  # ablate prints, rejudge writes a copy of its own
+                    return PLAY_COMMANDS[args.command](gate, args, pools_at)
+                with _owned(args.db, "a study stores its plays"):
+                    return PLAY_COMMANDS[args.command](gate, args, pools_at)
             request = GateRequest(
                 args.command,
                 args.candidate,
@@ -301,8 +324,9 @@ def run(args: argparse.Namespace) -> int:
             )
             answer = _ask_evolver(session, gate.run_id, request)
             if answer is None:
-                log.info("no evolver answers for run %s; acting on %s", gate.run_id, args.db)
-                answer = _offline(store, args, pools_at, gate, request)
+                with _owned(args.db, f"no evolver answered {args.command} for run {gate.run_id}"):
+                    log.info("no evolver answers for run %s; acting on %s", gate.run_id, args.db)
+                    answer = _offline(store, args, pools_at, gate, request)
     ok, body = answer
     if not ok:
         return fail(PROG, f"refused: {body}")

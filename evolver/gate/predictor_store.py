@@ -39,7 +39,7 @@ class StoredModel:
 class ModelStore:
     def __init__(self, store: RunStore) -> None:
         self.store = store
-        with store._tx() as db:
+        with store._read() as db:  # a write only if the table is not there yet
             db.execute(SCHEMA)
 
     def put(self, model: Model, trained_on: dict[str, Any], metrics: dict[str, Any]) -> int:
@@ -59,7 +59,7 @@ class ModelStore:
             return int(cur.lastrowid or 0)
 
     def latest(self) -> StoredModel | None:
-        with self.store._tx() as db:
+        with self.store._read() as db:
             row = db.execute(
                 "SELECT version, created, model, trained_on, metrics FROM predictor_models"
                 " ORDER BY version DESC LIMIT 1"

@@ -8,6 +8,7 @@ import contextlib
 import logging
 import queue
 import threading
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -17,19 +18,22 @@ from evolver.pool.scheduler import PoolStopped, WorkerPool
 from evolver.search.evolution import nominal_key
 from evolver.store import RunStore
 from models.gate import ramp
-from models.gate.lifecycle import GateError
+from models.gate.lifecycle import OUTCOMES, GateError
 from models.gate.rules import classify
 from models.gate.speeds import SpeedVerdict, refuse_speed, summary
 from models.gate.tickets import Ticket, sign
 from models.motion import genome
 from models.motion.keyframes import Motion
+from models.motion.speed import Playback
 from models.runconfig import RunConfig
 from models.task.episode import Episode
 from models.task.scenario import Scenario
 from models.task.settings import default_settings
 from models.vocab import CandidateState, Verdict
+from models.wire.attested import OutcomeAck, TicketCheck, TicketStanding
 from models.wire.candidates import ApproveRequest, CandidateView, robot_ramp
 from models.wire.evaluation import EvalItem
+from models.wire.robot_protocol import Outcome
 from models.wire.telemetry import Progress
 from runtime.inbox import consume
 
@@ -260,11 +264,10 @@ class Gate:
         why = ramp.refusal(self.ramp(c.id, request.robot), request.speed, request.robot)
         if why is not None:
             raise GateError(why)
-        on = f" ({request.robot})" if request.robot else ""
         c = self._move(
             c.id,
             "approved",
-            f"approved for {request.target}{on} at speed {request.speed}",
+            f"approved for {request.target} ({request.robot}) at speed {request.speed}",
             request.operator,
         )
         ticket = sign(
@@ -272,14 +275,28 @@ class Gate:
             c.motion_hash,
             c.id,
             request.target,
-            request.speed,
-            self.config.gate.ticket_ttl_s,
+            Playback(self._episode_s, request.speed, self.config.gate.settle_s),
             robot=request.robot,
+            run=self.run_id,
+            ttl_s=self.config.gate.ticket_ttl_s,
         )
-        self.candidates.put_ticket(
-            c.id, ticket.nonce, ticket.target, ticket.speed, ticket.expires, request.operator
-        )
+        self.candidates.put_ticket(ticket, request.operator)
         return ticket, self.motion_of(c.genome), self.view(c)
+
+    def ticket_standing(self, nonce: str, robot: str) -> str | None:
+        """Why the ticket ``nonce`` no longer lets ``robot`` move (None: it stands). A
+        bridge asks right before the robot moves: a rejection, a re-validation or a fall
+        takes every outstanding ticket of the candidate back, at once and for good."""
+        t = self.candidates.ticket(nonce)
+        if t is None:
+            return f"run {self.run_id} never issued this ticket"
+        if t.robot != robot:
+            return f"the ticket was issued for robot {t.robot!r}, not {robot!r}"
+        if t.revoked is not None:
+            return f"the ticket was taken back: {t.revoked}"
+        if t.expires <= time.time():
+            return "the ticket has expired"
+        return None
 
     def ramp(self, cid: str, robot: str) -> ramp.RampPosition | None:
         """Where ``cid`` stands on ``robot``'s speed ramp ("": any robot, so the first step)."""
@@ -291,9 +308,13 @@ class Gate:
         )
 
     def reject(self, cid: str, reason: str, actor: str) -> Candidate:
+        """Reject ``cid``; its outstanding tickets are taken back first (even if the
+        rejection itself is refused: the operator meant it not to run)."""
+        self._revoke(cid, f"{actor} rejected {cid}")
         return self._move(cid, "rejected", reason or "rejected by the operator", actor)
 
     def revalidate(self, cid: str, actor: str) -> Candidate:
+        self._revoke(cid, f"{actor} sent {cid} back to validation")
         c = self._move(cid, "validating", "re-validation requested", actor, clear_verdict=True)
         self.candidates.clear_trials(cid)
         self._queue.put(cid)
@@ -301,35 +322,73 @@ class Gate:
 
     # --- outcomes --------------------------------------------------------------------
 
-    def record_outcome(
-        self,
-        execution: str,
-        robot: str,
-        candidate: str,
-        target: str,
-        speed: float,
-        state: str,
-        summary: dict[str, Any],
-    ) -> None:
+    def answer_check(self, check: TicketCheck, refusal: str | None) -> TicketStanding:
+        return TicketStanding.answer(self._key, check, refusal)
+
+    def acknowledgement(self, robot: str, execution: str) -> OutcomeAck:
+        return OutcomeAck.of(self._key, robot, execution)
+
+    def _revoke(self, cid: str, why: str) -> None:
+        taken = self.candidates.revoke_tickets(cid, why)
+        if taken:
+            log.info("%s: %d outstanding ticket(s) taken back (%s)", cid, taken, why)
+
+    def record_outcome(self, o: Outcome, robot: str) -> str | None:
         """An execution's progress (``running``) or end (``transferred``, ``fell``,
-        ``aborted``) as the bridge reports it; repeats are ignored."""
+        ``aborted``) as the bridge of ``robot`` reported it on its own key. Returns the
+        execution's state as stored, or None if the outcome was ignored: one naming another
+        robot, or a ticket this gate did not issue for this robot, candidate, target and
+        speed, or one another execution already ran on. A stored final state stays (a late
+        repeat changes nothing); a fall takes the candidate's outstanding tickets back."""
+        why = self._untrusted(o, robot)
+        if why is not None:
+            log.warning("outcome %s on %s ignored: %s", o.execution, robot, why)
+            return None
+        summary = o.summary.to_dict() | {
+            "reason": o.reason,
+            "progress": o.progress,
+            "ticket": o.ticket,
+        }
+        changed = self.candidates.put_execution(
+            o.execution, o.candidate, robot, o.target, o.speed, o.state, summary
+        )
+        stored = self.candidates.execution_state(o.execution)
+        if not changed:
+            return stored
+        candidate, state = o.candidate, o.state
         c = self.candidates.get(candidate)
+        cause = f"{robot} {o.execution}: {state}"
+        if state == "fell":
+            self._revoke(candidate, f"{candidate} fell on {robot} at speed {o.speed:g}")
         if c is None:
-            log.warning("outcome %s for unknown candidate %r ignored", execution, candidate)
-            return
-        if not self.candidates.put_execution(
-            execution, candidate, robot, target, speed, state, summary
-        ):
-            return
-        cause = f"{robot} {execution}: {state}"
+            return stored
         if state == "running" and c.state == "approved":
             self._move(candidate, "executing", cause, "bridge")
-        elif state in ("transferred", "fell", "aborted"):
+        elif state in OUTCOMES:
             if c.state == "approved":
-                self._move(candidate, "executing", f"{robot} {execution}: started", "bridge")
+                self._move(candidate, "executing", f"{robot} {o.execution}: started", "bridge")
             now = self.candidates.get(candidate)
             if now is not None and now.state == "executing":
                 self._move(candidate, state, cause, "bridge")
+        return stored
+
+    def _untrusted(self, o: Outcome, robot: str) -> str | None:
+        """Why an outcome must not be believed (None: it may)."""
+        if o.robot != robot:
+            return f"it names robot {o.robot!r} but came on {robot!r}'s key"
+        t = self.candidates.ticket(o.ticket)
+        if t is None:
+            return f"it names a ticket this gate never issued ({o.ticket[:12] or 'none'})"
+        issued = (t.candidate, t.robot, t.target)
+        if issued != (o.candidate, robot, o.target) or abs(t.speed - o.speed) > 1e-6:
+            return (
+                f"its ticket was issued for {t.candidate} on {t.robot} ({t.target}) at "
+                f"{t.speed:g}, not {o.candidate} on {robot} ({o.target}) at {o.speed:g}"
+            )
+        other = self.candidates.execution_of_ticket(o.ticket)
+        if other not in (None, o.execution):
+            return f"its ticket already ran as execution {other}"
+        return None
 
     def close(self) -> None:
         self._stop.set()

@@ -2,11 +2,14 @@
 every transition, the tickets issued, the executions reported (read and written by
 :mod:`evolver.gate.execution_table`), and the reality study's episodes. Stores written
 before validation per speed are migrated on opening: their trials were played at speed 1
-and their study episodes are repeat 0 at speed 1."""
+and their study episodes are repeat 0 at speed 1; their tickets, which named no robot, are
+taken back."""
 
 from __future__ import annotations
 
 import json
+import re
+import sqlite3
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,6 +20,7 @@ from evolver.store import RunStore
 from models.errors import InputError
 from models.gate.lifecycle import GateError, check
 from models.gate.speeds import SpeedVerdict
+from models.gate.tickets import Ticket
 from models.motion import genome
 from models.motion.keyframes import Motion
 from models.runconfig import RunConfig
@@ -42,8 +46,9 @@ CREATE TABLE IF NOT EXISTS transitions (
     id INTEGER PRIMARY KEY AUTOINCREMENT, candidate TEXT NOT NULL, time REAL NOT NULL,
     from_state TEXT NOT NULL, to_state TEXT NOT NULL, cause TEXT NOT NULL, actor TEXT NOT NULL);
 CREATE TABLE IF NOT EXISTS tickets (
-    nonce TEXT PRIMARY KEY, candidate TEXT NOT NULL, target TEXT NOT NULL, speed REAL NOT NULL,
-    expires REAL NOT NULL, issued REAL NOT NULL, operator TEXT NOT NULL);
+    nonce TEXT PRIMARY KEY, candidate TEXT NOT NULL, target TEXT NOT NULL, robot TEXT NOT NULL,
+    speed REAL NOT NULL, expires REAL NOT NULL, issued REAL NOT NULL, operator TEXT NOT NULL,
+    revoked TEXT);
 CREATE TABLE IF NOT EXISTS executions (
     id TEXT PRIMARY KEY, candidate TEXT NOT NULL, robot TEXT NOT NULL, target TEXT NOT NULL,
     speed REAL NOT NULL, state TEXT NOT NULL, summary TEXT NOT NULL, started REAL NOT NULL,
@@ -56,7 +61,24 @@ CREATE TABLE IF NOT EXISTS studies (
 MIGRATIONS = (
     ("trials", "speed", "candidate, stage, 1.0, trial, engine, scenario, episode"),
     ("studies", "speed", "candidate, reality, 1.0, 0, episode, created"),
+    (
+        "tickets",
+        "revoked",
+        "nonce, candidate, target, '', speed, expires, issued, operator,"
+        " 'issued before tickets named their robot'",
+    ),
 )
+
+
+def _current(db: sqlite3.Connection) -> bool:
+    """Whether the store has every gate table, each with its latest columns."""
+    tables = {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+    if not set(re.findall(r"CREATE TABLE IF NOT EXISTS (\w+)", SCHEMA)) <= tables:
+        return False
+    return all(
+        column in [r[1] for r in db.execute(f"PRAGMA table_info({table})")]
+        for table, column, _ in MIGRATIONS
+    )
 
 
 @dataclass(frozen=True)
@@ -86,6 +108,19 @@ def stored_motion(db: Path, candidate: str) -> Motion:
 
 
 @dataclass(frozen=True)
+class IssuedTicket:
+    """A ticket as the gate issued it, and why it was taken back (None: it was not)."""
+
+    nonce: str
+    candidate: str
+    target: str
+    robot: str
+    speed: float
+    expires: float
+    revoked: str | None
+
+
+@dataclass(frozen=True)
 class StudyRow:
     candidate: str
     reality: str
@@ -96,7 +131,13 @@ class StudyRow:
 
 class GateStore(ExecutionTable):
     def __init__(self, store: RunStore) -> None:
+        """The gate's tables, made or migrated if they are not as this dualsim writes
+        them; a store already so is only read (a reader must not write a store an
+        evolver holds)."""
         self.store = store
+        with store._read() as db:
+            if _current(db):
+                return
         with store._tx() as db:
             for table, column, _ in MIGRATIONS:
                 columns = [r[1] for r in db.execute(f"PRAGMA table_info({table})")]
@@ -129,7 +170,7 @@ class GateStore(ExecutionTable):
             return bool(cur.rowcount)
 
     def get(self, cid: str) -> Candidate | None:
-        with self.store._tx() as db:
+        with self.store._read() as db:
             row = db.execute(
                 "SELECT id, genome, motion_hash, generation, fitness, state, verdict,"
                 " reason FROM candidates WHERE id = ?",
@@ -138,7 +179,7 @@ class GateStore(ExecutionTable):
         return None if row is None else Candidate(*row)
 
     def all(self) -> list[Candidate]:
-        with self.store._tx() as db:
+        with self.store._read() as db:
             rows = db.execute(
                 "SELECT id, genome, motion_hash, generation, fitness, state, verdict,"
                 " reason FROM candidates ORDER BY generation, id"
@@ -210,7 +251,7 @@ class GateStore(ExecutionTable):
             db.execute("DELETE FROM speed_verdicts WHERE candidate = ?", (cid,))
 
     def trials(self, cid: str) -> tuple[Trial, ...]:
-        with self.store._tx() as db:
+        with self.store._read() as db:
             rows = db.execute(
                 "SELECT stage, trial, engine, scenario, episode, speed FROM trials"
                 " WHERE candidate = ? ORDER BY stage, speed, trial",
@@ -236,7 +277,7 @@ class GateStore(ExecutionTable):
             )
 
     def speeds(self, cid: str) -> tuple[SpeedVerdict, ...]:
-        with self.store._tx() as db:
+        with self.store._read() as db:
             rows = db.execute(
                 "SELECT speed, verdict, reason, reference_fitness, predicted_ball_dx"
                 " FROM speed_verdicts WHERE candidate = ? ORDER BY speed",
@@ -245,7 +286,7 @@ class GateStore(ExecutionTable):
         return tuple(SpeedVerdict(s, Verdict(v), r, f, b) for s, v, r, f, b in rows)
 
     def history(self, cid: str) -> tuple[Transition, ...]:
-        with self.store._tx() as db:
+        with self.store._read() as db:
             rows = db.execute(
                 "SELECT time, from_state, to_state, cause, actor FROM transitions"
                 " WHERE candidate = ? ORDER BY id",
@@ -253,25 +294,39 @@ class GateStore(ExecutionTable):
             ).fetchall()
         return tuple(Transition(t, f, CandidateState(to), c, a) for t, f, to, c, a in rows)
 
-    def put_ticket(
-        self, cid: str, nonce: str, target: str, speed: float, expires: float, operator: str
-    ) -> None:
+    def put_ticket(self, ticket: Ticket, operator: str) -> None:
         with self.store._tx() as db:
             db.execute(
-                "INSERT INTO tickets VALUES (?,?,?,?,?,?,?)",
-                (nonce, cid, target, speed, expires, time.time(), operator),
+                "INSERT INTO tickets VALUES (?,?,?,?,?,?,?,?,NULL)",
+                (
+                    ticket.nonce,
+                    ticket.candidate,
+                    ticket.target,
+                    ticket.robot,
+                    ticket.speed,
+                    ticket.expires,
+                    time.time(),
+                    operator,
+                ),
             )
 
-    def ticket(self, nonce: str) -> dict[str, Any] | None:
+    def revoke_tickets(self, cid: str, why: str) -> int:
+        """Take back every ticket of ``cid`` still outstanding; returns how many."""
         with self.store._tx() as db:
+            return db.execute(
+                "UPDATE tickets SET revoked = ? WHERE candidate = ? AND revoked IS NULL"
+                " AND expires > ?",
+                (why, cid, time.time()),
+            ).rowcount
+
+    def ticket(self, nonce: str) -> IssuedTicket | None:
+        with self.store._read() as db:
             row = db.execute(
-                "SELECT candidate, target, speed, expires FROM tickets WHERE nonce = ?", (nonce,)
+                "SELECT nonce, candidate, target, robot, speed, expires, revoked FROM tickets"
+                " WHERE nonce = ?",
+                (nonce,),
             ).fetchone()
-        return (
-            None
-            if row is None
-            else dict(zip(("candidate", "target", "speed", "expires"), row, strict=True))
-        )
+        return None if row is None else IssuedTicket(*row)
 
     def put_study(self, rows: list[StudyRow]) -> None:
         """Store a study's plays; they replace every earlier play of the same candidate on
@@ -306,7 +361,7 @@ class GateStore(ExecutionTable):
     def studies(self, reality: str | None = None) -> list[StudyRow]:
         """Every study play, or only those on ``reality``."""
         where, args = ("WHERE reality = ?", (reality,)) if reality is not None else ("", ())
-        with self.store._tx() as db:
+        with self.store._read() as db:
             rows = db.execute(
                 f"SELECT candidate, reality, speed, repeat, episode FROM studies {where}"
                 " ORDER BY reality, speed, candidate, repeat",

@@ -24,6 +24,7 @@ import numpy as np
 
 from models.checks import integer, number
 from models.errors import InputError
+from models.gate.tickets import MAX_TTL_S
 from models.motion.speed import SETTLE_S
 from models.task.episode import Episode
 from models.task.scenario import MIN_FLOOR_STIFFNESS, Scenario
@@ -207,7 +208,7 @@ class GateConfig:
         object.__setattr__(self, "ramp", ramp)
         number("gate.settle_s", self.settle_s, 0.0, 60.0)
         integer("gate.validator_workers", self.validator_workers, 0, 256)
-        number("gate.ticket_ttl_s", self.ticket_ttl_s, 1.0, 86_400.0)
+        number("gate.ticket_ttl_s", self.ticket_ttl_s, 1.0, MAX_TTL_S)
         number("gate.max_speed", self.max_speed, 0.01, 1.0)
         if not self.stages or self.stages[0].kind != "engine":
             raise InputError("gate.stages: the first validation stage must be an engine")

@@ -1,11 +1,16 @@
-"""Execution tickets: the evolver's signed permission to run one motion once.
+"""Execution tickets: the evolver's signed permission to run one motion once, on one
+robot, played exactly as the gate validated it.
 
-A ticket is an HMAC-SHA256, under a key only the evolver and the bridge hold,
-over the JSON array ``["dualsim.ticket/2", motion hash, candidate, target, robot, speed,
-expiry, nonce]``; the robot is the one whose speed ramp allowed the speed ("" only for a
-ramp's first step, or without a ramp: any robot of the target). :func:`verify` checks
-everything a ticket says except single use, which needs memory: the bridge keeps the
-nonces it has accepted (:class:`UsedNonces`).
+A ticket is an HMAC-SHA256, under a key only the evolver and the bridge hold, over the
+JSON array ``["dualsim.ticket/3", motion hash, candidate, target, robot, run, speed,
+episode_s, settle_s, expiry, nonce]``. It names its robot (so it runs once, not once per
+robot of the target), the run whose evolver issued it (which the bridge asks, at execute
+time, whether the ticket still stands: see :mod:`models.gate.ticket_check`), and the
+playback the gate validated (:attr:`Ticket.playback`: the whole motion time ``episode_s``
+at ``speed``, then ``settle_s`` watched), which the bridge plays and nothing else. It
+lives at most :data:`MAX_TTL_S`. :func:`verify` checks everything a ticket says except
+single use, which needs memory: the bridge keeps the nonces it has accepted
+(:class:`UsedNonces`).
 """
 
 from __future__ import annotations
@@ -18,22 +23,36 @@ import os
 import secrets
 import tempfile
 import time
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
 from models.checks import number, text
 from models.errors import InputError
 from models.files import write_atomic
+from models.motion.speed import Playback
 from models.vocab import TARGETS
 
-PREFIX = "dualsim.ticket/2"
+PREFIX = "dualsim.ticket/3"
 KEY_BYTES = 32
 DEFAULT_TTL_S = 600.0
+#: The longest a ticket may live: a ticket is taken back by its evolver (rejection,
+#: re-validation, a fall), and one that outlives its evolver's answer is refused anyway.
+MAX_TTL_S = 600.0
+#: Clock difference between the evolver's machine and the bridge's a ticket may show.
+CLOCK_SLACK_S = 5.0
 
 
 class TicketError(InputError):
     """A ticket that must not be honoured; the message says why."""
+
+
+def _name(what: str, value: Any) -> str:
+    """A non-empty name of at most 200 characters (a robot, a run, a candidate)."""
+    got = text(what, value, 200)
+    if not got:
+        raise TicketError(f"{what} must not be empty")
+    return got
 
 
 @dataclass(frozen=True)
@@ -41,11 +60,22 @@ class Ticket:
     motion_hash: str
     candidate: str
     target: str
+    robot: str
+    run: str
     speed: float
+    #: The motion time played (the gate's T); the robot takes episode_s / speed.
+    episode_s: float
+    #: How long the robot is watched after the motion, as the gate validated it.
+    settle_s: float
     expires: float
     nonce: str
     signature: str
-    robot: str = ""
+
+    @property
+    def playback(self) -> Playback:
+        """What the gate validated and the bridge plays: all of ``episode_s`` at ``speed``,
+        then ``settle_s``."""
+        return Playback(self.episode_s, self.speed, self.settle_s)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -54,16 +84,7 @@ class Ticket:
     def from_dict(cls, data: Any) -> Ticket:
         if not isinstance(data, dict):
             raise TicketError("ticket: must be a map")
-        names = {
-            "motion_hash",
-            "candidate",
-            "target",
-            "robot",
-            "speed",
-            "expires",
-            "nonce",
-            "signature",
-        }
+        names = {f.name for f in fields(cls)}
         if set(data) != names:
             got = sorted(map(repr, data))  # keys may be of any type: compare their text
             raise TicketError(f"ticket: fields must be {sorted(names)}, got {got}")
@@ -72,8 +93,11 @@ class Ticket:
                 motion_hash=text("ticket motion_hash", data["motion_hash"], 64),
                 candidate=text("ticket candidate", data["candidate"], 200),
                 target=text("ticket target", data["target"], 10),
-                robot=text("ticket robot", data["robot"], 200),
+                robot=_name("ticket robot", data["robot"]),
+                run=_name("ticket run", data["run"]),
                 speed=number("ticket speed", data["speed"], 0.0, 1.0),
+                episode_s=number("ticket episode_s", data["episode_s"], 0.01, 600.0),
+                settle_s=number("ticket settle_s", data["settle_s"], 0.0, 600.0),
                 expires=number("ticket expires", data["expires"], 0.0, 1e11),
                 nonce=text("ticket nonce", data["nonce"], 64),
                 signature=text("ticket signature", data["signature"], 64),
@@ -86,8 +110,18 @@ class Ticket:
 
 def _message(t: Ticket) -> bytes:
     """What the HMAC covers, as a JSON array: no field can borrow another's text."""
-    fields = (t.motion_hash, t.candidate, t.target, t.robot, f"{t.speed:.6f}", f"{t.expires:.3f}")
-    return json.dumps([PREFIX, *fields, t.nonce]).encode()
+    fields_ = (
+        t.motion_hash,
+        t.candidate,
+        t.target,
+        t.robot,
+        t.run,
+        f"{t.speed:.6f}",
+        f"{t.episode_s:.6f}",
+        f"{t.settle_s:.6f}",
+        f"{t.expires:.3f}",
+    )
+    return json.dumps([PREFIX, *fields_, t.nonce]).encode()
 
 
 def sign(
@@ -95,19 +129,35 @@ def sign(
     motion_hash: str,
     candidate: str,
     target: str,
-    speed: float,
+    playback: Playback,
+    *,
+    robot: str,
+    run: str,
     ttl_s: float = DEFAULT_TTL_S,
     now: float | None = None,
-    robot: str = "",
 ) -> Ticket:
+    """A ticket for ``robot`` to play ``playback`` of the motion (its speed, motion time
+    and settle, as the gate validated them)."""
     if target not in TARGETS:
         raise InputError(f"target must be one of {', '.join(TARGETS)}, got {target!r}")
-    if not 0.0 < speed <= 1.0:
-        raise InputError(f"speed must be in (0, 1], got {speed}")
-    expires = round((time.time() if now is None else now) + ttl_s, 3)
-    speed = round(speed, 6)
+    if not 0.0 < playback.speed <= 1.0:
+        raise InputError(f"speed must be in (0, 1], got {playback.speed}")
+    if ttl_s > MAX_TTL_S:
+        raise InputError(f"a ticket lives at most {MAX_TTL_S:g} s, not {ttl_s:g}")
+    _name("ticket robot", robot)
+    _name("ticket run", run)
     unsigned = Ticket(
-        motion_hash, candidate, target, speed, expires, secrets.token_hex(16), "", robot
+        motion_hash=motion_hash,
+        candidate=candidate,
+        target=target,
+        robot=robot,
+        run=run,
+        speed=round(playback.speed, 6),
+        episode_s=round(playback.motion_s, 6),
+        settle_s=round(playback.settle_s, 6),
+        expires=round((time.time() if now is None else now) + ttl_s, 3),
+        nonce=secrets.token_hex(16),
+        signature="",
     )
     mac = hmac.new(key, _message(unsigned), hashlib.sha256)
     return replace(unsigned, signature=mac.hexdigest())
@@ -119,26 +169,31 @@ def verify(
     motion_hash: str,
     target: str,
     speed: float,
+    robot: str,
     now: float | None = None,
-    robot: str = "",
 ) -> None:
     """Raise TicketError unless ``ticket`` was signed with ``key`` for exactly this motion,
-    this target, this speed and this robot (or any robot), and has not expired."""
+    this target, this speed and this robot, and has neither expired nor an expiry further
+    away than a ticket may live."""
     expected = hmac.new(key, _message(ticket), hashlib.sha256).hexdigest()
     if not hmac.compare_digest(expected, ticket.signature):
         raise TicketError("ticket signature does not verify (wrong key or altered ticket)")
-    if (time.time() if now is None else now) >= ticket.expires:
+    now = time.time() if now is None else now
+    if now >= ticket.expires:
         raise TicketError("ticket has expired")
+    if ticket.expires - now > MAX_TTL_S + CLOCK_SLACK_S:
+        raise TicketError(
+            f"ticket expires in {ticket.expires - now:.0f} s: a ticket lives at most "
+            f"{MAX_TTL_S:g} s"
+        )
     if ticket.motion_hash != motion_hash:
         raise TicketError("ticket is for another motion (content hash differs)")
     if ticket.target != target:
         raise TicketError(f"ticket is for target {ticket.target!r}, not {target!r}")
     if abs(ticket.speed - speed) > 1e-6:
         raise TicketError(f"ticket is for speed {ticket.speed}, not {speed}")
-    if ticket.robot and ticket.robot != robot:
-        raise TicketError(
-            f"ticket is for robot {ticket.robot!r}, not {robot!r}: its speed ramp is that robot's"
-        )
+    if ticket.robot != robot:
+        raise TicketError(f"ticket is for robot {ticket.robot!r}, not {robot!r}")
 
 
 class UsedNonces:

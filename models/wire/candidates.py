@@ -63,7 +63,7 @@ class ApproveRequest:
     target: str
     speed: float
     operator: str = "operator"
-    #: The robot the ticket is for ("": any robot of the target, at the ramp's first step).
+    #: The robot the ticket is for: it runs there, once, as that robot's speed ramp allows.
     robot: str = ""
 
     def __post_init__(self) -> None:
@@ -72,7 +72,10 @@ class ApproveRequest:
                 f"approve: target must be one of {', '.join(TARGETS)}, got {brief(self.target)}"
             )
         number("approve speed", self.speed, 1e-3, 1.0)
-        text("approve robot", self.robot, 200)
+        if not text("approve robot", self.robot, 200):
+            raise InputError(
+                "approve: name the robot the ticket is for (a ticket runs once, on one robot)"
+            )
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)

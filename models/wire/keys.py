@@ -62,11 +62,15 @@ RUN_PROGRESS = KeyFormat(f"{ROOT}/run/{{run}}/progress")
 RUN_STATUS = KeyFormat(f"{ROOT}/run/{{run}}/status")
 RUN_CANDIDATE = KeyFormat(f"{ROOT}/run/{{run}}/candidates/{{candidate}}")
 RUN_GATE = KeyFormat(f"{ROOT}/run/{{run}}/gate/{{verb}}")
+#: The evolver's queryable a bridge asks whether a ticket of the run still stands.
+RUN_TICKET = KeyFormat(f"{ROOT}/run/{{run}}/ticket")
 WORKER_TOKEN = KeyFormat(f"{ROOT}/worker/{{engine}}/{{worker}}")
 WORKER_EVAL = KeyFormat(f"{ROOT}/worker/{{engine}}/{{worker}}/eval")
 ROBOT_STATE = KeyFormat(f"{ROOT}/robot/{{robot}}/state")
 ROBOT_EXECUTE = KeyFormat(f"{ROOT}/robot/{{robot}}/execute")
 ROBOT_OUTCOME = KeyFormat(f"{ROOT}/robot/{{robot}}/outcome/{{execution}}")
+#: The evolver's acknowledgement that it stored an execution's final outcome.
+ROBOT_OUTCOME_ACK = KeyFormat(f"{ROOT}/robot/{{robot}}/outcome-ack/{{execution}}")
 ROBOT_ESTOP = KeyFormat(f"{ROOT}/robot/{{robot}}/estop")
 ROBOT_HEARTBEAT = KeyFormat(f"{ROOT}/robot/{{robot}}/heartbeat")
 ROBOT_POSTURE = KeyFormat(f"{ROOT}/robot/{{robot}}/posture")
@@ -77,11 +81,13 @@ ALL_KEYS = (
     RUN_STATUS,
     RUN_CANDIDATE,
     RUN_GATE,
+    RUN_TICKET,
     WORKER_TOKEN,
     WORKER_EVAL,
     ROBOT_STATE,
     ROBOT_EXECUTE,
     ROBOT_OUTCOME,
+    ROBOT_OUTCOME_ACK,
     ROBOT_ESTOP,
     ROBOT_HEARTBEAT,
     ROBOT_POSTURE,

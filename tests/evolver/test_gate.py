@@ -143,11 +143,13 @@ def test_approve_reject_revalidate_over_zenoh(served_run):
     speed = passed[cid][0]
     for other in (0.25, 0.5):  # a speed the gate did not validate gets no ticket
         if other not in passed[cid]:
-            ok, why = ask(session, "approve", candidate=cid, target="mock", speed=other)
+            ok, why = ask(
+                session, "approve", candidate=cid, target="mock", robot="mocky", speed=other
+            )
             assert not ok and f"speed {other:g} is " in why and "validated at" in why
-    ok, why = ask(session, "approve", candidate=cid, target="mock", speed=0.4)
+    ok, why = ask(session, "approve", candidate=cid, target="mock", robot="mocky", speed=0.4)
     assert not ok and "speed 0.4 was not validated" in why
-    ok, body = ask(session, "approve", candidate=cid, target="mock", speed=speed)
+    ok, body = ask(session, "approve", candidate=cid, target="mock", robot="mocky", speed=speed)
     assert ok, body
     ticket = Ticket.from_dict(body["ticket"])
     motion = Motion.from_dict(body["motion"])
@@ -157,17 +159,22 @@ def test_approve_reject_revalidate_over_zenoh(served_run):
         motion.content_hash(),
         "mock",
         speed,
+        "mocky",
     )
     assert body["candidate"]["state"] == "approved"
+    assert (ticket.robot, ticket.run, ticket.settle_s) == ("mocky", "grun", 1.0)
+    assert ticket.episode_s == 2.5  # the run's T: what the gate validated and a bridge plays
+    ok, why = ask(session, "approve", candidate=cid, target="mock", speed=speed)
+    assert not ok and "name the robot" in why
 
-    ok, why = ask(session, "approve", candidate=cid, target="mock", speed=0.9)
+    ok, why = ask(session, "approve", candidate=cid, target="mock", robot="mocky", speed=0.9)
     assert not ok and "above the gate's maximum 0.5" in why
-    ok, why = ask(session, "approve", candidate="nobody", target="mock", speed=0.25)
+    ok, why = ask(session, "approve", candidate="nobody", target="mock", robot="mocky", speed=0.25)
     assert not ok and "no candidate 'nobody'" in why
 
     ok, body = ask(session, "reject", candidate=cid, reason="looks risky")
     assert ok and body["candidate"]["state"] == "rejected"
-    ok, why = ask(session, "approve", candidate=cid, target="mock", speed=speed)
+    ok, why = ask(session, "approve", candidate=cid, target="mock", robot="mocky", speed=speed)
     assert not ok and "cannot become 'approved'" in why
 
     ok, body = ask(session, "revalidate", candidate=cid)
@@ -175,7 +182,7 @@ def test_approve_reject_revalidate_over_zenoh(served_run):
         ok and body["candidate"]["state"] == "validating" and body["candidate"]["verdict"] is None
     )
     assert body["candidate"]["speeds"] == []  # the old verdicts per speed are gone too
-    ok, why = ask(session, "approve", candidate=cid, target="mock", speed=speed)
+    ok, why = ask(session, "approve", candidate=cid, target="mock", robot="mocky", speed=speed)
     assert not ok  # not validated again yet
 
 
@@ -397,7 +404,7 @@ def test_outcomes_from_a_bridge_are_stored_with_the_candidate(served_run):
         for s in v["speeds"]
         if s["verdict"] == "validated" and s["speed"] <= 0.5
     )
-    ok, body = ask(session, "approve", candidate=cid, target="mock", speed=speed)
+    ok, body = ask(session, "approve", candidate=cid, target="mock", speed=speed, robot="mocky")
     assert ok, body
     arrived = threading.Event()
     sub = session.declare_subscriber(
@@ -422,6 +429,7 @@ def test_outcomes_from_a_bridge_are_stored_with_the_candidate(served_run):
             "torso past 45 deg" if state == "fell" else "",
             1.0,
             Summary(duration_s=2.0),
+            ticket=body["ticket"]["nonce"],
         )
         session.put(key, out.encode())
     session.put(key, b"garbage is logged, not fatal")
@@ -452,9 +460,28 @@ def test_outcomes_kept_by_a_bridge_reach_the_store_when_it_comes_up(served_run):
     from models.wire.robot_protocol import Outcome, Summary
 
     db, session, updates = served_run
-    cid = next(iter(_latest(updates)))
+    cid, speed = next(
+        (c, s["speed"])
+        for c, v in _latest(updates).items()
+        for s in v["speeds"]
+        if s["verdict"] == "validated" and s["speed"] <= 0.5
+    )
+    ok, body = ask(session, "approve", candidate=cid, target="mock", speed=speed, robot="away")
+    assert ok, body
+    nonce = body["ticket"]["nonce"]
     kept = Outcome(
-        "late1", "away", cid, "0" * 64, "mock", 0.25, "aborted", 0.4, "e-stop: test", 1.0, Summary()
+        "late1",
+        "away",
+        cid,
+        "0" * 64,
+        "mock",
+        speed,
+        "aborted",
+        0.4,
+        "e-stop",
+        1.0,
+        Summary(),
+        nonce,
     )
 
     def answer(query: zenoh.Query) -> None:
@@ -500,11 +527,13 @@ def test_the_speed_ramp_opens_per_robot_on_transfers_through_the_gate_verbs(serv
     assert ok, body
     assert body["ticket"]["robot"] == "r1"
     motion_hash = body["ticket"]["motion_hash"]
+    tickets = {0.25: body["ticket"]["nonce"]}
 
     def report(execution: str, speed: float, state: str) -> None:
         out = Outcome(
-            execution, "r1", cid, motion_hash, "mock", speed, state, 1.0, "", 1.0, Summary()
-        )
+            execution, "r1", cid, motion_hash, "mock", speed, state, 1.0, "", 1.0, Summary(),
+            tickets[speed],
+        )  # fmt: skip
         session.put(ROBOT_OUTCOME.build(robot="r1", execution=execution), out.encode())
         deadline = time.monotonic() + 30
         while True:  # stored, and the candidate moved on to the outcome's state
@@ -519,6 +548,7 @@ def test_the_speed_ramp_opens_per_robot_on_transfers_through_the_gate_verbs(serv
     report("r1-a", 0.25, "transferred")
     ok, body = ask(session, "approve", candidate=cid, target="mock", speed=0.3, robot="r1")
     assert ok, body
+    tickets[0.3] = body["ticket"]["nonce"]
     ok, why = ask(session, "approve", candidate=cid, target="mock", speed=0.3, robot="r2")
     assert not ok and "not yet open on r2's ramp" in why
     report("r1-b", 0.3, "fell")

@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 
 from models.gate.tickets import sign
 from models.motion.keyframes import sample_kick
+from models.motion.speed import Playback
 from models.wire.codec import MessageError
 from models.wire.robot_protocol import (
     REFUSAL_CODES,
@@ -70,7 +71,12 @@ def state(**change) -> RobotState:
 
 def request() -> ExecuteRequest:
     m = sample_kick()
-    return ExecuteRequest(m, sign(KEY, m.content_hash(), "c7", "mock", 0.5), "mock", 0.5)
+    return ExecuteRequest(
+        m,
+        sign(KEY, m.content_hash(), "c7", "mock", Playback(5.0, 0.5), robot="r1", run="run1"),
+        "mock",
+        0.5,
+    )
 
 
 def edited(message, **change) -> bytes:

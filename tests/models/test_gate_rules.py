@@ -11,9 +11,11 @@ from dataclasses import replace
 
 import pytest
 
+from models.errors import InputError
 from models.gate.lifecycle import STATES, TRANSITIONS, GateError, check
 from models.gate.rules import RANGES, Perturbation, Thresholds, classify, outcome
 from models.gate.tickets import (
+    MAX_TTL_S,
     Ticket,
     TicketError,
     UsedNonces,
@@ -22,10 +24,14 @@ from models.gate.tickets import (
     sign,
     verify,
 )
+from models.motion.speed import Playback
 from models.task.episode import Episode
 
 KEY = bytes(range(32))
 HASH = "ab" * 32
+#: A ticket's robot and run, and the playback it names.
+ON = {"robot": "r1", "run": "run1"}
+PLAY = Playback(5.0, 0.25, 1.0)
 
 
 def ep(fitness=600.0, fell=False, tilt=10.0, ball=0.2) -> Episode:
@@ -168,14 +174,17 @@ def test_trials_take_the_friction_cones_in_turn_and_none_keeps_the_engines_own()
 
 
 def test_a_signed_ticket_verifies_for_exactly_its_motion_target_and_speed():
-    t = sign(KEY, HASH, "c1", "mock", 0.25, ttl_s=60, now=1000.0)
-    verify(KEY, t, HASH, "mock", 0.25, now=1059.0)
+    t = sign(KEY, HASH, "c1", "mock", PLAY, **ON, ttl_s=60, now=1000.0)
+    verify(KEY, t, HASH, "mock", 0.25, "r1", now=1059.0)
+    assert t.playback == PLAY
     cases = [
         (dict(now=1060.0), "expired"),
         (dict(motion_hash="cd" * 32), "another motion"),
         (dict(target="nao"), "target 'mock', not 'nao'"),
         (dict(speed=0.5), "speed 0.25, not 0.5"),
+        (dict(robot="r2"), "robot 'r1', not 'r2'"),
         (dict(key=bytes(32)), "does not verify"),
+        (dict(now=1000.0 - MAX_TTL_S), "lives at most"),
     ]
     for change, reason in cases:
         kw = {
@@ -183,41 +192,64 @@ def test_a_signed_ticket_verifies_for_exactly_its_motion_target_and_speed():
             "motion_hash": HASH,
             "target": "mock",
             "speed": 0.25,
+            "robot": "r1",
             "now": 1001.0,
         } | change
         with pytest.raises(TicketError, match=reason):
-            verify(kw["key"], t, kw["motion_hash"], kw["target"], kw["speed"], now=kw["now"])
+            verify(
+                kw["key"], t, kw["motion_hash"], kw["target"], kw["speed"], kw["robot"], kw["now"]
+            )
+    with pytest.raises(InputError, match="at most 600 s"):
+        sign(KEY, HASH, "c1", "mock", PLAY, **ON, ttl_s=86_400)
+    with pytest.raises(InputError, match="robot must not be empty"):
+        sign(KEY, HASH, "c1", "mock", PLAY, robot="", run="run1")
 
 
 @pytest.mark.parametrize(
-    "field", ["motion_hash", "candidate", "target", "speed", "expires", "nonce"]
+    "field",
+    [
+        "motion_hash",
+        "candidate",
+        "target",
+        "robot",
+        "run",
+        "speed",
+        "episode_s",
+        "settle_s",
+        "expires",
+        "nonce",
+    ],
 )
 def test_any_altered_field_breaks_the_signature(field):
-    t = sign(KEY, HASH, "c1", "mock", 0.25, ttl_s=60, now=1000.0)
+    t = sign(KEY, HASH, "c1", "mock", PLAY, **ON, ttl_s=60, now=1000.0)
     altered = {
         "motion_hash": "cd" * 32,
         "candidate": "c2",
         "target": "nao",
+        "robot": "r2",
+        "run": "run2",
         "speed": 0.5,
-        "expires": t.expires + 3600,
+        "episode_s": 60.0,
+        "settle_s": 0.0,
+        "expires": t.expires + 300,
         "nonce": "00" * 16,
     }[field]
     forged = Ticket.from_dict(t.to_dict() | {field: altered})
     with pytest.raises(TicketError, match="does not verify"):
-        verify(KEY, forged, forged.motion_hash, forged.target, forged.speed, now=1001.0)
+        verify(KEY, forged, forged.motion_hash, forged.target, forged.speed, forged.robot, 1001.0)
 
 
 def test_a_ticket_is_single_use_even_across_restarts(tmp_path):
     path = tmp_path / "used.json"
-    t = sign(KEY, HASH, "c1", "mock", 0.25)
+    t = sign(KEY, HASH, "c1", "mock", PLAY, **ON)
     UsedNonces(path).claim(t)
     with pytest.raises(TicketError, match="already used"):
         UsedNonces(path).claim(t)  # a new instance reads what the first one wrote
-    UsedNonces(path).claim(sign(KEY, HASH, "c1", "mock", 0.25))
+    UsedNonces(path).claim(sign(KEY, HASH, "c1", "mock", PLAY, **ON))
 
 
 def test_bad_ticket_maps_are_refused_by_field():
-    t = sign(KEY, HASH, "c1", "mock", 0.25).to_dict()
+    t = sign(KEY, HASH, "c1", "mock", PLAY, **ON).to_dict()
     with pytest.raises(TicketError, match="fields must be"):
         Ticket.from_dict({k: v for k, v in t.items() if k != "nonce"})
     with pytest.raises(TicketError, match="ticket speed"):

@@ -25,6 +25,7 @@ DESIGN_TABLE = [
     (keys.RUN_STATUS, {"run": "r42"}, "dualsim/run/r42/status"),
     (keys.RUN_CANDIDATE, {"run": "r42", "candidate": "c7"}, "dualsim/run/r42/candidates/c7"),
     (keys.RUN_GATE, {"run": "r42", "verb": "approve"}, "dualsim/run/r42/gate/approve"),
+    (keys.RUN_TICKET, {"run": "r42"}, "dualsim/run/r42/ticket"),
     (keys.WORKER_TOKEN, {"engine": "bullet", "worker": "w-1"}, "dualsim/worker/bullet/w-1"),
     (
         keys.WORKER_EVAL,
@@ -38,6 +39,11 @@ DESIGN_TABLE = [
         {"robot": "nao1", "execution": "x_9"},
         "dualsim/robot/nao1/outcome/x_9",
     ),
+    (
+        keys.ROBOT_OUTCOME_ACK,
+        {"robot": "nao1", "execution": "x_9"},
+        "dualsim/robot/nao1/outcome-ack/x_9",
+    ),
     (keys.ROBOT_ESTOP, {"robot": "nao1"}, "dualsim/robot/nao1/estop"),
     (keys.ROBOT_HEARTBEAT, {"robot": "nao1"}, "dualsim/robot/nao1/heartbeat"),
     (keys.ROBOT_POSTURE, {"robot": "nao1"}, "dualsim/robot/nao1/posture"),
@@ -47,7 +53,7 @@ IDS = [fmt.pattern for fmt, _, _ in DESIGN_TABLE]
 
 
 def test_all_keys_holds_every_format_of_the_design_table_once():
-    assert len(ALL_KEYS) == len(DESIGN_TABLE) == 13
+    assert len(ALL_KEYS) == len(DESIGN_TABLE) == 15
     assert {fmt.pattern for fmt, _, _ in DESIGN_TABLE} == {k.pattern for k in ALL_KEYS}
     assert len({k.pattern for k in ALL_KEYS}) == len(ALL_KEYS)
 

@@ -48,8 +48,8 @@ from nao_bridge.stopper import Stopper
 from tools.doubles.robot_stack import RobotStack, arm_swing, stop_timing, wait_for
 
 J = {n: i for i, n in enumerate(JOINT_NAMES)}
-#: The bridge plays 1 s of motion time (so 2 s at speed 0.5) and watches 0.2 s after.
-BRIDGE = ("--episode", "1.0", "--settle", "0.2")
+#: The tickets play 1 s of motion time (so 2 s at speed 0.5) and watch 0.2 s after.
+PLAYBACK = {"episode_s": 1.0, "settle_s": 0.2}
 
 
 def bow() -> Motion:
@@ -130,7 +130,7 @@ def test_the_summary_compares_the_timeline_with_the_measurements():
 
 @pytest.fixture(scope="module")
 def stack(tmp_path_factory):
-    with RobotStack(tmp_path_factory.mktemp("bridge"), bridge_args=BRIDGE) as s:
+    with RobotStack(tmp_path_factory.mktemp("bridge"), **PLAYBACK) as s:
         yield s
 
 
@@ -554,7 +554,9 @@ def test_the_bridge_command_refuses_bad_options(tmp_path):
 
 @pytest.fixture
 def killable(tmp_path):
-    with RobotStack(tmp_path, bridge_args=(*BRIDGE, "--on-stop", "relax"), mock_process=True) as s:
+    with RobotStack(
+        tmp_path, bridge_args=("--on-stop", "relax"), mock_process=True, **PLAYBACK
+    ) as s:
         s.heartbeats(True)
         yield s
 
@@ -689,8 +691,8 @@ def test_an_execution_reports_what_it_cost_the_robot_per_joint(robot):
 
 def test_a_hot_joint_refuses_executions_with_its_name_and_the_state_says_so(tmp_path):
     """The mock's motors sit at 30 deg C: with a limit of 25 every joint is too hot."""
-    args = (*BRIDGE, "--max-joint-temperature", "25")
-    with RobotStack(tmp_path, bridge_args=args) as stack:
+    args = ("--max-joint-temperature", "25")
+    with RobotStack(tmp_path, bridge_args=args, **PLAYBACK) as stack:
         stack.heartbeats(True)
         state = stack.wait_state(lambda s: s if s.health else None, "the state's health")
         assert state.hottest_joint in JOINT_NAMES and state.max_temperature >= 29.0
@@ -707,8 +709,8 @@ def test_a_hot_joint_refuses_executions_with_its_name_and_the_state_says_so(tmp_
 
 
 def test_falls_in_the_last_hour_refuse_executions_and_survive_a_killed_bridge(tmp_path):
-    args = (*BRIDGE, "--max-falls-per-hour", "1")
-    with RobotStack(tmp_path, bridge_args=args) as stack:
+    args = ("--max-falls-per-hour", "1")
+    with RobotStack(tmp_path, bridge_args=args, **PLAYBACK) as stack:
         stack.heartbeats(True)
         reply = stack.execute(bow(), 0.5)
         assert stack.final_outcome(reply.execution).state == "fell"

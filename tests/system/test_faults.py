@@ -228,13 +228,13 @@ def test_a_second_evolver_on_the_same_store(deployment, fault_table):
     survive(deployment, fault_table, "a second evolver on the same store (refused)", inject)
 
 
-#: The bridge plays 1 s of motion time (2 s at speed 0.5), feeding the robot 1 s ahead.
-BRIDGE = ("--episode", "1.0", "--settle", "0.2")
+#: The tickets play 1 s of motion time (2 s at speed 0.5), then watch 0.2 s.
+PLAYBACK = {"episode_s": 1.0, "settle_s": 0.2}
 
 
 def robot_stack(router, tmp_path: Path, **kwargs) -> RobotStack:
-    configs = (router.directory / "console.json5", router.directory / "bridge.json5")
-    stack = RobotStack(tmp_path, bridge_args=BRIDGE, zenoh_configs=configs, **kwargs)
+    configs = tuple(router.directory / f"{r}.json5" for r in ("console", "bridge", "evolver"))
+    stack = RobotStack(tmp_path, zenoh_configs=configs, **PLAYBACK, **kwargs)
     stack.heartbeats(True)
     return stack
 

@@ -37,6 +37,7 @@ from models.errors import InputError
 from models.gate.tickets import sign
 from models.motion import genome
 from models.motion.keyframes import sample_kick
+from models.motion.speed import Playback
 from models.robot.joints import N_JOINTS
 from models.task.scenario import Scenario
 from models.task.settings import default_settings
@@ -67,6 +68,7 @@ from models.wire.robot_protocol import (
 )
 from models.wire.telemetry import Status
 from runtime.zenoh_cli import free_port
+from tools.doubles.robot_stack import RUN as STACK_RUN
 from tools.doubles.robot_stack import RobotStack, wait_for
 from tools.doubles.zero_workers import synthetic_episode
 
@@ -674,13 +676,17 @@ def execute_requests(draw: st.DrawFn, key: bytes) -> dict[str, Any]:
     speed = draw(st.sampled_from([SPEED, SPEED, SPEED, 0.75, 1.0]))
     flaw = draw(st.sampled_from(FLAWS))
     right = sample_kick().content_hash()
+    on = {"robot": "fz", "run": STACK_RUN}  # the fuzzed bridge's robot, the stack's run
+    play, other = Playback(1.0, speed, 0.2), Playback(1.0, OTHER_SPEED, 0.2)
     signed = {
-        "forged": lambda: sign(WRONG_KEY, right, CANDIDATE, target, speed),
-        "expired": lambda: sign(key, right, CANDIDATE, target, speed, now=time.time() - 1e4),
-        "motion": lambda: sign(key, "f" * 64, CANDIDATE, target, speed),
-        "target": lambda: sign(key, right, CANDIDATE, "nao" if target == "mock" else "mock", speed),
-        "speed": lambda: sign(key, right, CANDIDATE, target, OTHER_SPEED),
-    }.get(flaw, lambda: sign(key, right, CANDIDATE, target, speed))()
+        "forged": lambda: sign(WRONG_KEY, right, CANDIDATE, target, play, **on),
+        "expired": lambda: sign(key, right, CANDIDATE, target, play, **on, now=time.time() - 1e4),
+        "motion": lambda: sign(key, "f" * 64, CANDIDATE, target, play, **on),
+        "target": lambda: sign(
+            key, right, CANDIDATE, "nao" if target == "mock" else "mock", play, **on
+        ),
+        "speed": lambda: sign(key, right, CANDIDATE, target, other, **on),
+    }.get(flaw, lambda: sign(key, right, CANDIDATE, target, play, **on))()
     ticket = signed.to_dict()
     if flaw == "signature":
         digits = ticket["signature"]

@@ -11,6 +11,7 @@ from evolver.pool.scheduler import WorkerPool
 from models.gate.tickets import sign
 from models.motion import genome
 from models.motion.keyframes import sample_kick
+from models.motion.speed import Playback
 from models.task.scenario import Scenario
 from models.task.settings import default_settings
 from models.wire.codec import MessageError
@@ -44,7 +45,15 @@ def _episodes_with_mixed_episode() -> dict:
 
 
 def _execute_with_mixed_ticket() -> dict:
-    ticket = sign(b"k" * 32, sample_kick().content_hash(), "c", "mock", 0.25)
+    ticket = sign(
+        b"k" * 32,
+        sample_kick().content_hash(),
+        "c",
+        "mock",
+        Playback(5.0, 0.25),
+        robot="r",
+        run="x",
+    )
     fields = msgpack.unpackb(ExecuteRequest(sample_kick(), ticket, "mock", 0.25).encode())
     fields["ticket"] |= MIXED
     return fields

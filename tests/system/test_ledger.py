@@ -25,7 +25,6 @@ from tools.doubles.robot_stack import RobotStack, wait_for
 pytestmark = pytest.mark.slow
 BIN = Path(sys.executable).parent
 RUN = SHORT_RUN + RAMP_GATE
-BRIDGE = ("--episode", "1.0", "--settle", "0.2")
 
 
 class Served:
@@ -100,7 +99,7 @@ def _refused(served: Served, cid: str, speed: float, robot: str) -> str:
 def test_the_ledger_keeps_every_execution_across_kill_9_of_the_evolver_and_the_bridge(
     tmp_path, endpoint2
 ):
-    with RobotStack(tmp_path, bridge_args=BRIDGE) as stack:
+    with RobotStack(tmp_path) as stack:
         stack.heartbeats(True)
         served = Served(tmp_path, stack, endpoint2)
         served.start()

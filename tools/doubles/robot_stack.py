@@ -2,6 +2,10 @@
 (in this process, so its physics can be read as ground truth, or as its own process, so
 it can be killed), a real ``dualsim-bridge`` process on it, and a Zenoh session that
 talks to the bridge as the operator console would, dead-man heartbeat included.
+
+The stack also stands in for the evolver of run :data:`RUN`: it signs tickets with the
+bridge's key and answers the bridge's question whether one still stands (yes, unless
+:meth:`RobotStack.revoke` took it back), tagged as the evolver tags it.
 """
 
 from __future__ import annotations
@@ -23,8 +27,10 @@ import zenoh
 
 from models.gate.tickets import Ticket, load_or_create_key, sign
 from models.motion.keyframes import Motion
+from models.motion.speed import SETTLE_S, Playback
 from models.robot.joints import JOINT_NAMES, STAND_INIT
 from models.task.reality import reality
+from models.wire.attested import TicketCheck, TicketStanding
 from models.wire.codec import MessageError
 from models.wire.keys import (
     ROBOT_ESTOP,
@@ -34,6 +40,7 @@ from models.wire.keys import (
     ROBOT_POSTURE,
     ROBOT_STATE,
     ROBOT_TOKEN,
+    RUN_TICKET,
 )
 from models.wire.posture import PostureDone, PostureRequest
 from models.wire.robot_protocol import (
@@ -50,6 +57,8 @@ from sims.mock_robot.server import MockRobot
 from sims.mock_robot.world import RealWorld
 
 HEARTBEAT_S = 0.1
+#: The run whose evolver the stack stands in for.
+RUN = "stack"
 #: Standstill: every joint slower than this (rad/s), about one count of a NAO joint
 #: encoder (12 bits a turn) per 10 ms cycle, so the robot itself could not tell.
 STANDSTILL = 0.2
@@ -113,11 +122,17 @@ class RobotStack:
         robot: str = "mock1",
         bridge_args: tuple[str, ...] = (),
         mock_process: bool = False,
-        zenoh_configs: tuple[Path, Path] | None = None,
+        zenoh_configs: tuple[Path, Path, Path] | None = None,
+        episode_s: float = 5.0,
+        settle_s: float = SETTLE_S,
     ) -> None:
-        """``zenoh_configs``: (console, bridge) Zenoh config files of a deployment, for
-        this process and the bridge; by default the bridge connects to a peer here."""
+        """``zenoh_configs``: (console, bridge, evolver) Zenoh config files of a deployment,
+        for this process, the bridge and the stand-in evolver; by default the bridge
+        connects to a peer here. ``episode_s``, ``settle_s``: the playback its tickets
+        name (the gate's, by default)."""
         self.workdir, self.robot, self.bridge_args = workdir, robot, bridge_args
+        self.episode_s, self.settle_s = episode_s, settle_s
+        self.revoked: dict[str, str] = {}
         self.zenoh_configs = zenoh_configs
         self.key_file = workdir / "ticket.key"
         self.key = load_or_create_key(self.key_file)
@@ -147,7 +162,13 @@ class RobotStack:
             config.insert_json5("scouting/multicast/enabled", "false")
             config.insert_json5("listen/endpoints", json.dumps([self.endpoint]))
         self.session = zenoh.open(config)
-        self._subs = [
+        self._desk = (
+            zenoh.open(zenoh.Config.from_file(str(zenoh_configs[2])))
+            if zenoh_configs is not None
+            else self.session
+        )
+        self._subs: list[zenoh.Subscriber | zenoh.Queryable] = [
+            self._desk.declare_queryable(RUN_TICKET.build(run=RUN), self._on_ticket_check),
             self.session.declare_subscriber(ROBOT_STATE.build(robot=robot), self._on_state),
             self.session.declare_subscriber(ROBOT_OUTCOME.wildcard(robot=robot), self._on_outcome),
             self.session.liveliness().declare_subscriber(
@@ -224,6 +245,8 @@ class RobotStack:
                     proc.wait()
         for sub in self._subs:
             sub.undeclare()
+        if self._desk is not self.session:
+            self._desk.close()
         self.session.close()
         self._qi.close()
         if self.mock is not None:
@@ -264,10 +287,39 @@ class RobotStack:
     # --- talking to the bridge -------------------------------------------------------------
 
     def ticket(self, motion: Motion, speed: float, **override: Any) -> Ticket:
-        """A ticket signed with the bridge's key for ``motion`` on the mock."""
-        target = override.pop("target", "mock")
-        ticket = sign(self.key, motion.content_hash(), "cand-1", target, speed, **override)
-        return ticket
+        """A ticket signed with the bridge's key for ``motion`` on this robot, the mock
+        (``target``, ``robot``, ``episode_s``, ``settle_s``, ``run``, ``ttl_s`` may be
+        given)."""
+        playback = Playback(
+            override.pop("episode_s", self.episode_s),
+            speed,
+            override.pop("settle_s", self.settle_s),
+        )
+        return sign(
+            self.key,
+            motion.content_hash(),
+            "cand-1",
+            override.pop("target", "mock"),
+            playback,
+            robot=override.pop("robot", self.robot),
+            run=override.pop("run", RUN),
+            **override,
+        )
+
+    def revoke(self, ticket: Ticket, why: str) -> None:
+        """Take a ticket back, as the evolver does on a rejection or a fall."""
+        self.revoked[ticket.nonce] = why
+
+    def _on_ticket_check(self, query: zenoh.Query) -> None:
+        try:
+            payload = query.payload.to_bytes() if query.payload is not None else None
+            check = TicketCheck.decode(payload)
+            answer = TicketStanding.answer(self.key, check, self.revoked.get(check.nonce))
+            query.reply(query.key_expr, answer.encode())
+        except MessageError as exc:
+            query.reply_err(str(exc).encode())
+        finally:
+            query.drop()
 
     def ask(self, key: str, payload: bytes, timeout: float = 10.0) -> tuple[bool, bytes]:
         replies = list(self.session.get(key, payload=payload, timeout=timeout))
