@@ -28,6 +28,7 @@ from dataclasses import replace
 import numpy as np
 import zenoh
 
+from models.errors import InputError
 from models.gate.tickets import TicketError, UsedNonces, verify
 from models.motion.timeline import Timeline
 from models.robot.joints import JOINT_NAMES
@@ -196,7 +197,10 @@ class Bridge:
             verify(cfg.key, request.ticket, motion_hash, cfg.target, request.speed, cfg.robot)
         except TicketError as exc:
             raise Refusal("ticket", str(exc)) from None
-        playback = request.ticket.playback
+        try:
+            playback = request.ticket.playback
+        except InputError as exc:
+            raise Refusal("ticket", f"the ticket's playback: {exc}") from None
         check_playback(playback, cfg.max_episode_s)
         timeline = Timeline(request.motion, request.speed)
         check_velocity(timeline, cfg.joint_speed_fraction)

@@ -21,6 +21,7 @@ import pytest
 
 from evolver.gate.tables import GateStore
 from evolver.store import RunStore, exclusive
+from models.motion import genome
 from models.runconfig import RunConfig
 from runtime.zenoh_cli import free_endpoint
 
@@ -50,7 +51,7 @@ def store(tmp_path) -> Iterator[RunStore]:
     config = RunConfig()
     with RunStore(tmp_path / "run.db") as s:
         s.create_run("r1", config.to_file_dict(), config.config_id(), {}, "set")
-        GateStore(s).add("c1", "00" * 104, "ab" * 32, 1, 900.0)
+        GateStore(s).add("c1", "0" * genome.HEX_DIGITS, "ab" * 32, 1, 900.0)
         yield s
 
 

@@ -37,8 +37,9 @@ from tui.views.robot import Figure
 pytestmark = pytest.mark.asyncio
 
 #: A run that has validated candidates within seconds; a bridge whose maximum speed is
-#: below the gate's (so the console must offer the bridge's), whose motion lasts 1.5 s, and whose
-#: dead-man allows 3 s, so a loaded test machine does not abort a motion under test.
+#: below the gate's (so the console must offer the bridge's), which plays what the tickets
+#: name (the run's 5 s of motion time and the gate's settle), and whose dead-man allows 3 s,
+#: so a loaded test machine does not abort a motion under test.
 #: The bridge's falls per hour before it refuses executions: above what the tests before
 #: the last one may cause, which then falls the robot that often.
 FALL_LIMIT = 5
@@ -50,7 +51,7 @@ SETTINGS = DemoSettings(
     primary_workers=1,
     nice=0,
     bridge_args=(
-        *("--max-speed", "0.4", "--episode", "1.5", "--settle", "0.5"),
+        *("--max-speed", "0.4"),
         *("--heartbeat-timeout", "3"),
         *("--max-falls-per-hour", str(FALL_LIMIT)),
     ),
@@ -490,7 +491,7 @@ def nao_bridge(stack: DemoStack, endpoint: str) -> Iterator[str]:
         [
             *(sys.executable, "-m", "nao_bridge.cli", "--naoqi", stack.naoqi_url),
             *("--robot", "nao1", "--target", "nao", "--ticket-key", str(key)),
-            *("--state-dir", str(stack.folder), "--episode", "1.5", "--heartbeat-timeout", "3"),
+            *("--state-dir", str(stack.folder), "--heartbeat-timeout", "3"),
             *("-l", endpoint, "-e", stack.evolver_endpoint),
         ],
         stdout=subprocess.DEVNULL,

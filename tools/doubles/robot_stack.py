@@ -4,8 +4,9 @@ it can be killed), a real ``dualsim-bridge`` process on it, and a Zenoh session 
 talks to the bridge as the operator console would, dead-man heartbeat included.
 
 The stack also stands in for the evolver of run :data:`RUN`: it signs tickets with the
-bridge's key and answers the bridge's question whether one still stands (yes, unless
-:meth:`RobotStack.revoke` took it back), tagged as the evolver tags it.
+bridge's key, answers the bridge's question whether one still stands (yes, unless
+:meth:`RobotStack.revoke` took it back) and acknowledges final outcomes, tagged as the
+evolver tags them.
 """
 
 from __future__ import annotations
@@ -30,13 +31,14 @@ from models.motion.keyframes import Motion
 from models.motion.speed import SETTLE_S, Playback
 from models.robot.joints import JOINT_NAMES, STAND_INIT
 from models.task.reality import reality
-from models.wire.attested import TicketCheck, TicketStanding
+from models.wire.attested import OutcomeAck, TicketCheck, TicketStanding
 from models.wire.codec import MessageError
 from models.wire.keys import (
     ROBOT_ESTOP,
     ROBOT_EXECUTE,
     ROBOT_HEARTBEAT,
     ROBOT_OUTCOME,
+    ROBOT_OUTCOME_ACK,
     ROBOT_POSTURE,
     ROBOT_STATE,
     ROBOT_TOKEN,
@@ -125,13 +127,15 @@ class RobotStack:
         zenoh_configs: tuple[Path, Path, Path] | None = None,
         episode_s: float = 5.0,
         settle_s: float = SETTLE_S,
+        acknowledge: bool = True,
     ) -> None:
         """``zenoh_configs``: (console, bridge, evolver) Zenoh config files of a deployment,
         for this process, the bridge and the stand-in evolver; by default the bridge
         connects to a peer here. ``episode_s``, ``settle_s``: the playback its tickets
-        name (the gate's, by default)."""
+        name (the gate's, by default). ``acknowledge``: tell the bridge, as the evolver
+        does, that each final outcome is stored (else it keeps them and sends them again)."""
         self.workdir, self.robot, self.bridge_args = workdir, robot, bridge_args
-        self.episode_s, self.settle_s = episode_s, settle_s
+        self.episode_s, self.settle_s, self.acknowledge = episode_s, settle_s, acknowledge
         self.revoked: dict[str, str] = {}
         self.zenoh_configs = zenoh_configs
         self.key_file = workdir / "ticket.key"
@@ -425,6 +429,12 @@ class RobotStack:
             outcome = Outcome.decode(sample.payload.to_bytes())
         except MessageError:
             return
+        if outcome.final and self.acknowledge:
+            ack = OutcomeAck.of(self.key, self.robot, outcome.execution)
+            self.session.put(
+                ROBOT_OUTCOME_ACK.build(robot=self.robot, execution=outcome.execution),
+                ack.encode(),
+            )
         with self._cond:
             self.outcomes.setdefault(outcome.execution, []).append(outcome)
             self._cond.notify_all()
