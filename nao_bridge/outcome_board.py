@@ -76,11 +76,6 @@ class OutcomeBoard:
         for item in reversed(self._declared):
             item.undeclare()
 
-    def unacknowledged(self) -> list[str]:
-        """The executions whose final outcome the evolver has not acknowledged."""
-        with self._lock:
-            return list(self._unacked)
-
     def publish(self, execution: str, payload: bytes, final: bool = False) -> None:
         """Send an outcome; a final one is on disk before it is first sent."""
         if final and self.folder is not None:

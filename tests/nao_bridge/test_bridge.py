@@ -36,6 +36,7 @@ from models.wire.keys import (
     ROBOT_EXECUTE,
     ROBOT_HEARTBEAT,
     ROBOT_OUTCOME,
+    ROBOT_OUTCOME_ACK,
     ROBOT_POSTURE,
     ROBOT_STATE,
 )
@@ -170,6 +171,8 @@ def _requests(stack: RobotStack) -> list[tuple[str, bytes, str, str]]:
     altered = Motion(m.keyframes, m.durations * 1.01)
     unticketed = msgpack.unpackb(ExecuteRequest(m, good, "mock", 0.5).encode())
     del unticketed["ticket"]
+    taken_back = stack.ticket(m, 0.5)
+    stack.revoke(taken_back, "the operator rejected cand-1")
     return [
         ("unticketed", msgpack.packb(unticketed), "malformed", "missing field 'ticket'"),
         ("tampered", ExecuteRequest(m, tampered, "mock", 0.5).encode(), "ticket", "does not verify"),
@@ -180,6 +183,9 @@ def _requests(stack: RobotStack) -> list[tuple[str, bytes, str, str]]:
         ("wrong target", ExecuteRequest(m, good, "nao", 0.5).encode(), "target", "drives the 'mock' robot"),
         ("other robot", ExecuteRequest(m, stack.ticket(m, 0.5, robot="nao-7"), "mock", 0.5).encode(), "ticket", "for robot 'nao-7'"),
         ("other speed", ExecuteRequest(m, good, "mock", 0.4).encode(), "ticket", "for speed 0.5, not 0.4"),
+        ("taken back", ExecuteRequest(m, taken_back, "mock", 0.5).encode(), "ticket", "says: the operator rejected"),
+        ("no evolver", ExecuteRequest(m, stack.ticket(m, 0.5, run="gone"), "mock", 0.5).encode(), "ticket", "did not confirm"),
+        ("too long", ExecuteRequest(m, stack.ticket(m, 0.5, episode_s=6.0), "mock", 0.5).encode(), "ticket", "--max-episode of 5"),
         ("too fast", ExecuteRequest(m, stack.ticket(m, 0.8), "mock", 0.8).encode(), "speed", "maximum of 0.5"),
         ("joint too fast", ExecuteRequest(fast_kick(), stack.ticket(fast_kick(), 0.5), "mock", 0.5).encode(), "velocity", "RHipPitch would reach"),
         ("garbage", b"\x00\xff garbage", "malformed", "not MessagePack"),
@@ -459,6 +465,7 @@ def test_fuzz_on_every_key_gets_answers_and_never_moves_the_robot(stack, payload
         for key in (ROBOT_HEARTBEAT, ROBOT_ESTOP, ROBOT_STATE, ROBOT_EXECUTE, ROBOT_POSTURE):
             stack.session.put(key.build(**name), payload)
         stack.session.put(ROBOT_OUTCOME.build(execution="x", **name), payload)
+        stack.session.put(ROBOT_OUTCOME_ACK.build(execution="x", **name), payload)
         list(
             stack.session.get(
                 ROBOT_OUTCOME.build(execution="x", **name), payload=payload, timeout=2
@@ -495,9 +502,12 @@ def test_if_the_bridge_dies_the_robot_stops_within_a_moment(robot):
 
 
 def test_a_finished_execution_leaves_nothing_for_a_restarted_bridge_to_report(robot):
+    """Once the evolver (here the stack) has acknowledged the final outcome."""
     reply = robot.execute(arm_swing(), 0.5)
     assert robot.final_outcome(reply.execution).state == "transferred"
     robot.wait_state(lambda s: not s.busy, "the bridge to finish its books")
+    outbox = robot.workdir / f"{robot.robot}.outcomes"
+    wait_for(lambda: not list(outbox.glob("*.outcome")), "the acknowledged outcome forgotten")
     robot.kill_bridge()
     robot.start_bridge()
     late = list(robot.session.get(ROBOT_OUTCOME.wildcard(robot=robot.robot), timeout=5))
