@@ -31,6 +31,8 @@ from models.wire.keys import RUN_CANDIDATE, RUN_GATE
 
 BIN = Path(sys.executable).parent
 RUN = SHORT_RUN + RAMP_GATE
+#: The served evolver of each run store, for a test that needs the store to itself.
+EVOLVERS: dict[Path, subprocess.Popen] = {}
 
 
 def ask(session: zenoh.Session, verb: str, **fields) -> tuple[bool, object]:
@@ -81,6 +83,7 @@ def served_run(tmp_path, endpoint, endpoint2, zsession):
         stderr=subprocess.PIPE,
         text=True,
     )
+    EVOLVERS[db] = proc
     try:
         with judged:
             ok = judged.wait_for(
@@ -94,8 +97,14 @@ def served_run(tmp_path, endpoint, endpoint2, zsession):
         yield db, zsession, updates
     finally:
         sub.undeclare()
-        proc.send_signal(signal.SIGTERM)
-        proc.communicate(timeout=60)
+        if EVOLVERS.pop(db).returncode is None:  # not stopped by the test
+            stop_evolver(proc)
+
+
+def stop_evolver(proc: subprocess.Popen) -> None:
+    """Stop a served evolver (SIGTERM), reading what it wrote, so the store has no writer."""
+    proc.send_signal(signal.SIGTERM)
+    proc.communicate(timeout=60)
 
 
 def _latest(updates: list[dict]) -> dict[str, dict]:
@@ -231,6 +240,10 @@ def test_gate_cli_offline_and_the_study(tmp_path, served_run):
         'format = "dualsim.reality/1"\nname = "my-nao"\nengine = "mujoco"\n'
         "[servo]\nstiffness_scale = 0.8\n[contacts]\nrobot_ground = 0.6\n"
     )
+    # A study stores its plays: not while the evolver, the store's one writer, holds it.
+    refused = gate_cli("study", "--db", str(db), "--speed", "0.25", "--reality", str(own))
+    assert refused.returncode == 2 and "in use by another evolver" in refused.stderr
+    stop_evolver(EVOLVERS[db])
     result = studied_json(db, "--repeats", "2", "--reality", str(own), "--reality", "soft-foam-mat")
     rows = result["rows"]
     names = ("my-nao", "soft-foam-mat")
@@ -244,7 +257,6 @@ def test_gate_cli_offline_and_the_study(tmp_path, served_run):
             if r["total"]:
                 lo, hi = r["ci95"]
                 assert lo <= r["rate"] <= hi and r["rate"] == r["hits"] / r["total"]
-    # The run goes on meanwhile: the study sees what was there between the two lists.
     after = listed_json(db)
     judged = [sum(1 for c in cs if c["verdict"]) for cs in (candidates, after)]
     (top,) = result["ceiling"]  # what no gate could beat, from the same plays

@@ -110,7 +110,8 @@ def test_the_bridge_plays_the_playback_the_ticket_names(stack, rig):
     assert reply.duration_s == pytest.approx(EPISODE_S / SPEED)
     outcome = stack.final_outcome(reply.execution)
     assert outcome.state == "transferred", outcome.reason
-    assert outcome.summary.duration_s == pytest.approx(EPISODE_S / SPEED, abs=0.1)
+    played = outcome.summary.duration_s  # sampled at 100 Hz from the motion's start
+    assert EPISODE_S / SPEED - 0.3 < played <= EPISODE_S / SPEED + 0.05, played
 
 
 def test_a_ticket_longer_than_the_bridge_plays_is_refused(stack, rig):

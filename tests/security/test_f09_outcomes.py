@@ -115,10 +115,8 @@ def test_a_finished_outcome_survives_a_killed_bridge_until_the_evolver_stores_it
     """The evolver is away when the motion ends; the bridge is then killed with -9 and
     restarted: the outcome is still there, reaches the evolver when it is back, and the
     bridge forgets it only once the evolver has acknowledged it."""
-    with (
-        RobotStack(tmp_path, acknowledge=False) as zen,  # only the gate acknowledges here
-        GateRig(tmp_path / "run.db", zen.session, zen.key) as rig,
-    ):
+    with RobotStack(tmp_path) as zen, GateRig(tmp_path / "run.db", zen.session, zen.key) as rig:
+        zen.acknowledge = False  # only the gate acknowledges here
         outbox = zen.workdir / "mock1.outcomes"
         zen.heartbeats(True)
         ticket = rig.approve("mock1")
