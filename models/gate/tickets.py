@@ -198,7 +198,8 @@ def verify(
 
 class UsedNonces:
     """Nonces already honoured, kept on disk until their tickets expire, so a restart
-    of the bridge cannot make a ticket usable twice."""
+    of the bridge cannot make a ticket usable twice: a claim is written and fsynced (the
+    file, then its folder) before it returns, so before anything moves on it."""
 
     def __init__(self, path: Path | None) -> None:
         self.path = path

@@ -313,6 +313,7 @@ def test_an_ablation_plays_each_difference_left_out_as_a_study_of_that_file_woul
     with RunStore(db) as store:
         assert GateStore(store).studies() == []
 
+    stop_evolver(EVOLVERS[db])  # a study stores its plays: the store to itself
     studied_json(db, "--repeats", "1", "--reality", str(bare))
     with RunStore(db) as store:
         plays, _ = judged_plays(GateStore(store), {("bare", 0.25)})
