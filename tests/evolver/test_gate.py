@@ -28,6 +28,7 @@ from models.task.scenario import Scenario
 from models.wire.candidates import CandidateView, GateReply, GateRequest
 from models.wire.evaluation import decode_error
 from models.wire.keys import RUN_CANDIDATE, RUN_GATE
+from runtime.zenoh_cli import free_endpoint
 
 BIN = Path(sys.executable).parent
 RUN = SHORT_RUN + RAMP_GATE
@@ -241,7 +242,15 @@ def test_gate_cli_offline_and_the_study(tmp_path, served_run):
         "[servo]\nstiffness_scale = 0.8\n[contacts]\nrobot_ground = 0.6\n"
     )
     # A study stores its plays: not while the evolver, the store's one writer, holds it.
-    refused = gate_cli("study", "--db", str(db), "--speed", "0.25", "--reality", str(own))
+    refused = subprocess.run(
+        [
+            *(str(BIN / "dualsim-gate"), "study", "--db", str(db), "--speed", "0.25"),
+            *("--reality", str(own), "-l", free_endpoint()),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert refused.returncode == 2 and "in use by another evolver" in refused.stderr
     stop_evolver(EVOLVERS[db])
     result = studied_json(db, "--repeats", "2", "--reality", str(own), "--reality", "soft-foam-mat")
