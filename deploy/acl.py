@@ -7,11 +7,13 @@ the messages its role sends, on only its keys. Every identity may receive what t
 router forwards to it (``egress``), which is only what it subscribed to or serves.
 
 - the evolver publishes run and candidate keys and serves the gate (approvals, so the
-  tickets), queries workers and the outcomes bridges keep;
+  tickets, and whether a ticket still stands), queries workers and the outcomes bridges
+  keep, and acknowledges the outcomes it stored;
 - a worker serves and announces only worker keys;
 - the bridge of robot R publishes R's state and outcomes, serves R's execute, posture,
-  e-stop and outcome keys, announces R, and listens only to R's keys: never another
-  robot's, and it never puts a heartbeat or an e-stop;
+  e-stop, reset and outcome keys, announces R, asks the evolver whether a ticket still
+  stands, and listens only to R's keys: never another robot's, and it never puts a
+  heartbeat or an e-stop;
 - a console queries the gate and the robots (execute, posture, e-stop, outcomes) and
   puts e-stops and heartbeats: the only role that may.
 """
@@ -39,6 +41,7 @@ def sends(who: Identity) -> Sends:
         return [
             (_PUB + _SERVE, [f"{ROOT}/run/**"]),
             (["query"], [f"{ROOT}/worker/**", f"{ROOT}/robot/*/outcome/**"]),
+            (_PUB, [f"{ROOT}/robot/*/outcome-ack/*"]),
             (_LISTEN, [ALL]),
         ]
     if who.role == "worker":
@@ -47,7 +50,11 @@ def sends(who: Identity) -> Sends:
         robot = f"{ROOT}/robot/{who.robot}"
         return [
             (_PUB, [f"{robot}/state", f"{robot}/outcome/**"]),
-            (_SERVE, [f"{robot}/{k}" for k in ("execute", "posture", "estop", "outcome/**")]),
+            (
+                _SERVE,
+                [f"{robot}/{k}" for k in ("execute", "posture", "estop", "reset", "outcome/**")],
+            ),
+            (["query"], [f"{ROOT}/run/*/ticket"]),
             # The e-stop's ack goes out on the console's key, ``robot/*/estop``; only a query
             # on R's own e-stop reaches R's bridge, so only that one can be answered.
             (["reply"], [f"{ROOT}/robot/*/estop"]),

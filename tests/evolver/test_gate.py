@@ -28,9 +28,12 @@ from models.task.scenario import Scenario
 from models.wire.candidates import CandidateView, GateReply, GateRequest
 from models.wire.evaluation import decode_error
 from models.wire.keys import RUN_CANDIDATE, RUN_GATE
+from runtime.zenoh_cli import free_endpoint
 
 BIN = Path(sys.executable).parent
 RUN = SHORT_RUN + RAMP_GATE
+#: The served evolver of each run store, for a test that needs the store to itself.
+EVOLVERS: dict[Path, subprocess.Popen] = {}
 
 
 def ask(session: zenoh.Session, verb: str, **fields) -> tuple[bool, object]:
@@ -81,6 +84,7 @@ def served_run(tmp_path, endpoint, endpoint2, zsession):
         stderr=subprocess.PIPE,
         text=True,
     )
+    EVOLVERS[db] = proc
     try:
         with judged:
             ok = judged.wait_for(
@@ -94,8 +98,14 @@ def served_run(tmp_path, endpoint, endpoint2, zsession):
         yield db, zsession, updates
     finally:
         sub.undeclare()
-        proc.send_signal(signal.SIGTERM)
-        proc.communicate(timeout=60)
+        if EVOLVERS.pop(db).returncode is None:  # not stopped by the test
+            stop_evolver(proc)
+
+
+def stop_evolver(proc: subprocess.Popen) -> None:
+    """Stop a served evolver (SIGTERM), reading what it wrote, so the store has no writer."""
+    proc.send_signal(signal.SIGTERM)
+    proc.communicate(timeout=60)
 
 
 def _latest(updates: list[dict]) -> dict[str, dict]:
@@ -143,11 +153,13 @@ def test_approve_reject_revalidate_over_zenoh(served_run):
     speed = passed[cid][0]
     for other in (0.25, 0.5):  # a speed the gate did not validate gets no ticket
         if other not in passed[cid]:
-            ok, why = ask(session, "approve", candidate=cid, target="mock", speed=other)
+            ok, why = ask(
+                session, "approve", candidate=cid, target="mock", robot="mocky", speed=other
+            )
             assert not ok and f"speed {other:g} is " in why and "validated at" in why
-    ok, why = ask(session, "approve", candidate=cid, target="mock", speed=0.4)
+    ok, why = ask(session, "approve", candidate=cid, target="mock", robot="mocky", speed=0.4)
     assert not ok and "speed 0.4 was not validated" in why
-    ok, body = ask(session, "approve", candidate=cid, target="mock", speed=speed)
+    ok, body = ask(session, "approve", candidate=cid, target="mock", robot="mocky", speed=speed)
     assert ok, body
     ticket = Ticket.from_dict(body["ticket"])
     motion = Motion.from_dict(body["motion"])
@@ -157,17 +169,22 @@ def test_approve_reject_revalidate_over_zenoh(served_run):
         motion.content_hash(),
         "mock",
         speed,
+        "mocky",
     )
     assert body["candidate"]["state"] == "approved"
+    assert (ticket.robot, ticket.run, ticket.settle_s) == ("mocky", "grun", 1.0)
+    assert ticket.episode_s == 2.5  # the run's T: what the gate validated and a bridge plays
+    ok, why = ask(session, "approve", candidate=cid, target="mock", speed=speed)
+    assert not ok and "name the robot" in why
 
-    ok, why = ask(session, "approve", candidate=cid, target="mock", speed=0.9)
+    ok, why = ask(session, "approve", candidate=cid, target="mock", robot="mocky", speed=0.9)
     assert not ok and "above the gate's maximum 0.5" in why
-    ok, why = ask(session, "approve", candidate="nobody", target="mock", speed=0.25)
+    ok, why = ask(session, "approve", candidate="nobody", target="mock", robot="mocky", speed=0.25)
     assert not ok and "no candidate 'nobody'" in why
 
     ok, body = ask(session, "reject", candidate=cid, reason="looks risky")
     assert ok and body["candidate"]["state"] == "rejected"
-    ok, why = ask(session, "approve", candidate=cid, target="mock", speed=speed)
+    ok, why = ask(session, "approve", candidate=cid, target="mock", robot="mocky", speed=speed)
     assert not ok and "cannot become 'approved'" in why
 
     ok, body = ask(session, "revalidate", candidate=cid)
@@ -175,7 +192,7 @@ def test_approve_reject_revalidate_over_zenoh(served_run):
         ok and body["candidate"]["state"] == "validating" and body["candidate"]["verdict"] is None
     )
     assert body["candidate"]["speeds"] == []  # the old verdicts per speed are gone too
-    ok, why = ask(session, "approve", candidate=cid, target="mock", speed=speed)
+    ok, why = ask(session, "approve", candidate=cid, target="mock", robot="mocky", speed=speed)
     assert not ok  # not validated again yet
 
 
@@ -224,6 +241,18 @@ def test_gate_cli_offline_and_the_study(tmp_path, served_run):
         'format = "dualsim.reality/1"\nname = "my-nao"\nengine = "mujoco"\n'
         "[servo]\nstiffness_scale = 0.8\n[contacts]\nrobot_ground = 0.6\n"
     )
+    # A study stores its plays: not while the evolver, the store's one writer, holds it.
+    refused = subprocess.run(
+        [
+            *(str(BIN / "dualsim-gate"), "study", "--db", str(db), "--speed", "0.25"),
+            *("--reality", str(own), "-l", free_endpoint()),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert refused.returncode == 2 and "in use by another evolver" in refused.stderr
+    stop_evolver(EVOLVERS[db])
     result = studied_json(db, "--repeats", "2", "--reality", str(own), "--reality", "soft-foam-mat")
     rows = result["rows"]
     names = ("my-nao", "soft-foam-mat")
@@ -237,7 +266,6 @@ def test_gate_cli_offline_and_the_study(tmp_path, served_run):
             if r["total"]:
                 lo, hi = r["ci95"]
                 assert lo <= r["rate"] <= hi and r["rate"] == r["hits"] / r["total"]
-    # The run goes on meanwhile: the study sees what was there between the two lists.
     after = listed_json(db)
     judged = [sum(1 for c in cs if c["verdict"]) for cs in (candidates, after)]
     (top,) = result["ceiling"]  # what no gate could beat, from the same plays
@@ -294,6 +322,7 @@ def test_an_ablation_plays_each_difference_left_out_as_a_study_of_that_file_woul
     with RunStore(db) as store:
         assert GateStore(store).studies() == []
 
+    stop_evolver(EVOLVERS[db])  # a study stores its plays: the store to itself
     studied_json(db, "--repeats", "1", "--reality", str(bare))
     with RunStore(db) as store:
         plays, _ = judged_plays(GateStore(store), {("bare", 0.25)})
@@ -397,7 +426,7 @@ def test_outcomes_from_a_bridge_are_stored_with_the_candidate(served_run):
         for s in v["speeds"]
         if s["verdict"] == "validated" and s["speed"] <= 0.5
     )
-    ok, body = ask(session, "approve", candidate=cid, target="mock", speed=speed)
+    ok, body = ask(session, "approve", candidate=cid, target="mock", speed=speed, robot="mocky")
     assert ok, body
     arrived = threading.Event()
     sub = session.declare_subscriber(
@@ -422,6 +451,7 @@ def test_outcomes_from_a_bridge_are_stored_with_the_candidate(served_run):
             "torso past 45 deg" if state == "fell" else "",
             1.0,
             Summary(duration_s=2.0),
+            ticket=body["ticket"]["nonce"],
         )
         session.put(key, out.encode())
     session.put(key, b"garbage is logged, not fatal")
@@ -452,9 +482,28 @@ def test_outcomes_kept_by_a_bridge_reach_the_store_when_it_comes_up(served_run):
     from models.wire.robot_protocol import Outcome, Summary
 
     db, session, updates = served_run
-    cid = next(iter(_latest(updates)))
+    cid, speed = next(
+        (c, s["speed"])
+        for c, v in _latest(updates).items()
+        for s in v["speeds"]
+        if s["verdict"] == "validated" and s["speed"] <= 0.5
+    )
+    ok, body = ask(session, "approve", candidate=cid, target="mock", speed=speed, robot="away")
+    assert ok, body
+    nonce = body["ticket"]["nonce"]
     kept = Outcome(
-        "late1", "away", cid, "0" * 64, "mock", 0.25, "aborted", 0.4, "e-stop: test", 1.0, Summary()
+        "late1",
+        "away",
+        cid,
+        "0" * 64,
+        "mock",
+        speed,
+        "aborted",
+        0.4,
+        "e-stop",
+        1.0,
+        Summary(),
+        nonce,
     )
 
     def answer(query: zenoh.Query) -> None:
@@ -500,11 +549,13 @@ def test_the_speed_ramp_opens_per_robot_on_transfers_through_the_gate_verbs(serv
     assert ok, body
     assert body["ticket"]["robot"] == "r1"
     motion_hash = body["ticket"]["motion_hash"]
+    tickets = {0.25: body["ticket"]["nonce"]}
 
     def report(execution: str, speed: float, state: str) -> None:
         out = Outcome(
-            execution, "r1", cid, motion_hash, "mock", speed, state, 1.0, "", 1.0, Summary()
-        )
+            execution, "r1", cid, motion_hash, "mock", speed, state, 1.0, "", 1.0, Summary(),
+            tickets[speed],
+        )  # fmt: skip
         session.put(ROBOT_OUTCOME.build(robot="r1", execution=execution), out.encode())
         deadline = time.monotonic() + 30
         while True:  # stored, and the candidate moved on to the outcome's state
@@ -519,6 +570,7 @@ def test_the_speed_ramp_opens_per_robot_on_transfers_through_the_gate_verbs(serv
     report("r1-a", 0.25, "transferred")
     ok, body = ask(session, "approve", candidate=cid, target="mock", speed=0.3, robot="r1")
     assert ok, body
+    tickets[0.3] = body["ticket"]["nonce"]
     ok, why = ask(session, "approve", candidate=cid, target="mock", speed=0.3, robot="r2")
     assert not ok and "not yet open on r2's ramp" in why
     report("r1-b", 0.3, "fell")

@@ -36,6 +36,7 @@ from models.wire.keys import (
     ROBOT_EXECUTE,
     ROBOT_HEARTBEAT,
     ROBOT_OUTCOME,
+    ROBOT_OUTCOME_ACK,
     ROBOT_POSTURE,
     ROBOT_STATE,
 )
@@ -48,8 +49,8 @@ from nao_bridge.stopper import Stopper
 from tools.doubles.robot_stack import RobotStack, arm_swing, stop_timing, wait_for
 
 J = {n: i for i, n in enumerate(JOINT_NAMES)}
-#: The bridge plays 1 s of motion time (so 2 s at speed 0.5) and watches 0.2 s after.
-BRIDGE = ("--episode", "1.0", "--settle", "0.2")
+#: The tickets play 1 s of motion time (so 2 s at speed 0.5) and watch 0.2 s after.
+PLAYBACK = {"episode_s": 1.0, "settle_s": 0.2}
 
 
 def bow() -> Motion:
@@ -130,7 +131,7 @@ def test_the_summary_compares_the_timeline_with_the_measurements():
 
 @pytest.fixture(scope="module")
 def stack(tmp_path_factory):
-    with RobotStack(tmp_path_factory.mktemp("bridge"), bridge_args=BRIDGE) as s:
+    with RobotStack(tmp_path_factory.mktemp("bridge"), **PLAYBACK) as s:
         yield s
 
 
@@ -170,6 +171,8 @@ def _requests(stack: RobotStack) -> list[tuple[str, bytes, str, str]]:
     altered = Motion(m.keyframes, m.durations * 1.01)
     unticketed = msgpack.unpackb(ExecuteRequest(m, good, "mock", 0.5).encode())
     del unticketed["ticket"]
+    taken_back = stack.ticket(m, 0.5)
+    stack.revoke(taken_back, "the operator rejected cand-1")
     return [
         ("unticketed", msgpack.packb(unticketed), "malformed", "missing field 'ticket'"),
         ("tampered", ExecuteRequest(m, tampered, "mock", 0.5).encode(), "ticket", "does not verify"),
@@ -180,6 +183,9 @@ def _requests(stack: RobotStack) -> list[tuple[str, bytes, str, str]]:
         ("wrong target", ExecuteRequest(m, good, "nao", 0.5).encode(), "target", "drives the 'mock' robot"),
         ("other robot", ExecuteRequest(m, stack.ticket(m, 0.5, robot="nao-7"), "mock", 0.5).encode(), "ticket", "for robot 'nao-7'"),
         ("other speed", ExecuteRequest(m, good, "mock", 0.4).encode(), "ticket", "for speed 0.5, not 0.4"),
+        ("taken back", ExecuteRequest(m, taken_back, "mock", 0.5).encode(), "ticket", "says: the operator rejected"),
+        ("no evolver", ExecuteRequest(m, stack.ticket(m, 0.5, run="gone"), "mock", 0.5).encode(), "ticket", "did not confirm"),
+        ("too long", ExecuteRequest(m, stack.ticket(m, 0.5, episode_s=6.0), "mock", 0.5).encode(), "ticket", "--max-episode of 5"),
         ("too fast", ExecuteRequest(m, stack.ticket(m, 0.8), "mock", 0.8).encode(), "speed", "maximum of 0.5"),
         ("joint too fast", ExecuteRequest(fast_kick(), stack.ticket(fast_kick(), 0.5), "mock", 0.5).encode(), "velocity", "RHipPitch would reach"),
         ("garbage", b"\x00\xff garbage", "malformed", "not MessagePack"),
@@ -460,6 +466,7 @@ def test_fuzz_on_every_key_gets_answers_and_never_moves_the_robot(stack, payload
         for key in (ROBOT_HEARTBEAT, ROBOT_ESTOP, ROBOT_STATE, ROBOT_EXECUTE, ROBOT_POSTURE):
             stack.session.put(key.build(**name), payload)
         stack.session.put(ROBOT_OUTCOME.build(execution="x", **name), payload)
+        stack.session.put(ROBOT_OUTCOME_ACK.build(execution="x", **name), payload)
         list(
             stack.session.get(
                 ROBOT_OUTCOME.build(execution="x", **name), payload=payload, timeout=2
@@ -496,9 +503,12 @@ def test_if_the_bridge_dies_the_robot_stops_within_a_moment(robot):
 
 
 def test_a_finished_execution_leaves_nothing_for_a_restarted_bridge_to_report(robot):
+    """Once the evolver (here the stack) has acknowledged the final outcome."""
     reply = robot.execute(arm_swing(), 0.5)
     assert robot.final_outcome(reply.execution).state == "transferred"
     robot.wait_state(lambda s: not s.busy, "the bridge to finish its books")
+    outbox = robot.workdir / f"{robot.robot}.outcomes"
+    wait_for(lambda: not list(outbox.glob("*.outcome")), "the acknowledged outcome forgotten")
     robot.kill_bridge()
     robot.start_bridge()
     late = list(robot.session.get(ROBOT_OUTCOME.wildcard(robot=robot.robot), timeout=5))
@@ -557,7 +567,9 @@ def test_the_bridge_command_refuses_bad_options(tmp_path):
 
 @pytest.fixture
 def killable(tmp_path):
-    with RobotStack(tmp_path, bridge_args=(*BRIDGE, "--on-stop", "relax"), mock_process=True) as s:
+    with RobotStack(
+        tmp_path, bridge_args=("--on-stop", "relax"), mock_process=True, **PLAYBACK
+    ) as s:
         s.heartbeats(True)
         yield s
 
@@ -697,8 +709,8 @@ def test_an_execution_reports_what_it_cost_the_robot_per_joint(robot):
 @pytest.mark.world
 def test_a_hot_joint_refuses_executions_with_its_name_and_the_state_says_so(tmp_path):
     """The mock's motors sit at 30 deg C: with a limit of 25 every joint is too hot."""
-    args = (*BRIDGE, "--max-joint-temperature", "25")
-    with RobotStack(tmp_path, bridge_args=args) as stack:
+    args = ("--max-joint-temperature", "25")
+    with RobotStack(tmp_path, bridge_args=args, **PLAYBACK) as stack:
         stack.heartbeats(True)
         state = stack.wait_state(lambda s: s if s.health else None, "the state's health")
         assert state.hottest_joint in JOINT_NAMES and state.max_temperature >= 29.0
@@ -716,8 +728,8 @@ def test_a_hot_joint_refuses_executions_with_its_name_and_the_state_says_so(tmp_
 
 @pytest.mark.world
 def test_falls_in_the_last_hour_refuse_executions_and_survive_a_killed_bridge(tmp_path):
-    args = (*BRIDGE, "--max-falls-per-hour", "1")
-    with RobotStack(tmp_path, bridge_args=args) as stack:
+    args = ("--max-falls-per-hour", "1")
+    with RobotStack(tmp_path, bridge_args=args, **PLAYBACK) as stack:
         stack.heartbeats(True)
         reply = stack.execute(bow(), 0.5)
         assert stack.final_outcome(reply.execution).state == "fell"

@@ -38,8 +38,9 @@ from tui.views.robot import Figure
 pytestmark = [pytest.mark.world, pytest.mark.asyncio, pytest.mark.timeout(600)]
 
 #: A run that has validated candidates within seconds; a bridge whose maximum speed is
-#: below the gate's (so the console must offer the bridge's), whose motion lasts 1.5 s, and whose
-#: dead-man allows 3 s, so a loaded test machine does not abort a motion under test.
+#: below the gate's (so the console must offer the bridge's), which plays what the tickets
+#: name (the run's 5 s of motion time and the gate's settle), and whose dead-man allows 3 s,
+#: so a loaded test machine does not abort a motion under test.
 #: The falls per hour before the fall test's own bridge refuses executions (the shared
 #: bridge's limit is far above what all the tests together make the robot fall).
 FALL_LIMIT = 5
@@ -51,7 +52,7 @@ SETTINGS = DemoSettings(
     primary_workers=1,
     nice=0,
     bridge_args=(
-        *("--max-speed", "0.4", "--episode", "1.5", "--settle", "0.5"),
+        *("--max-speed", "0.4"),
         *("--heartbeat-timeout", "3"),
         *("--max-falls-per-hour", "1000"),
     ),
@@ -497,7 +498,7 @@ def another_bridge(
         [
             *(sys.executable, "-m", "nao_bridge.cli", "--naoqi", naoqi or stack.naoqi_url),
             *("--robot", robot, "--ticket-key", str(key), "--state-dir", str(state)),
-            *("--episode", "1.5", "--heartbeat-timeout", "3"),
+            *("--heartbeat-timeout", "3"),
             *("-l", endpoint, "-e", stack.evolver_endpoint, *args),
         ],
         stdout=subprocess.DEVNULL,
