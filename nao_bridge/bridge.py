@@ -8,6 +8,11 @@
   :meth:`Bridge.handle_execute` moves the robot, and its ticket is then used up.
 - ``estop`` (put or query) and a lost operator heartbeat finish the execution at once
   and hand the ``killAll`` to a stopper thread, so a stop never waits behind anything.
+  The e-stop latches (:mod:`nao_bridge.latch`): it is set under the lock admission
+  checks it under, so nothing admitted after it starts, and everything is refused
+  until a console resets it on ``reset`` (which moves nothing).
+- ``posture``: ticketed posture commands (:mod:`nao_bridge.posture`); an e-stop cancels
+  one under way.
 - ``outcome/<execution>``: see :mod:`nao_bridge.outcome_board`; an execution a killed bridge
   left running is reported as aborted when it restarts (:mod:`nao_bridge.journal`).
 """
@@ -18,13 +23,12 @@ import logging
 import threading
 import time
 import uuid
-from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
 import zenoh
 
-from models.gate.tickets import TicketError, UsedNonces, verify
+from models.gate.tickets import PostureTicket, TicketError, UsedNonces, verify
 from models.motion.speed import Playback
 from models.motion.timeline import Timeline
 from models.robot.joints import JOINT_NAMES
@@ -34,31 +38,32 @@ from models.wire.keys import (
     ROBOT_EXECUTE,
     ROBOT_HEARTBEAT,
     ROBOT_POSTURE,
+    ROBOT_RESET,
     ROBOT_STATE,
     ROBOT_TOKEN,
 )
 from models.wire.robot_protocol import (
     Accepted,
-    EstopAck,
     ExecuteRequest,
-    Heartbeat,
     Refused,
-    RobotState,
 )
 from nao_bridge.config import BridgeConfig
 from nao_bridge.deadman import DeadMan
 from nao_bridge.estop import EstopKey
 from nao_bridge.execution import Execution
-from nao_bridge.health import FallLog, hottest
+from nao_bridge.health import FallLog
 from nao_bridge.health import refusal as health_refusal
 from nao_bridge.journal import Journal
+from nao_bridge.latch import EstopLatch
 from nao_bridge.naoqi import LinkDown, NaoqiError, NaoqiLink
 from nao_bridge.outcome_board import OutcomeBoard
 from nao_bridge.player import Player
 from nao_bridge.posture import PostureDesk
 from nao_bridge.reader import Reader, Reading
 from nao_bridge.safety import Refusal, check_speed, check_velocity
+from nao_bridge.state_message import robot_state
 from nao_bridge.stopper import Stopper
+from nao_bridge.stopping import Stopping
 from runtime.inbox import Inbox
 from runtime.throttle import Throttle
 
@@ -67,7 +72,7 @@ log = logging.getLogger("bridge")
 REPORT_WAIT_S = 1.0
 
 
-class Bridge:
+class Bridge(Stopping):
     def __init__(self, session: zenoh.Session, link: NaoqiLink, config: BridgeConfig) -> None:
         self.session, self.link, self.config = session, link, config
         self.reader = Reader(link, config.fall_tilt_deg)
@@ -82,6 +87,7 @@ class Bridge:
         self.outcomes = OutcomeBoard(session, config.robot)
         self.journal = Journal(config.journal)
         self.falls = FallLog(config.falls)
+        self.latch = EstopLatch(config.latch)
         #: Whether the last reading was fallen (None before the first: a robot found
         #: lying at start is not a new fall).
         self._was_fallen: bool | None = None
@@ -96,12 +102,7 @@ class Bridge:
         self._posture_inbox = Inbox(session, "posture")
         self._posture_running = False
         self.posture = PostureDesk(
-            link,
-            config.robot,
-            config.posture_max_speed,
-            self._admit_posture,
-            self._end_posture,
-            self.deadman.lost,
+            link, config, self._admit_posture, self._end_posture, self._posture_stop
         )
         self._complain = Throttle(log.warning)
         self._estop = EstopKey(self.emergency_stop, self._complain)
@@ -131,6 +132,7 @@ class Bridge:
         for thread in self._threads:
             thread.start()
         self._inbox.add(ROBOT_EXECUTE.build(**name), self.handle_execute)
+        self._inbox.add(ROBOT_RESET.build(**name), self.handle_reset)
         self._inbox.start()
         self._posture_inbox.add(ROBOT_POSTURE.build(**name), self.posture.handle)
         self._posture_inbox.start()
@@ -224,7 +226,12 @@ class Bridge:
     def _check_free(self, what: str) -> Reading:
         """No execution, stop or posture command under way; NAOqi reachable (the reading
         checked is returned, so later checks judge the same one); an operator holding the
-        dead-man."""
+        dead-man; and no e-stop latched."""
+        if self.latch.reason:
+            raise Refusal(
+                "estop",
+                f"the e-stop is latched ({self.latch.reason}): reset it from a console first",
+            )
         ex = self._current
         if ex is not None and self._busy():
             raise Refusal("busy", f"execution {ex.id} is still running")
@@ -250,10 +257,16 @@ class Bridge:
         if last is not None and last.finished:
             last.reported.wait(REPORT_WAIT_S)
 
-    def _admit_posture(self) -> None:
+    def _admit_posture(self, ticket: PostureTicket) -> None:
+        """Admit a posture command whose ticket verified: the robot free, then the
+        ticket used up before anything moves."""
         self._let_last_report()
         with self._lock:
             self._check_free("command a posture")
+            try:
+                self.nonces.claim(ticket)
+            except TicketError as exc:
+                raise Refusal("ticket", str(exc)) from None
             self._posture_running = True
 
     def _end_posture(self) -> None:
@@ -296,46 +309,10 @@ class Bridge:
         self._report(ex, final=True)
         log.info("execution %s: %s %s", ex.id, ex.state, ex.reason)
 
-    # --- stopping ------------------------------------------------------------------------
-
-    def emergency_stop(
-        self, reason: str, stopped: Callable[[EstopAck], None] | None = None
-    ) -> None:
-        """Stop now; ``stopped`` is called with the acknowledgement once the robot has
-        been told to stop."""
-        with self._lock:
-            ex = self._current
-        aborted = ex is not None and ex.finish("aborted", f"e-stop: {reason}")
-        ack = EstopAck(self.config.robot, aborted, ex.id if aborted and ex is not None else "")
-        relax = aborted and self.config.play.relax_on_stop
-        self.stopper.request(relax, None if stopped is None else lambda: stopped(ack))
-        log.warning("e-stop (%s)", reason)
-
-    def _stop(self, ex: Execution, state: str, reason: str) -> bool:
-        """Finish ``ex`` and have the stopper halt the robot at once."""
-        if not ex.finish(state, reason):
-            return False
-        self.stopper.request(state == "aborted" and self.config.play.relax_on_stop)
-        return True
-
     def _busy(self) -> bool:
         """An execution runs until its final outcome has gone out."""
         ex = self._current
         return ex is not None and not ex.reported.is_set()
-
-    def _on_heartbeat(self, sample: zenoh.Sample) -> None:
-        try:
-            beat = Heartbeat.decode(sample.payload.to_bytes())
-        except MessageError as exc:
-            self._complain("heartbeat", f"malformed heartbeat ignored: {exc}")
-            return
-        self.deadman.beat(beat.operator)
-
-    def _watch(self, ex: Execution) -> None:
-        """The dead-man: no heartbeat for longer than the timeout ends the execution."""
-        lost = self.deadman.lost()
-        if lost:
-            self._stop(ex, "aborted", lost)
 
     # --- state and outcomes ---------------------------------------------------------------
 
@@ -365,7 +342,7 @@ class Bridge:
                         self._stop(
                             ex, "fell", f"the robot fell (torso tilt {reading.tilt:.0f} deg)"
                         )
-            self._state_pub.put(self._state(reading, ex, seq).encode())
+            self._state_pub.put(self._state(reading, ex, seq))
             seq += 1
             next_t += period
             if time.monotonic() - next_t > 0.1:
@@ -382,38 +359,14 @@ class Bridge:
             self._complain("naoqi", f"state read failed: {exc}")
             return None
 
-    def _state(self, reading: Reading | None, ex: Execution | None, seq: int) -> RobotState:
+    def _state(self, reading: Reading | None, ex: Execution | None, seq: int) -> bytes:
         running = ex is not None and self._busy()
+        health = self._health(reading) if reading is not None else ""
         age = self.deadman.age()
-        return RobotState(
-            robot=self.config.robot,
-            target=self.config.target,
-            time=time.time(),
-            seq=seq,
-            connected=reading is not None,
-            joints=[] if reading is None else reading.joints.tolist(),
-            stiffness=[] if reading is None else np.clip(reading.stiffness, 0, 1).tolist(),
-            imu=[] if reading is None else reading.imu.tolist(),
-            tilt=0.0 if reading is None else reading.tilt,
-            fallen=reading is not None and reading.fallen,
-            busy=running,
-            execution=ex.id if running and ex is not None else "",
-            progress=ex.progress() if running and ex is not None else 0.0,
-            heartbeat_age=-1.0 if age is None else age,
-            max_speed=self.config.max_speed,
-            **self._health_fields(reading),
-        )
-
-    def _health_fields(self, reading: Reading | None) -> dict:
-        if reading is None:
-            return {}
-        joint, temperature = hottest(reading.temperature)
-        return {
-            "hottest_joint": joint,
-            "max_temperature": temperature,
-            "falls_last_hour": self.falls.last_hour(),
-            "health": self._health(reading),
-        }
+        return robot_state(
+            self.config, reading, ex if running else None, seq, age, health,
+            self.falls.last_hour(), self.latch.reason,
+        ).encode()  # fmt: skip
 
     def _report(self, ex: Execution, final: bool) -> None:
         payload = ex.outcome(final).encode()

@@ -8,7 +8,10 @@ restarted bridge cannot honour a ticket twice; the execution under way is kept i
 ``<robot>.running.json`` there, so one cut short by a killed bridge is reported as
 aborted when it restarts, and every fall it saw in ``<robot>.falls``: executions are
 refused while a joint is hotter than ``--max-joint-temperature`` or after
-``--max-falls-per-hour`` falls in the last hour.
+``--max-falls-per-hour`` falls in the last hour. A latched e-stop is kept in
+``<robot>.estop`` until a console resets it. ``--target`` is checked against the robot
+itself (the mock robot answers as the mock, a NAO as a NAO): a bridge whose robot
+disagrees stops with an error, as does one started for a robot another bridge serves.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ import zenoh
 from models.errors import InputError
 from models.gate.tickets import load_key
 from models.motion.speed import SETTLE_S
+from models.robot.identity import WrongRobot
 from models.vocab import TARGETS
 from models.wire.keys import ROBOT_TOKEN
 from nao_bridge.bridge import Bridge
@@ -31,6 +35,7 @@ from nao_bridge.config import BridgeConfig
 from nao_bridge.health import HealthLimits
 from nao_bridge.naoqi import Credentials, NaoqiLink
 from nao_bridge.player import PlayConfig
+from nao_bridge.presence import refuse_if_served
 from runtime.cli import run_command
 from runtime.logs import exit_now, setup_logging
 from runtime.process import add_exit_with_parent, stop_event
@@ -39,6 +44,8 @@ from runtime.zenoh_cli import add_zenoh_arguments, zenoh_options
 PROG = "dualsim-bridge"
 
 log = logging.getLogger("bridge")
+#: How often the main loop looks at the robot's answer to what it is (s).
+WATCH_S = 0.2
 
 #: (flag, attribute, lowest, highest) for every numeric setting.
 RANGES = (
@@ -158,6 +165,7 @@ def configure(args: argparse.Namespace) -> tuple[BridgeConfig, Credentials | Non
         nonces=state_dir / f"{args.robot}.nonces.json",
         journal=state_dir / f"{args.robot}.running.json",
         falls=state_dir / f"{args.robot}.falls",
+        latch=state_dir / f"{args.robot}.estop",
         health=HealthLimits(args.max_joint_temperature, args.max_falls_per_hour),
         max_speed=args.max_speed,
         posture_max_speed=args.posture_max_speed,
@@ -183,22 +191,28 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def serve(args: argparse.Namespace) -> int:
+    """Serve until stopped; refuse to start for a robot another bridge serves, and stop
+    (exit 2) once the robot on ``--naoqi`` answers that it is not ``--target``."""
     config, credentials = configure(args)
     zconfig = zenoh_options(args).apply(zenoh.Config)
     stop = stop_event(args.exit_with_parent)
-    link = NaoqiLink(args.naoqi, credentials)
-    link.start()
-    try:
-        with zenoh.open(zconfig) as session:
+    link = NaoqiLink(args.naoqi, credentials, target=config.target)
+    with zenoh.open(zconfig) as session:
+        refuse_if_served(session, config.robot)
+        link.start()
+        try:
             bridge = Bridge(session, link, config)
             bridge.start()
             try:
-                stop.wait()
+                while not stop.wait(WATCH_S) and not link.refused.is_set():
+                    pass
             finally:
                 bridge.close()
-    finally:
-        link.close()
-        log.info("stopped")
+        finally:
+            link.close()
+            log.info("stopped")
+    if link.refused.is_set():
+        raise WrongRobot(link.refused_why)
     return 0
 
 

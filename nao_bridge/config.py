@@ -33,3 +33,5 @@ class BridgeConfig:
     health: HealthLimits = field(default_factory=HealthLimits)
     #: Where the falls the bridge saw are kept (see nao_bridge.health); None: in memory.
     falls: Path | None = None
+    #: Where a latched e-stop is kept (see nao_bridge.latch); None: in memory.
+    latch: Path | None = None

@@ -5,6 +5,10 @@ A background thread connects, and reconnects whenever the link drops (qi's
 reboots or a mock that is restarted is picked up again by itself. NAOqi 2.8+ robots
 want an authenticated connection (``tcps://<robot>:9503``, a user and a token); give
 :class:`Credentials` and the session presents them.
+
+Given the target it was started for, the link asks every robot it connects to what it
+is (:mod:`models.robot.identity`) and uses none that disagrees: it stops and says why
+(:attr:`NaoqiLink.refused`), so a NAO is never driven as the mock.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ from typing import Any, TypeVar
 import qi
 
 from models.errors import InputError
+from models.robot.identity import MOCK_MARK, WrongRobot, check_target, kind_of
 
 log = logging.getLogger("bridge")
 T = TypeVar("T")
@@ -78,11 +83,21 @@ class Services:
 
 class NaoqiLink:
     def __init__(
-        self, url: str, credentials: Credentials | None = None, retry_s: float = 0.5
+        self,
+        url: str,
+        credentials: Credentials | None = None,
+        retry_s: float = 0.5,
+        target: str | None = None,
     ) -> None:
+        """``target``: what the robot must answer it is ("mock" or "nao"); None: not asked."""
         self.url = url
         self.credentials = credentials
         self.retry_s = retry_s
+        self.target = target
+        #: Set, with the reason in ``refused_why``, once a robot that is not ``target``
+        #: answered: the link has stopped for good.
+        self.refused = threading.Event()
+        self.refused_why = ""
         self._lock = threading.Lock()
         self._session: Any = None
         self._services: Services | None = None
@@ -149,6 +164,11 @@ class NaoqiLink:
         while not self._closed.is_set():
             try:
                 self._connect()
+            except WrongRobot as exc:
+                self.refused_why = str(exc)
+                log.error("%s", exc)
+                self.refused.set()
+                return
             except RuntimeError as exc:
                 if not reported:
                     log.warning("cannot reach NAOqi at %s (%s); retrying", self.url, exc)
@@ -171,7 +191,9 @@ class NaoqiLink:
             motion = session.service("ALMotion")
             memory = session.service("ALMemory")
             posture = session.service("ALRobotPosture")
-        except RuntimeError:
+            if self.target is not None:
+                check_target(_kind(memory, motion), self.target, self.url)
+        except (RuntimeError, WrongRobot):
             session.close()
             raise
         with self._lock:
@@ -192,6 +214,12 @@ class NaoqiLink:
         self.connected_event.clear()
         if session is not None:
             session.close()
+
+
+def _kind(memory: Any, motion: Any) -> str:
+    """What the robot says it is (RuntimeError if the link fails while asking)."""
+    marked = MOCK_MARK in memory.getDataList(MOCK_MARK)
+    return kind_of(memory.getData(MOCK_MARK) if marked else None, motion.getRobotConfig())
 
 
 def _is_connected(session: Any) -> bool:

@@ -12,6 +12,11 @@ postpones a motion task whose joints another task has booked, "Motion task", cas
 If the robot is not at the timeline's start (StandInit) it first goes there with
 ALRobotPosture at a low speed. After the motion the robot is watched for
 ``settle_s`` more before the execution counts as transferred.
+
+No joint is ever asked for more than the execution's speed fraction of its NAO limit
+(nor more than the bridge's ``max_fraction``): not by the lead-in, and not when the
+robot has fallen behind the timeline (a stalled bridge or link) and catches up. A
+motion whose slowed timeline would need more plays its fastest stretches at that cap.
 """
 
 from __future__ import annotations
@@ -131,11 +136,12 @@ class Player:
             JOINT_NAMES[int(off.argmax())],
             off.max(),
         )
+        lead_in = min(self.config.lead_in_speed, self.cap(ex))
         with self._feed_lock:
             if ex.finished:
                 return
             call = self.link.call(
-                lambda s: s.posture.goToPosture("StandInit", self.config.lead_in_speed, _async=True)
+                lambda s: s.posture.goToPosture("StandInit", lead_in, _async=True)
             )
             self._calls.append(call)
         while not ex.finished and not call.isFinished():
@@ -184,7 +190,7 @@ class Player:
                 travel = np.maximum(travel, np.abs(target - reading.joints))
             span = max(ahead - tau, self.config.stream_every_s)
             need = float(np.max(travel / (span * MAX_VELOCITY)))
-            fraction = min(max(SPEED_MARGIN * need, MIN_FRACTION), self.config.max_fraction)
+            fraction = min(max(SPEED_MARGIN * need, MIN_FRACTION), self.cap(ex))
             angles = target.tolist()
             call = self.link.call(
                 lambda s: s.motion.setAngles(NAMES, angles, fraction, _async=True)
@@ -192,6 +198,11 @@ class Player:
             self._check_landed()
             self._calls.append(call)
         return ahead
+
+    def cap(self, ex: Execution) -> float:
+        """The highest speed fraction any command of ``ex`` may carry: its speed, within
+        the bridge's joint speed cap."""
+        return min(ex.speed, self.config.max_fraction)
 
     def _check_landed(self) -> None:
         """Raise on any call that landed with an error; keep those still on their way

@@ -1,5 +1,5 @@
-"""The console's two questions: confirm a run on the real NAO, and why a candidate is
-rejected. Neither takes free text, so the e-stop key (space) stays the e-stop."""
+"""The console's questions: confirm a run on the real NAO (or an e-stop's reset), and why
+a candidate is rejected. Neither takes free text, so the e-stop key (space) stays the e-stop."""
 
 from __future__ import annotations
 
@@ -21,21 +21,22 @@ REJECT_REASONS = (
 
 
 class ConfirmNao(ModalScreen[bool]):
-    """``y`` runs the motion on the real robot; anything else in the bindings cancels."""
+    """``y`` says yes (runs the motion on the real robot, or what ``yes`` names); anything
+    else in the bindings cancels."""
 
     BINDINGS: ClassVar[list[BindingType]] = [
         Binding("y", "answer(True)", "Yes, run it"),
         Binding("n,escape", "answer(False)", "No"),
     ]
 
-    def __init__(self, question: str) -> None:
+    def __init__(self, question: str, yes: str = "run it on the robot") -> None:
         super().__init__()
-        self._question = question
+        self._question, self._yes = question, yes
 
     def compose(self) -> ComposeResult:
         with Vertical(id="dialog"):
             yield Static(self._question, id="dialog-question")
-            yield Static("[b]y[/] run it on the robot · [b]n[/] cancel · [b]space[/] E-STOP")
+            yield Static(f"[b]y[/] {self._yes} · [b]n[/] cancel · [b]space[/] E-STOP")
 
     def action_answer(self, yes: bool) -> None:
         self.dismiss(yes)

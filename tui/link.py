@@ -20,6 +20,7 @@ import zenoh
 from textual.message import Message
 
 from models.errors import InputError
+from models.gate.tickets import PostureTicket
 from models.wire.candidates import CandidateView, GateReply, GateRequest
 from models.wire.evaluation import decode_error
 from models.wire.keys import (
@@ -27,6 +28,7 @@ from models.wire.keys import (
     ROBOT_EXECUTE,
     ROBOT_OUTCOME,
     ROBOT_POSTURE,
+    ROBOT_RESET,
     ROBOT_STATE,
     ROBOT_TOKEN,
     RUN_CANDIDATE,
@@ -35,7 +37,14 @@ from models.wire.keys import (
     RUN_STATUS,
     WORKER_TOKEN,
 )
-from models.wire.posture import PostureDone, PostureRequest
+from models.wire.posture import (
+    POSTURE_VERB,
+    PostureDone,
+    PostureRequest,
+    PostureTicketRequest,
+    decode_posture_ticket,
+)
+from models.wire.reset import EstopReset, ResetDone
 from models.wire.robot_protocol import (
     Accepted,
     Estop,
@@ -59,6 +68,7 @@ from tui.messages import (
     OutcomeSeen,
     PostureAnswered,
     ProgressMade,
+    ResetAnswered,
     RobotPresence,
     RobotStateSeen,
     StatusReply,
@@ -287,6 +297,29 @@ class Link:
         key = ROBOT_EXECUTE.build(robot=robot)
         answer = self._ask_robot(key, request.encode(), Accepted.decode, REQUEST_TIMEOUT_S)
         return ExecutionAnswered(robot, candidate, *answer)
+
+    def posture_ticket(self, request: PostureTicketRequest) -> tuple[PostureTicket | None, str]:
+        """(the evolver's ticket for a posture command, "") or (None, why there is none)."""
+        if not self.run or self._session is None:
+            return None, "no evolver found to issue a posture ticket"
+        key = RUN_GATE.build(run=self.run, verb=POSTURE_VERB)
+        try:
+            replies = list(
+                self._session.get(key, payload=request.encode(), timeout=REQUEST_TIMEOUT_S)
+            )
+            for reply in replies:
+                if reply.ok is not None:
+                    return decode_posture_ticket(reply.ok.payload.to_bytes()), ""
+                return None, decode_error(reply.result.payload.to_bytes())
+        except (zenoh.ZError, InputError) as exc:
+            return None, str(exc)
+        return None, f"no evolver answered on {key} in {REQUEST_TIMEOUT_S:g} s"
+
+    def reset(self, robot: str) -> ResetAnswered:
+        """Release a robot's latched e-stop (it moves nothing)."""
+        key = ROBOT_RESET.build(robot=robot)
+        payload = EstopReset(self.operator).encode()
+        return ResetAnswered(robot, *self._ask_robot(key, payload, ResetDone.decode, 10.0))
 
     def posture(self, robot: str, request: PostureRequest) -> PostureAnswered:
         """A posture command; the bridge answers once the robot has done it."""

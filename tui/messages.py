@@ -10,6 +10,7 @@ from textual.message import Message
 
 from models.wire.candidates import CandidateView, GateReply
 from models.wire.posture import PostureDone
+from models.wire.reset import ResetDone
 from models.wire.robot_protocol import Accepted, EstopAck, Outcome, RobotState
 from models.wire.telemetry import Progress, Status
 
@@ -96,6 +97,14 @@ class PostureAnswered(Message):
     """The bridge did a posture command (``done``), or refused it (``code``, ``reason``)."""
 
     def __init__(self, robot: str, done: PostureDone | None, code: str, reason: str) -> None:
+        super().__init__()
+        self.robot, self.done, self.code, self.reason = robot, done, code, reason
+
+
+class ResetAnswered(Message):
+    """The bridge released its latched e-stop (``done``), or refused (``code``, ``reason``)."""
+
+    def __init__(self, robot: str, done: ResetDone | None, code: str, reason: str) -> None:
         super().__init__()
         self.robot, self.done, self.code, self.reason = robot, done, code, reason
 

@@ -8,12 +8,13 @@ import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
+from rich.markup import escape
 from textual import work
 
 from models.gate.tickets import Ticket
 from models.motion.keyframes import Motion
 from models.wire.candidates import GateRequest
-from models.wire.posture import PostureRequest
+from models.wire.posture import PostureRequest, PostureTicketRequest
 from models.wire.robot_protocol import ExecuteRequest
 from tui.dialogs import ConfirmNao, RejectReason
 from tui.heartbeat import HEARTBEAT_WAIT_S
@@ -26,6 +27,12 @@ else:
 
 #: How fast the console stands a robot up (fraction of the joints' maximum speed).
 STAND_UP_SPEED = 0.3
+#: The posture keys: (command, posture, what the question on a NAO calls it).
+POSTURE_KEYS = {
+    "stand": ("posture", "StandInit", f"Stand {{}} up (StandInit at speed {STAND_UP_SPEED:g})"),
+    "wake": ("wake", "", "Wake {} up (stiffen it where it is)"),
+    "rest": ("rest", "", f"Rest {{}} (Crouch at speed {STAND_UP_SPEED:g}, then relax)"),
+}
 
 
 class OperatorActions(_Host):
@@ -207,34 +214,71 @@ class OperatorActions(_Host):
 
     def action_stand_up(self) -> None:
         """Go to StandInit (from the floor too: the robot gets up); on a real NAO, asked."""
+        self.action_posture("stand")
+
+    def action_posture(self, key: str) -> None:
+        """A posture key (``stand``, ``wake``, ``rest``): on a real NAO, asked first."""
         robot, kind = self.target, self._target_kind()
         if not kind:
-            self.notify("No robot to stand up: no bridge state seen", severity="warning")
+            self.notify("No robot for a posture command: no bridge state seen", severity="warning")
             return
+        command, posture, what = POSTURE_KEYS[key]
         self._asked_on_a_nao(
             kind,
-            f"Stand the [b red]real NAO[/] [b]{robot}[/] up (StandInit at speed "
-            f"{STAND_UP_SPEED:g})?\nThe robot will move. Clear the space around it.",
-            lambda: self.posture(robot),
+            f"{what.format(f'the [b red]real NAO[/] [b]{robot}[/]')}?\n"
+            "The robot will move. Clear the space around it.",
+            lambda: self.posture(robot, kind, command, posture),
         )
 
     @work(thread=True, group="posture", exit_on_error=False)
-    def posture(self, robot: str) -> None:
-        """Hold the heartbeat for the bridge, ask for StandInit, report what it did."""
+    def posture(self, robot: str, kind: str, command: str, posture: str) -> None:
+        """Ask the evolver for a posture ticket, hold the heartbeat for the bridge, ask it
+        for the posture, report what it did."""
         link = self.link
         if link is None:
             self.post_message(LinkNote("no Zenoh session for a posture command", "error"))
             return
-        self.post_message(LinkNote(f"asking {robot} to stand up (StandInit)", "info"))
+        asked = PostureTicketRequest(robot, kind, command, posture, STAND_UP_SPEED, self._op())
+        ticket, why = link.posture_ticket(asked)
+        if ticket is None:
+            self.post_message(LinkNote(f"no posture ticket for {robot}: {why}", "error"))
+            return
+        what = f"{command} {posture}".strip()
+        self.post_message(LinkNote(f"asking {robot} to {what}", "info"))
         holding = time.monotonic()
         link.heart.hold(robot)
         if not link.heart.await_fresh(robot, holding, HEARTBEAT_WAIT_S):
             self.post_message(LinkNote(f"{robot} does not show our heartbeat; asking anyway"))
-        request = PostureRequest("posture", "StandInit", STAND_UP_SPEED, self._op())
+        request = PostureRequest(command, posture, STAND_UP_SPEED, self._op(), ticket)
         answer = link.posture(robot, request)
         if not self.running_ours():
             link.heart.release()
         self.post_message(answer)
+
+    def action_reset_estop(self) -> None:
+        """Release the target robot's latched e-stop, once the operator confirms."""
+        robot = self._robot()
+        if robot is None or robot.state is None or not robot.state.estop:
+            self.notify("No latched e-stop on the target robot", severity="information")
+            return
+        name = robot.name
+        question = (
+            f"Reset the e-stop of [b]{name}[/] ({escape(robot.state.estop)})?\n"
+            "Nothing moves on a reset; executions and postures can then be asked for again."
+        )
+
+        def confirmed(yes: bool | None) -> None:
+            if yes:
+                self.reset_estop(name)
+
+        self.push_screen(ConfirmNao(question, "reset the e-stop"), confirmed)
+
+    @work(thread=True, group="reset", exit_on_error=False)
+    def reset_estop(self, robot: str) -> None:
+        if self.link is None:
+            self.post_message(LinkNote("no Zenoh session to reset the e-stop with", "error"))
+            return
+        self.post_message(self.link.reset(robot))
 
     async def action_quit(self) -> None:
         if self.link is not None and self.running_ours():

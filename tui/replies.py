@@ -12,6 +12,7 @@ from tui.messages import (
     ExecutionAnswered,
     GateAnswered,
     PostureAnswered,
+    ResetAnswered,
 )
 
 if TYPE_CHECKING:  # the type checker sees the state and views the mixin acts on
@@ -67,12 +68,26 @@ class ReplyHandlers(_Host):
             self.notify(m.reason, title=f"{m.robot} refused ({m.code})", severity="error")
         self.refresh_views("controls")
 
+    def on_reset_answered(self, m: ResetAnswered) -> None:
+        if m.done is not None:
+            was = f" (it was: {m.done.was})" if m.done.was else " (none was latched)"
+            self.note = f"{m.robot}: e-stop reset{was}; nothing moved"
+            self.log_line(self.note, "good")
+        else:
+            self.note = f"{m.robot} refused the e-stop reset ({m.code}): {m.reason}"
+            self.log_line(self.note, "error")
+            self.notify(m.reason, title=f"{m.robot} refused the reset", severity="error")
+        self.refresh_views("controls")
+
     def on_estop_answered(self, m: EstopAnswered) -> None:
         if m.acks:
             names = ", ".join(
                 f"{a.robot} (execution {a.execution})" if a.execution else a.robot for a in m.acks
             )
-            self.note = f"E-STOP acknowledged by {names} in {1000 * m.latency_s:.0f} ms"
+            self.note = (
+                f"E-STOP acknowledged by {names} in {1000 * m.latency_s:.0f} ms; "
+                "latched until reset (ctrl+r)"
+            )
             self.log_line(self.note, "warning")
         else:
             self.note = "E-STOP: no bridge acknowledged it!"

@@ -41,6 +41,8 @@ def _robot(robot: RobotPicture | None, now: float) -> str:
     s = robot.state
     if s is None or robot.silent_for(now) is not None:
         return f"[yellow]●[/] {robot.name}: no state"
+    if s.estop:
+        return f"[b red]● {robot.name} ({s.target}) E-STOP LATCHED (ctrl+r: reset)[/]"
     if not s.connected:
         return f"[b red]● {robot.name}: NAOqi down[/]"
     if s.fallen:

@@ -1,4 +1,6 @@
-"""The gate verbs on Zenoh: ``dualsim/run/<run>/gate/{list,approve,reject,revalidate}``.
+"""The gate verbs on Zenoh: ``dualsim/run/<run>/gate/{list,approve,reject,revalidate}``,
+and ``.../gate/posture``, which issues posture tickets (:mod:`evolver.gate.posture_grant`)
+only here, while the run serves.
 
 Queries are answered from one thread (:class:`runtime.inbox.Inbox`), so decisions
 are taken one at a time and a slow one never holds up Zenoh. A refusal is an
@@ -17,6 +19,7 @@ from models.errors import InputError
 from models.wire.candidates import GATE_VERBS, GateReply, GateRequest
 from models.wire.evaluation import encode_error
 from models.wire.keys import RUN_GATE
+from models.wire.posture import POSTURE_VERB, PostureTicketRequest, encode_posture_ticket
 from runtime.inbox import Inbox
 
 log = logging.getLogger("evolver.gate")
@@ -29,6 +32,8 @@ class GateAPI:
         for verb in GATE_VERBS:
             key = RUN_GATE.build(run=run_id, verb=verb)
             self._inbox.add(key, partial(self.handle, verb), reply_on=key)
+        key = RUN_GATE.build(run=run_id, verb=POSTURE_VERB)
+        self._inbox.add(key, self.handle_posture, reply_on=key)
         self._inbox.start()
 
     def handle(self, verb: str, payload: bytes | None) -> tuple[bool, bytes]:
@@ -38,6 +43,14 @@ class GateAPI:
             log.warning("gate %s refused: %s", verb, exc)
             return False, encode_error(str(exc))
         return self.handle_with(self.gate, request)
+
+    def handle_posture(self, payload: bytes | None) -> tuple[bool, bytes]:
+        try:
+            request = PostureTicketRequest.decode(payload)
+            return True, encode_posture_ticket(self.gate.posture_ticket(request))
+        except InputError as exc:
+            log.warning("gate posture refused: %s", exc)
+            return False, encode_error(str(exc))
 
     @staticmethod
     def handle_with(gate: Gate, r: GateRequest) -> tuple[bool, bytes]:

@@ -11,6 +11,7 @@ import threading
 from collections.abc import Callable
 from typing import Any
 
+from evolver.gate.posture_grant import grant_posture
 from evolver.gate.predictor_stage import predictor_verdict
 from evolver.gate.tables import Candidate, GateStore
 from evolver.pool.scheduler import PoolStopped, WorkerPool
@@ -20,7 +21,7 @@ from models.gate import ramp
 from models.gate.lifecycle import GateError
 from models.gate.rules import classify
 from models.gate.speeds import SpeedVerdict, refuse_speed, summary
-from models.gate.tickets import Ticket, sign
+from models.gate.tickets import PostureTicket, Ticket, sign
 from models.motion import genome
 from models.motion.keyframes import Motion
 from models.runconfig import RunConfig
@@ -30,6 +31,7 @@ from models.task.settings import default_settings
 from models.vocab import CandidateState, Verdict
 from models.wire.candidates import ApproveRequest, CandidateView, robot_ramp
 from models.wire.evaluation import EvalItem
+from models.wire.posture import PostureTicketRequest
 from models.wire.telemetry import Progress
 from runtime.inbox import consume
 
@@ -298,6 +300,10 @@ class Gate:
         self.candidates.clear_trials(cid)
         self._queue.put(cid)
         return c
+
+    def posture_ticket(self, request: PostureTicketRequest) -> PostureTicket:
+        """A ticket for one posture command, signed with the run's key and audited."""
+        return grant_posture(self._key, self._store, request)
 
     # --- outcomes --------------------------------------------------------------------
 

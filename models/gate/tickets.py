@@ -6,6 +6,10 @@ expiry, nonce]``; the robot is the one whose speed ramp allowed the speed ("" on
 ramp's first step, or without a ramp: any robot of the target). :func:`verify` checks
 everything a ticket says except single use, which needs memory: the bridge keeps the
 nonces it has accepted (:class:`UsedNonces`).
+
+A posture ticket (:class:`PostureTicket`) is the same permission for one posture command
+(wake, rest or a NAOqi posture) on one robot: its own prefix, so neither kind can pass
+for the other, and a life of seconds (:data:`POSTURE_TTL_S`).
 """
 
 from __future__ import annotations
@@ -154,7 +158,7 @@ class UsedNonces:
             except (ValueError, OSError, AttributeError) as exc:
                 raise InputError(f"{path}: unreadable nonce store ({exc})") from None
 
-    def claim(self, ticket: Ticket, now: float | None = None) -> None:
+    def claim(self, ticket: Ticket | PostureTicket, now: float | None = None) -> None:
         """Mark the ticket used, or raise TicketError if it already was."""
         now = time.time() if now is None else now
         self._used = {n: exp for n, exp in self._used.items() if exp > now}
@@ -163,6 +167,114 @@ class UsedNonces:
         self._used[ticket.nonce] = ticket.expires
         if self.path is not None:
             write_atomic(self.path, json.dumps(self._used))
+
+
+POSTURE_PREFIX = "dualsim.posture-ticket/1"
+#: How long a posture ticket lives: asked for when the operator presses the key.
+POSTURE_TTL_S = 15.0
+#: The longest life a bridge honours (a little clock skew between machines allowed).
+POSTURE_MAX_TTL_S = 60.0
+
+
+@dataclass(frozen=True)
+class PostureTicket:
+    """The evolver's permission for one posture command on ``robot`` (a ``target``)."""
+
+    robot: str
+    target: str
+    command: str
+    posture: str
+    speed: float
+    expires: float
+    nonce: str
+    signature: str
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: Any) -> PostureTicket:
+        if not isinstance(data, dict):
+            raise TicketError("posture ticket: must be a map")
+        names = set(cls.__dataclass_fields__)
+        if set(data) != names:
+            got = sorted(map(repr, data))
+            raise TicketError(f"posture ticket: fields must be {sorted(names)}, got {got}")
+        try:
+            return cls(
+                robot=text("posture ticket robot", data["robot"], 200),
+                target=text("posture ticket target", data["target"], 10),
+                command=text("posture ticket command", data["command"], 20),
+                posture=text("posture ticket posture", data["posture"], 40),
+                speed=number("posture ticket speed", data["speed"], 0.0, 1.0),
+                expires=number("posture ticket expires", data["expires"], 0.0, 1e11),
+                nonce=text("posture ticket nonce", data["nonce"], 64),
+                signature=text("posture ticket signature", data["signature"], 64),
+            )
+        except TicketError:
+            raise
+        except InputError as exc:
+            raise TicketError(str(exc)) from None
+
+
+def _posture_message(t: PostureTicket) -> bytes:
+    fields = (t.robot, t.target, t.command, t.posture, f"{t.speed:.6f}", f"{t.expires:.3f}")
+    return json.dumps([POSTURE_PREFIX, *fields, t.nonce]).encode()
+
+
+def sign_posture(
+    key: bytes,
+    robot: str,
+    target: str,
+    command: str,
+    posture: str,
+    speed: float,
+    ttl_s: float = POSTURE_TTL_S,
+    now: float | None = None,
+) -> PostureTicket:
+    if not robot:
+        raise InputError("a posture ticket names its robot")
+    if target not in TARGETS:
+        raise InputError(f"target must be one of {', '.join(TARGETS)}, got {target!r}")
+    if not 0.0 < speed <= 1.0:
+        raise InputError(f"speed must be in (0, 1], got {speed}")
+    expires = round((time.time() if now is None else now) + ttl_s, 3)
+    unsigned = PostureTicket(
+        robot, target, command, posture, round(speed, 6), expires, secrets.token_hex(16), ""
+    )
+    mac = hmac.new(key, _posture_message(unsigned), hashlib.sha256)
+    return replace(unsigned, signature=mac.hexdigest())
+
+
+def verify_posture(
+    key: bytes,
+    ticket: PostureTicket,
+    robot: str,
+    target: str,
+    command: str,
+    posture: str,
+    speed: float,
+    now: float | None = None,
+) -> None:
+    """Raise TicketError unless ``ticket`` was signed with ``key`` for exactly this robot,
+    target, command, posture and speed, has not expired and was not made to live long."""
+    expected = hmac.new(key, _posture_message(ticket), hashlib.sha256).hexdigest()
+    if not hmac.compare_digest(expected, ticket.signature):
+        raise TicketError("posture ticket signature does not verify (wrong key or altered)")
+    now = time.time() if now is None else now
+    if now >= ticket.expires:
+        raise TicketError("posture ticket has expired")
+    if ticket.expires - now > POSTURE_MAX_TTL_S:
+        raise TicketError(f"posture ticket lives longer than {POSTURE_MAX_TTL_S:g} s")
+    if ticket.robot != robot:
+        raise TicketError(f"posture ticket is for robot {ticket.robot!r}, not {robot!r}")
+    if ticket.target != target:
+        raise TicketError(f"posture ticket is for target {ticket.target!r}, not {target!r}")
+    if (ticket.command, ticket.posture) != (command, posture):
+        asked = f"{ticket.command} {ticket.posture}".strip()
+        raise TicketError(f"posture ticket is for {asked}, not {f'{command} {posture}'.strip()}")
+    if abs(ticket.speed - speed) > 1e-6:
+        raise TicketError(f"posture ticket is for speed {ticket.speed}, not {speed}")
 
 
 def load_or_create_key(path: str | Path) -> bytes:

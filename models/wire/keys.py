@@ -70,6 +70,8 @@ ROBOT_OUTCOME = KeyFormat(f"{ROOT}/robot/{{robot}}/outcome/{{execution}}")
 ROBOT_ESTOP = KeyFormat(f"{ROOT}/robot/{{robot}}/estop")
 ROBOT_HEARTBEAT = KeyFormat(f"{ROOT}/robot/{{robot}}/heartbeat")
 ROBOT_POSTURE = KeyFormat(f"{ROOT}/robot/{{robot}}/posture")
+#: A console's explicit reset of a latched e-stop (a query; it moves nothing).
+ROBOT_RESET = KeyFormat(f"{ROOT}/robot/{{robot}}/reset")
 ROBOT_TOKEN = KeyFormat(f"{ROOT}/robot/{{robot}}")
 
 ALL_KEYS = (
@@ -85,5 +87,6 @@ ALL_KEYS = (
     ROBOT_ESTOP,
     ROBOT_HEARTBEAT,
     ROBOT_POSTURE,
+    ROBOT_RESET,
     ROBOT_TOKEN,
 )

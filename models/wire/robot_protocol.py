@@ -14,7 +14,8 @@ are the 24 modelled joints in genome order (:data:`models.robot.joints.JOINT_NAM
      "max_speed": the bridge's highest speed factor,
      "hottest_joint": str, "max_temperature": deg C (its temperature; 0 unread),
      "falls_last_hour": int,       # falls the bridge saw in the last hour
-     "health": str}                # why the bridge would refuse work for heat or falls ("" none)
+     "health": str,                # why the bridge would refuse work for heat or falls ("" none)
+     "estop": str}                 # why the latched e-stop was pressed ("": not latched)
 
 ``execute`` — the query payload on ``.../execute``::
 
@@ -48,6 +49,8 @@ trajectory itself, decimated to about 10 Hz.
 
 Any payload stops the robot, a malformed one too (it is logged). A query is answered
 with ``estop_ack`` ``{"robot", "stopped": bool (an execution was aborted), "execution"}``.
+The e-stop latches (ISO 13850): every execution and posture command is refused
+(``estop``) until a console resets it on ``.../reset`` (:mod:`models.wire.reset`).
 
 ``heartbeat`` — the operator console publishes it on ``.../heartbeat`` (5-10 Hz)::
 
@@ -77,6 +80,7 @@ REFUSAL_CODES = (
     "robot",  # the robot is not ready: fallen, or its stiffness is off
     "heartbeat",  # no operator heartbeat: nobody holds the dead-man
     "health",  # a joint is too hot, or the robot fell too often in the last hour
+    "estop",  # an e-stop is latched: a console must reset it first
     "internal",  # the bridge failed; nothing moved
 )
 MAX_TRAJECTORY = 100_000
@@ -139,6 +143,8 @@ class RobotState:
     falls_last_hour: int = 0
     #: Why the bridge would refuse an execution for the robot's health ("" if it would not).
     health: str = ""
+    #: Why the latched e-stop was pressed ("": not latched).
+    estop: str = ""
 
     def encode(self) -> bytes:
         return pack("state", asdict(self))
@@ -171,6 +177,7 @@ class RobotState:
             else 0.0,
             falls_last_hour=f.int("falls_last_hour", 0) if f.optional("falls_last_hour") else 0,
             health=f.str("health", MAX_REASON) if f.optional("health") else "",
+            estop=f.str("estop", MAX_REASON) if f.optional("estop") else "",
         )
 
 

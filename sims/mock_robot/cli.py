@@ -57,6 +57,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="IMU angle noise, rad std (default: the reality's)",
     )
     parser.add_argument(
+        "--as-nao",
+        action="store_true",
+        help="answer as a NAO does (no Dualsim/Robot mark): for tests of a NAO's path",
+    )
+    parser.add_argument(
         "--status-every", type=float, default=600.0, help="log a status line every N s (600)"
     )
     add_exit_with_parent(parser)
@@ -86,7 +91,7 @@ def serve(args: argparse.Namespace) -> int:
             profile = dataclasses.replace(profile, **{flag: value})
     stop = stop_event(args.exit_with_parent)
     try:
-        robot = MockRobot(profile, args.listen)
+        robot = MockRobot(profile, args.listen, as_nao=args.as_nao)
     except RuntimeError as exc:
         raise InputError(f"cannot listen on {args.listen}: {exc}") from None
     with robot:

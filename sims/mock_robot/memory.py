@@ -15,6 +15,7 @@ from typing import Any
 
 import qi
 
+from models.robot.identity import MOCK_MARK, MOCK_MARK_VALUE
 from models.robot.joints import BODY_NAMES
 from sims.mock_robot.events import OWN_EVENTS, EventHub, Subscriber, WorldEvents
 from sims.mock_robot.replies import naoqi_errors
@@ -27,9 +28,10 @@ _IMU = f"{_DEVICE}/InertialSensor"
 _FEET = (("LFoot", "left"), ("RFoot", "right"))
 
 
-def memory_keys() -> dict[str, Any]:
+def memory_keys(marked: bool = True) -> dict[str, Any]:
     """Every measured ALMemory key of the mock, mapped to how to read it from a world
-    (joint arrays are NAOqi's 26-joint Body, hands included)."""
+    (joint arrays are NAOqi's 26-joint Body, hands included); ``marked``: with the key
+    that says it is the mock (without it, it answers as a NAO does)."""
     keys: dict[str, Any] = {}
     for j, name in enumerate(BODY_NAMES):
         keys[f"{_DEVICE}/{name}/Position/Sensor/Value"] = lambda w, s, j=j: float(s.sensors[j])
@@ -63,6 +65,8 @@ def memory_keys() -> dict[str, Any]:
     keys["Dualsim/MotionCommands"] = lambda w, s: w.generator.commands_received
     keys["Dualsim/Overruns"] = lambda w, s: w.overruns
     keys["Dualsim/Engine"] = lambda w, s: w.settings.engine
+    if marked:
+        keys[MOCK_MARK] = lambda w, s: MOCK_MARK_VALUE
     return keys
 
 
@@ -80,9 +84,11 @@ class ALMemory:
     are ``qi.nobind``. ``session`` is the robot's own: NAOqi 1.x modules are found on it
     for ``subscribeToEvent``. :meth:`close` stops the events' thread."""
 
-    def __init__(self, world: RealWorld, session: qi.Session | None = None) -> None:
+    def __init__(
+        self, world: RealWorld, session: qi.Session | None = None, marked: bool = True
+    ) -> None:
         self.world = world
-        self.keys = memory_keys()
+        self.keys = memory_keys(marked)
         self._lock = threading.Lock()
         self._values: dict[str, Any] = {}
         self._events = set(OWN_EVENTS)

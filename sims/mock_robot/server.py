@@ -20,13 +20,15 @@ log = logging.getLogger("mock-robot")
 
 class MockRobot:
     """``with MockRobot(profile, "tcp://127.0.0.1:9559") as robot: ...``; the world runs
-    from the start, the services answer once :meth:`url` is known."""
+    from the start, the services answer once :meth:`url` is known. ``as_nao``: without the
+    mark that says it is the mock (:mod:`models.robot.identity`), so a bridge takes it for
+    a NAO: for tests of what happens on a NAO (the console asks first)."""
 
-    def __init__(self, profile: Reality, listen: str) -> None:
+    def __init__(self, profile: Reality, listen: str, as_nao: bool = False) -> None:
         with stdout_to_stderr():
             self.world = RealWorld(profile)
         self._session = qi.Session()
-        self._memory = ALMemory(self.world, self._session)
+        self._memory = ALMemory(self.world, self._session, marked=not as_nao)
         try:
             self._session.listenStandalone(listen)
             for name, service in (

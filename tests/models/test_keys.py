@@ -41,13 +41,14 @@ DESIGN_TABLE = [
     (keys.ROBOT_ESTOP, {"robot": "nao1"}, "dualsim/robot/nao1/estop"),
     (keys.ROBOT_HEARTBEAT, {"robot": "nao1"}, "dualsim/robot/nao1/heartbeat"),
     (keys.ROBOT_POSTURE, {"robot": "nao1"}, "dualsim/robot/nao1/posture"),
+    (keys.ROBOT_RESET, {"robot": "nao1"}, "dualsim/robot/nao1/reset"),
     (keys.ROBOT_TOKEN, {"robot": "mock"}, "dualsim/robot/mock"),
 ]
 IDS = [fmt.pattern for fmt, _, _ in DESIGN_TABLE]
 
 
 def test_all_keys_holds_every_format_of_the_design_table_once():
-    assert len(ALL_KEYS) == len(DESIGN_TABLE) == 13
+    assert len(ALL_KEYS) == len(DESIGN_TABLE) == 14
     assert {fmt.pattern for fmt, _, _ in DESIGN_TABLE} == {k.pattern for k in ALL_KEYS}
     assert len({k.pattern for k in ALL_KEYS}) == len(ALL_KEYS)
 

@@ -37,6 +37,7 @@ from models.wire.keys import (
     ROBOT_HEARTBEAT,
     ROBOT_OUTCOME,
     ROBOT_POSTURE,
+    ROBOT_RESET,
     ROBOT_STATE,
 )
 from models.wire.posture import PostureDone, PostureRequest
@@ -45,7 +46,8 @@ from nao_bridge.execution import Execution
 from nao_bridge.naoqi import Credentials, LinkDown, NaoqiLink
 from nao_bridge.safety import Refusal, check_speed, check_velocity, clamp, tilt_deg
 from nao_bridge.stopper import Stopper
-from tools.doubles.robot_stack import RobotStack, arm_swing, stop_timing, wait_for
+from tools.doubles.robot_stack import RobotStack, arm_swing, wait_for
+from tools.doubles.stop_timing import stop_timing
 
 J = {n: i for i, n in enumerate(JOINT_NAMES)}
 #: The bridge plays 1 s of motion time (so 2 s at speed 0.5) and watches 0.2 s after.
@@ -278,6 +280,7 @@ def test_e_stop_stops_the_motion_at_once(robot):
 def test_e_stop_as_a_query_is_acknowledged_and_garbage_stops_too(robot):
     ok, payload = robot.ask(ROBOT_ESTOP.build(robot=robot.robot), b"")
     assert ok and EstopAck.decode(payload) == EstopAck("mock1", False, "")
+    assert robot.reset_estop().was == "malformed e-stop message", "an empty e-stop latches too"
     reply = robot.execute(sample_kick(), 0.5)
     robot.wait_running(reply.execution)
     ok, payload = robot.ask(ROBOT_ESTOP.build(robot=robot.robot), b"\x93garbage")
@@ -456,7 +459,11 @@ def test_fuzz_on_every_key_gets_answers_and_never_moves_the_robot(stack, payload
         assert ok and not EstopAck.decode(ack).stopped
         ok, raw = stack.ask(ROBOT_POSTURE.build(**name), payload)
         assert not ok and Refused.decode(raw).code == "malformed"
-        for key in (ROBOT_HEARTBEAT, ROBOT_ESTOP, ROBOT_STATE, ROBOT_EXECUTE, ROBOT_POSTURE):
+        ok, raw = stack.ask(ROBOT_RESET.build(**name), payload)
+        assert not ok and Refused.decode(raw).code == "malformed"
+        for key in (
+            ROBOT_HEARTBEAT, ROBOT_ESTOP, ROBOT_STATE, ROBOT_EXECUTE, ROBOT_POSTURE, ROBOT_RESET
+        ):  # fmt: skip
             stack.session.put(key.build(**name), payload)
         stack.session.put(ROBOT_OUTCOME.build(execution="x", **name), payload)
         list(

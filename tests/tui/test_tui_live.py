@@ -23,10 +23,11 @@ from textual.pilot import Pilot
 from textual.widgets import DataTable
 
 from models.wire.candidates import GateReply, GateRequest
-from models.wire.keys import ROBOT_OUTCOME, RUN_GATE, RUN_STATUS
+from models.wire.keys import ROBOT_OUTCOME, ROBOT_RESET, RUN_GATE, RUN_STATUS
+from models.wire.reset import EstopReset
 from models.wire.robot_protocol import Outcome
 from models.wire.telemetry import Status
-from runtime.zenoh_cli import ZenohOptions
+from runtime.zenoh_cli import ZenohOptions, free_port
 from tools.doubles.robot_stack import wait_for
 from tui.cli import DualsimApp, make_app
 from tui.demo import DemoSettings, DemoStack
@@ -88,12 +89,16 @@ def naoqi_service(stack: DemoStack, name: str) -> Iterator[Any]:
 
 def console(stack: DemoStack) -> DualsimApp:
     """A console on the shared stack, whose mock robot is first stood up if an earlier
-    test's motion left it fallen (the bridge rightly refuses to move a fallen robot)."""
+    test's motion left it fallen (the bridge rightly refuses to move a fallen robot), and
+    whose bridge's e-stop is reset if an earlier test left it latched."""
     with naoqi_service(stack, "ALMemory") as memory:
         fallen = memory.getData("robotHasFallen")
     if fallen:
         with naoqi_service(stack, "ALRobotPosture") as posture:
             posture.goToPosture("StandInit", 1.0)
+    with zenoh.open(stack.zenoh_options(listen=False).apply(zenoh.Config)) as s:
+        key = ROBOT_RESET.build(robot=stack.settings.robot)
+        list(s.get(key, payload=EstopReset("tests").encode(), timeout=10))
     return make_app(
         ConsoleOptions(
             zenoh=stack.zenoh_options(listen=False),
@@ -279,6 +284,17 @@ async def test_estop_from_another_view_stops_the_mock_robot(stack):
         )
         assert not robot.state.busy and not app.link.heart.holding
         assert "E-STOP sent" in log_text(app)
+        # Latched: the next execution is refused until the operator resets it (asked).
+        await until(pilot, lambda: "E-STOP LATCHED" in plain(app, "#topbar"), "the latch shown")
+        await select(pilot, app, cid)
+        await pilot.press("e")
+        await until(pilot, lambda: "Refused by mock (estop)" in app.note, "the refusal")
+        await pilot.press("3", "ctrl+r")
+        await until(pilot, lambda: isinstance(app.screen, ConfirmNao), "the reset question")
+        await pilot.press("y")
+        await until(pilot, lambda: "e-stop reset" in app.note, "the reset confirmed")
+        await until(pilot, lambda: not robot.state.estop, "the latch released")
+        assert "E-STOP LATCHED" not in plain(app, "#topbar")
 
 
 async def test_only_validated_speeds_within_the_bridge_are_offered_and_a_refusal_shows_why(stack):
@@ -484,11 +500,17 @@ def loopback(endpoint: str) -> ZenohOptions:
 
 @pytest.fixture
 def nao_bridge(stack: DemoStack, endpoint: str) -> Iterator[str]:
-    """A second bridge on the same mock robot that says it drives a real NAO."""
+    """A second mock robot that answers as a NAO does (``--as-nao``), and a bridge on it
+    that therefore drives a real NAO (``--target nao``: the bridge asks the robot)."""
     key = stack.db.with_name(stack.db.name + ".ticket-key")
+    naoqi = f"tcp://127.0.0.1:{free_port()}"
+    mock = subprocess.Popen(
+        [sys.executable, "-m", "sims.mock_robot.cli", "--listen", naoqi, "--as-nao"],
+        stdout=subprocess.DEVNULL,
+    )
     proc = subprocess.Popen(
         [
-            *(sys.executable, "-m", "nao_bridge.cli", "--naoqi", stack.naoqi_url),
+            *(sys.executable, "-m", "nao_bridge.cli", "--naoqi", naoqi),
             *("--robot", "nao1", "--target", "nao", "--ticket-key", str(key)),
             *("--state-dir", str(stack.folder), "--episode", "1.5", "--heartbeat-timeout", "3"),
             *("-l", endpoint, "-e", stack.evolver_endpoint),
@@ -499,8 +521,9 @@ def nao_bridge(stack: DemoStack, endpoint: str) -> Iterator[str]:
     try:
         yield endpoint
     finally:
-        proc.terminate()
-        proc.wait(20)
+        for p in (proc, mock):
+            p.terminate()
+            p.wait(20)
 
 
 async def test_a_real_nao_target_asks_for_confirmation(stack, nao_bridge):

@@ -13,7 +13,7 @@ import sys
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +21,7 @@ import numpy as np
 import qi
 import zenoh
 
-from models.gate.tickets import Ticket, load_or_create_key, sign
+from models.gate.tickets import PostureTicket, Ticket, load_or_create_key, sign, sign_posture
 from models.motion.keyframes import Motion
 from models.robot.joints import JOINT_NAMES, STAND_INIT
 from models.task.reality import reality
@@ -32,10 +32,12 @@ from models.wire.keys import (
     ROBOT_HEARTBEAT,
     ROBOT_OUTCOME,
     ROBOT_POSTURE,
+    ROBOT_RESET,
     ROBOT_STATE,
     ROBOT_TOKEN,
 )
 from models.wire.posture import PostureDone, PostureRequest
+from models.wire.reset import EstopReset, ResetDone
 from models.wire.robot_protocol import (
     Accepted,
     Estop,
@@ -47,12 +49,8 @@ from models.wire.robot_protocol import (
 )
 from runtime.zenoh_cli import free_port
 from sims.mock_robot.server import MockRobot
-from sims.mock_robot.world import RealWorld
 
 HEARTBEAT_S = 0.1
-#: Standstill: every joint slower than this (rad/s), about one count of a NAO joint
-#: encoder (12 bits a turn) per 10 ms cycle, so the robot itself could not tell.
-STANDSTILL = 0.2
 
 
 def arm_swing() -> Motion:
@@ -75,35 +73,6 @@ def wait_for(predicate: Callable[[], Any], what: str, timeout: float = 20.0) -> 
             return value
         time.sleep(0.01)
     raise TimeoutError(f"timed out after {timeout:g} s waiting for {what}")
-
-
-@dataclass(frozen=True)
-class StopTiming:
-    """A stop as the mock robot's ground truth saw it, from the stop message (ms)."""
-
-    #: The robot's killAll arrived.
-    kill_ms: float
-    #: Every joint slower than STANDSTILL.
-    standstill_ms: float
-    #: The fastest joint when the stop was sent (rad/s).
-    speed_before: float
-
-
-def stop_timing(world: RealWorld, sent: float, window: float = 1.0) -> StopTiming:
-    """How long the robot took to stop after a stop message sent at ``sent`` (monotonic);
-    reads the world's ground truth, so call it once ``window`` s have passed."""
-    times, speeds = world.joint_speed_history()
-    fastest = speeds.max(axis=1)
-    before = fastest[times <= sent]
-    after = (times > sent) & (times <= sent + window) & (fastest < STANDSTILL)
-    kills = [t for t in world.generator.kills if t >= sent]
-    if not after.any() or not kills:
-        raise TimeoutError(f"the robot did not stop within {window:g} s")
-    return StopTiming(
-        kill_ms=(kills[0] - sent) * 1000,
-        standstill_ms=(float(times[after][0]) - sent) * 1000,
-        speed_before=float(before[-1]) if len(before) else 0.0,
-    )
 
 
 class RobotStack:
@@ -253,8 +222,9 @@ class RobotStack:
         return np.array(self.naoqi("ALMotion").getAngles(list(JOINT_NAMES), False))
 
     def reset_robot(self) -> None:
-        """Back to StandInit, standing, stiff, and the bridge idle."""
+        """Back to StandInit, standing, stiff, the bridge idle and its e-stop reset."""
         self.wait_state(lambda s: not s.busy, "the bridge to idle")
+        self.reset_estop()
         if self.mock is not None:
             self.mock.world.reset()
         else:
@@ -288,9 +258,25 @@ class RobotStack:
         ticket = ticket or self.ticket(motion, speed)
         return self.execute_raw(ExecuteRequest(motion, ticket, target, speed).encode())
 
+    def posture_ticket(self, request: PostureRequest, **override: Any) -> PostureTicket:
+        """A posture ticket signed with the bridge's key for ``request`` on this robot."""
+        fields: dict[str, Any] = {"robot": self.robot, "target": "mock", "speed": request.speed}
+        fields |= {"command": request.command, "posture": request.posture, **override}
+        return sign_posture(self.key, **fields)
+
     def posture(self, request: PostureRequest, timeout: float = 30.0) -> PostureDone | Refused:
+        """A posture command, with a ticket for it unless the request carries one."""
+        if request.ticket is None:
+            request = replace(request, ticket=self.posture_ticket(request))
         ok, reply = self.ask(ROBOT_POSTURE.build(robot=self.robot), request.encode(), timeout)
         return PostureDone.decode(reply) if ok else Refused.decode(reply)
+
+    def reset_estop(self) -> ResetDone:
+        """A console's reset of the latched e-stop."""
+        ok, reply = self.ask(ROBOT_RESET.build(robot=self.robot), EstopReset("harness").encode())
+        if not ok:
+            raise AssertionError(f"the reset was refused: {Refused.decode(reply)}")
+        return ResetDone.decode(reply)
 
     def estop(self, reason: str = "test") -> None:
         """The console's e-stop: an express put at top priority."""

@@ -135,6 +135,8 @@ def summary(robot: RobotPicture | None, now: float) -> str:
     parts = [f"{head} ({kind}) · bridge up"]
     if silent is not None:
         parts.append(f"[b red]no state for {silent:.0f} s[/]")
+    if s.estop:
+        parts.append(f"[b red]E-STOP LATCHED ({escape(s.estop)}) — ctrl+r to reset[/]")
     if not s.connected:
         parts.append("[b red]NAOqi link down[/]")
         return " · ".join(parts)

@@ -1,0 +1,46 @@
+"""What robot answers on a NAOqi URL: the mock robot or a real NAO, asked, not declared.
+
+A bridge's ``--target`` decides which tickets it takes and whether the console asks
+before a NAO moves, so the bridge checks it against the robot itself. The mock robot
+says what it is under an ALMemory key of its own (:data:`MOCK_MARK`), which no NAO has;
+a NAO is known by ALMotion.getRobotConfig's model type ("naoH25", "naoH21", ...). A
+robot that is neither is refused by every target.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from models.errors import InputError
+
+#: The ALMemory key the mock robot answers "mock" on.
+MOCK_MARK = "Dualsim/Robot"
+MOCK_MARK_VALUE = "mock"
+
+
+class WrongRobot(InputError):
+    """The robot on the NAOqi URL is not what the bridge was told it drives."""
+
+
+def kind_of(mark: Any, robot_config: Any) -> str:
+    """ "mock" or "nao" from the robot's mark (None: it has none) and its
+    getRobotConfig answer (``[keys, values]``); WrongRobot if it is neither."""
+    if mark == MOCK_MARK_VALUE:
+        return "mock"
+    model = ""
+    try:
+        keys, values = robot_config
+        model = str(dict(zip(keys, values, strict=True)).get("Model Type", ""))
+    except (TypeError, ValueError):
+        pass
+    if model.lower().startswith("nao"):
+        return "nao"
+    raise WrongRobot(f"the robot is neither the mock robot nor a NAO (model type {model!r})")
+
+
+def check_target(kind: str, target: str, url: str) -> None:
+    if kind != target:
+        raise WrongRobot(
+            f"the robot at {url} answers as a {kind} robot, not as the {target!r} "
+            f"this bridge was started for: start it with --target {kind}"
+        )
