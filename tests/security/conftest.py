@@ -1,9 +1,10 @@
 """The red-team battery's robot: a real ``dualsim-bridge`` process on the mock robot over
-real qi, and a watch on what the robot is told to do at every control tick."""
+real qi, and a watch on what the robot is told to do at every control tick. (Fixtures,
+not imports: the battery also runs against code without it, to show it fails there.)"""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 
 import numpy as np
 import pytest
@@ -59,7 +60,22 @@ class Commanded:
         return float(np.max(self.fractions)) if self.fractions else 0.0
 
 
-def still(stack: RobotStack) -> tuple[int, list[float]]:
+def _still(stack: RobotStack) -> tuple[int, list[float]]:
     """What must not change if nothing moved the robot: the motion commands it received
     and its joints' commands."""
     return stack.motion_commands(), stack.commanded().tolist()
+
+
+@pytest.fixture
+def still() -> Callable[[RobotStack], tuple[int, list[float]]]:
+    return _still
+
+
+@pytest.fixture
+def commanded() -> type[Commanded]:
+    return Commanded
+
+
+@pytest.fixture
+def bridge_args() -> tuple[str, ...]:
+    return BRIDGE

@@ -19,7 +19,6 @@ from models.robot.joints import JOINT_NAMES
 from models.wire.keys import ROBOT_HEARTBEAT, ROBOT_POSTURE
 from models.wire.posture import PostureDone, PostureRequest
 from models.wire.robot_protocol import Refused
-from tests.security.conftest import Commanded, still
 from tools.doubles.robot_stack import RobotStack
 
 
@@ -31,7 +30,7 @@ def stranger(stack: RobotStack) -> zenoh.Session:
     return zenoh.open(config)
 
 
-def test_a_forged_heartbeat_and_a_posture_request_move_nothing(robot):
+def test_a_forged_heartbeat_and_a_posture_request_move_nothing(robot, still):
     """The attack of issue 27 as it was made on the demo: plain msgpack, any operator."""
     robot.heartbeats(False)
     before = still(robot)
@@ -64,7 +63,7 @@ def test_a_forged_heartbeat_and_a_posture_request_move_nothing(robot):
                 )
                 assert len(replies) == 1
                 assert replies[0].ok is None, f"the bridge carried out {command}"
-                refused = Refused.decode(replies[0].err.payload.to_bytes())
+                refused = Refused.decode(replies[0].result.payload.to_bytes())
                 assert refused.code == "ticket", refused
         finally:
             beating.set()
@@ -73,7 +72,7 @@ def test_a_forged_heartbeat_and_a_posture_request_move_nothing(robot):
     assert robot.naoqi("ALRobotPosture").getPosture() == "StandInit"
 
 
-def test_a_posture_ticket_is_for_one_robot_command_posture_and_speed_once(robot):
+def test_a_posture_ticket_is_for_one_robot_command_posture_and_speed_once(robot, still):
     from models.gate.tickets import POSTURE_MAX_TTL_S, sign_posture
 
     crouch = PostureRequest("posture", "Crouch", 0.3, "tester")
@@ -104,21 +103,21 @@ def test_a_posture_ticket_is_for_one_robot_command_posture_and_speed_once(robot)
 
 
 @pytest.mark.parametrize("command", ["rest", "posture"])
-def test_rest_and_postures_move_no_joint_faster_than_the_speed_asked(robot, command):
+def test_rest_and_postures_move_no_joint_faster_than_the_speed_asked(robot, commanded, command):
     """NAOqi's own rest() goes at its own speed; the bridge's must not."""
     speed = 0.1
     request = PostureRequest(command, "Crouch" if command == "posture" else "", speed, "tester")
-    with Commanded(robot.mock.world) as commanded:
+    with commanded(robot.mock.world) as watch:
         done = robot.posture(request, timeout=60)
     assert isinstance(done, PostureDone) and done.reached, done
     assert robot.naoqi("ALRobotPosture").getPosture() == "Crouch"
-    print(f"\n{command}: fastest joint commanded at {commanded.peak():.3f} of its limit")
-    assert 0 < commanded.peak() <= speed * 1.02, commanded.peak()
+    print(f"\n{command}: fastest joint commanded at {watch.peak():.3f} of its limit")
+    assert 0 < watch.peak() <= speed * 1.02, watch.peak()
     if command == "rest":
         robot.wait_state(lambda s: max(s.stiffness) == 0.0, "the robot to relax after rest")
 
 
-def test_wake_stiffens_the_robot_where_it_is_and_obeys_the_speed_maximum(robot):
+def test_wake_stiffens_the_robot_where_it_is_and_obeys_the_speed_maximum(robot, commanded):
     too_fast = robot.posture(PostureRequest("wake", speed=0.9))
     assert isinstance(too_fast, Refused) and too_fast.code == "speed", too_fast
     arms = [
@@ -128,10 +127,10 @@ def test_wake_stiffens_the_robot_where_it_is_and_obeys_the_speed_maximum(robot):
     robot.wait_state(lambda s: min(s.stiffness) == 0.0, "the arms limp")
     time.sleep(0.5)  # the arms sag under gravity
     hung = np.array(robot.wait_state(lambda s: True, "a state").joints)[arms]
-    with Commanded(robot.mock.world) as commanded:
+    with commanded(robot.mock.world) as watch:
         done = robot.posture(PostureRequest("wake", speed=0.2))
     assert isinstance(done, PostureDone), done
     awake = robot.wait_state(lambda s: min(s.stiffness) == 1.0 and s, "the robot stiff again")
-    assert commanded.peak() <= 0.2 * 1.02, commanded.peak()
+    assert watch.peak() <= 0.2 * 1.02, watch.peak()
     moved = float(np.max(np.abs(np.array(awake.joints)[arms] - hung)))
     assert moved < 0.15, f"an arm moved {moved:.2f} rad on wake: it should hold where it hung"

@@ -7,22 +7,22 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 
 from models.motion.keyframes import sample_kick
 from models.wire.posture import PostureDone, PostureRequest
 from models.wire.robot_protocol import Accepted, Refused
-from tests.security.conftest import still
 from tools.doubles.robot_stack import RobotStack, arm_swing, wait_for
 
 
-def quiet(stack: RobotStack, seconds: float = 0.3) -> None:
+def quiet(stack: RobotStack, still: Callable, seconds: float = 0.3) -> None:
     """Nothing the robot is told changes for ``seconds``."""
     before = still(stack)
     time.sleep(seconds)
     assert still(stack) == before, "the robot moved after the e-stop"
 
 
-def test_after_an_e_stop_everything_is_refused_until_a_reset_that_moves_nothing(robot):
+def test_after_an_e_stop_everything_is_refused_until_a_reset_that_moves_nothing(robot, still):
     reply = robot.execute(arm_swing(), 0.5)
     assert isinstance(reply, Accepted), reply
     robot.wait_running(reply.execution, 0.2)
@@ -45,7 +45,7 @@ def test_after_an_e_stop_everything_is_refused_until_a_reset_that_moves_nothing(
     done = robot.reset_estop()
     assert done == ResetDone(robot.robot, "harness: the operator saw a cable")
     robot.wait_state(lambda s: not s.estop, "the state to show the latch released")
-    quiet(robot, 0.5)  # the reset itself started nothing
+    quiet(robot, still, 0.5)  # the reset itself started nothing
     assert still(robot) == before
     assert robot.reset_estop().was == "", "a second reset finds nothing latched"
     resumed = robot.execute(sample_kick(), 0.5)
@@ -53,7 +53,7 @@ def test_after_an_e_stop_everything_is_refused_until_a_reset_that_moves_nothing(
     assert robot.final_outcome(resumed.execution).state == "transferred"
 
 
-def test_an_execute_racing_the_e_stop_never_streams(robot):
+def test_an_execute_racing_the_e_stop_never_streams(robot, still):
     outcomes = []
     for trial in range(8):
         robot.reset_robot()
@@ -80,11 +80,11 @@ def test_an_execute_racing_the_e_stop_never_streams(robot):
             assert reply.code in ("estop", "busy"), reply
             outcomes.append(f"refused ({reply.code})")
         robot.wait_state(lambda s: not s.busy, "the bridge idle")
-        quiet(robot)
+        quiet(robot, still)
     print("\n" + ", ".join(outcomes))
 
 
-def test_a_posture_move_under_way_is_cancelled_by_the_e_stop(robot):
+def test_a_posture_move_under_way_is_cancelled_by_the_e_stop(robot, still):
     replies: list = []
     slow = threading.Thread(
         target=lambda: replies.append(robot.posture(PostureRequest("posture", "Crouch", 0.05)))
@@ -98,11 +98,11 @@ def test_a_posture_move_under_way_is_cancelled_by_the_e_stop(robot):
     (stopped,) = replies
     assert isinstance(stopped, Refused), f"the posture move went on: {stopped}"
     assert stopped.code == "estop" and "stopped part way" in stopped.reason, stopped
-    quiet(robot)
+    quiet(robot, still)
     assert robot.naoqi("ALRobotPosture").getPosture() != "Crouch"
 
 
-def test_an_e_stop_during_a_stand_up_from_the_floor_stops_it(robot):
+def test_an_e_stop_during_a_stand_up_from_the_floor_stops_it(robot, still):
     """The mock lies still for a second before it gets up: a stop sent then must still
     stop the move the NAOqi call starts afterwards."""
     robot.naoqi("ALMotion").setStiffnesses("Body", 0.0)
@@ -120,13 +120,14 @@ def test_an_e_stop_during_a_stand_up_from_the_floor_stops_it(robot):
     (reply,) = replies
     assert not (isinstance(reply, PostureDone) and reply.reached), "it stood up after the e-stop"
     assert isinstance(reply, Refused) and reply.code == "estop", reply
-    quiet(robot)
+    quiet(robot, still)
     assert not robot.mock.world.generator.busy()
 
 
 def test_the_latch_outlives_a_killed_bridge(robot):
     robot.estop("before the crash")
-    robot.wait_state(lambda s: s.estop, "the latch")
+    latch = robot.workdir / f"{robot.robot}.estop"
+    wait_for(latch.exists, "the latch on disk", 5)
     robot.kill_bridge()
     robot.start_bridge()
     robot.heartbeats(True)
@@ -135,4 +136,4 @@ def test_the_latch_outlives_a_killed_bridge(robot):
     refused = robot.execute(sample_kick(), 0.5)
     assert isinstance(refused, Refused) and refused.code == "estop", refused
     robot.reset_estop()
-    assert not (robot.workdir / f"{robot.robot}.estop").exists()
+    assert not latch.exists()

@@ -13,18 +13,17 @@ import time
 from models.motion.timeline import Timeline
 from models.robot.joints import MAX_VELOCITY
 from models.wire.robot_protocol import Accepted
-from tests.security.conftest import Commanded
 from tools.doubles.robot_stack import arm_swing
 
 #: How long the bridge is stalled: well under its 1-s dead-man, so the motion goes on.
 STALL_S = 0.5
 
 
-def test_a_stalled_bridge_catches_up_at_no_more_than_the_ticket_speed(robot):
+def test_a_stalled_bridge_catches_up_at_no_more_than_the_ticket_speed(robot, commanded):
     speed, motion = 0.25, arm_swing()
     own = float((Timeline(motion, speed).peak_velocity() / MAX_VELOCITY).max())
     assert own < speed, "the motion itself is within the speed: only a catch-up could exceed it"
-    with Commanded(robot.mock.world) as commanded:
+    with commanded(robot.mock.world) as watch:
         reply = robot.execute(motion, speed)
         assert isinstance(reply, Accepted), reply
         robot.wait_running(reply.execution, 0.3)
@@ -37,7 +36,7 @@ def test_a_stalled_bridge_catches_up_at_no_more_than_the_ticket_speed(robot):
             os.kill(robot.bridge.pid, signal.SIGCONT)
         outcome = robot.final_outcome(reply.execution)
     assert (abs(held - before)).max() < 0.2, "the robot ran on only the streamed lead"
-    peak = commanded.peak()
+    peak = watch.peak()
     print(
         f"\nspeed {speed}: the motion needs {own:.3f} of a joint's limit; after a "
         f"{STALL_S:g}-s stall the fastest command was {peak:.3f} ({outcome.state})"

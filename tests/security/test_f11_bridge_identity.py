@@ -15,7 +15,6 @@ import pytest
 from models.motion.keyframes import sample_kick
 from models.wire.robot_protocol import Accepted
 from runtime.zenoh_cli import free_endpoint
-from tests.security.conftest import BRIDGE
 from tools.doubles.robot_stack import RobotStack
 
 #: How long a bridge that should refuse may take to say so (s): a generous bound.
@@ -23,17 +22,19 @@ REFUSE_S = 30.0
 
 
 @pytest.fixture
-def listening(tmp_path) -> Iterator[RobotStack]:
+def listening(tmp_path, bridge_args) -> Iterator[RobotStack]:
     """A stack whose bridge listens on loopback too, so that other peers find it."""
-    with RobotStack(tmp_path, bridge_args=(*BRIDGE, "-l", free_endpoint())) as s:
+    with RobotStack(tmp_path, bridge_args=(*bridge_args, "-l", free_endpoint())) as s:
         s.heartbeats(True)
         yield s
 
 
-def bridge(stack: RobotStack, robot: str, target: str) -> subprocess.Popen[str]:
+def bridge(
+    stack: RobotStack, robot: str, target: str, args: tuple[str, ...]
+) -> subprocess.Popen[str]:
     cmd = [sys.executable, "-m", "nao_bridge.cli", "--naoqi", stack.naoqi_url]
     cmd += ["--robot", robot, "--target", target, "--ticket-key", str(stack.key_file)]
-    cmd += ["-e", stack.endpoint, "-l", free_endpoint(), *BRIDGE]
+    cmd += ["-e", stack.endpoint, "-l", free_endpoint(), *args]
     return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
 
 
@@ -48,8 +49,8 @@ def refusal(proc: subprocess.Popen[str]) -> tuple[int | None, str]:
         return None, err
 
 
-def test_a_second_bridge_for_the_same_robot_refuses_to_start(listening):
-    code, err = refusal(bridge(listening, listening.robot, "mock"))
+def test_a_second_bridge_for_the_same_robot_refuses_to_start(listening, bridge_args):
+    code, err = refusal(bridge(listening, listening.robot, "mock", bridge_args))
     assert code == 2, f"the second bridge kept running (exit {code}):\n{err[-2000:]}"
     assert f"another bridge already serves robot {listening.robot!r}" in err, err[-2000:]
     assert listening.bridge.poll() is None, "the first bridge must keep serving"
@@ -58,8 +59,8 @@ def test_a_second_bridge_for_the_same_robot_refuses_to_start(listening):
     assert listening.final_outcome(reply.execution).state == "transferred"
 
 
-def test_a_bridge_told_nao_on_the_mock_robot_refuses(listening):
-    code, err = refusal(bridge(listening, "mock-as-nao", "nao"))
+def test_a_bridge_told_nao_on_the_mock_robot_refuses(listening, bridge_args):
+    code, err = refusal(bridge(listening, "mock-as-nao", "nao", bridge_args))
     assert code == 2, f"the bridge drove the mock as a NAO (exit {code}):\n{err[-2000:]}"
     assert "answers as a mock robot, not as the 'nao'" in err, err[-2000:]
     assert "--target mock" in err

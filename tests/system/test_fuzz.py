@@ -536,6 +536,39 @@ def test_a_gate_verb_answers_every_payload_and_the_evolver_keeps_serving(evolver
     evolver.check_healthy()
 
 
+def test_the_posture_ticket_verb_answers_every_payload_and_the_evolver_keeps_serving(evolver):
+    from models.wire.posture import POSTURE_VERB, PostureTicketRequest, decode_posture_ticket
+
+    bases = st.fixed_dictionaries(
+        {
+            "v": st.just(1),
+            "kind": st.just("posture_ticket_request"),
+            "robot": st.text(max_size=20),
+            "target": st.sampled_from(["mock", "nao", "robot"]),
+            "command": st.sampled_from(["posture", "wake", "rest", "dance"]),
+            "posture": st.sampled_from(["StandInit", "Crouch", "", "Headstand"]),
+            "speed": st.floats(0.0, 1.0),
+            "operator": st.text(max_size=20),
+        }
+    )
+
+    @fuzz(50)
+    @given(payload=payloads(bases))
+    def check(payload: bytes | None) -> None:
+        local = Decoded(lambda: PostureTicketRequest.decode(payload))
+        ok, reply = evolver.gate(POSTURE_VERB, payload)
+        event("issued" if ok else "refused")
+        if ok:
+            assert local.valid
+            assert decode_posture_ticket(reply).robot == local.message.robot
+        else:
+            assert not decode_error(reply).startswith("undecodable"), decode_error(reply)
+        local.no_crash()
+
+    check()
+    evolver.check_healthy()
+
+
 def test_the_status_answers_whatever_the_query_carries(evolver):
     @fuzz(30)
     @given(payload=payloads(st.just({"v": 1, "kind": "status"})))
