@@ -126,7 +126,7 @@ def test_wake_stiffens_the_robot_where_it_is_and_obeys_the_speed_maximum(robot, 
     robot.naoqi("ALMotion").setStiffnesses(["LArm", "RArm"], 0.0)
     robot.wait_state(lambda s: min(s.stiffness) == 0.0, "the arms limp")
     time.sleep(0.5)  # the arms sag under gravity
-    hung = np.array(robot.wait_state(lambda s: True, "a state").joints)[arms]
+    hung = np.array(robot.wait_state(lambda s: s, "a state").joints)[arms]
     with commanded(robot.mock.world) as watch:
         done = robot.posture(PostureRequest("wake", speed=0.2))
     assert isinstance(done, PostureDone), done
