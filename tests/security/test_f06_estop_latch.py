@@ -111,11 +111,12 @@ def test_an_e_stop_during_a_stand_up_from_the_floor_stops_it(robot, still):
     up = threading.Thread(
         target=lambda: replies.append(robot.posture(PostureRequest("posture", "StandInit", 0.3)))
     )
-    kills = len(robot.mock.world.generator.kills)
+    kills = robot.mock.world.generator.kills
     up.start()
     time.sleep(0.3)
+    sent = time.monotonic()
     robot.estop("while it lay on the floor")
-    wait_for(lambda: len(robot.mock.world.generator.kills) > kills, "the killAll", 5)
+    wait_for(lambda: any(t >= sent for t in list(kills)), "the killAll", 5)
     up.join(30)
     (reply,) = replies
     assert not (isinstance(reply, PostureDone) and reply.reached), "it stood up after the e-stop"

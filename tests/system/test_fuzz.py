@@ -771,7 +771,9 @@ def test_the_estop_subscriber_and_queryable_stop_on_anything(unmoved):
     check()
     sent = time.monotonic()
     stack.estop("after the fuzz")  # the subscriber still stops the robot
-    wait_for(lambda: any(t >= sent for t in world.generator.kills), "the e-stop's killAll", 10.0)
+    wait_for(
+        lambda: any(t >= sent for t in list(world.generator.kills)), "the e-stop's killAll", 10.0
+    )
 
 
 def test_the_heartbeat_subscriber_ignores_garbage_and_still_beats(unmoved):

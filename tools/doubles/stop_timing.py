@@ -30,7 +30,7 @@ def stop_timing(world: RealWorld, sent: float, window: float = 1.0) -> StopTimin
     fastest = speeds.max(axis=1)
     before = fastest[times <= sent]
     after = (times > sent) & (times <= sent + window) & (fastest < STANDSTILL)
-    kills = [t for t in world.generator.kills if t >= sent]
+    kills = [t for t in list(world.generator.kills) if t >= sent]
     if not after.any() or not kills:
         raise TimeoutError(f"the robot did not stop within {window:g} s")
     return StopTiming(
