@@ -35,3 +35,5 @@ class BridgeConfig:
     falls: Path | None = None
     #: Where final outcomes wait for the evolver's acknowledgement; None: in memory.
     outbox: Path | None = None
+    #: Where a latched e-stop is kept (see nao_bridge.latch); None: in memory.
+    latch: Path | None = None

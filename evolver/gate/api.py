@@ -1,5 +1,7 @@
 """The gate verbs on Zenoh: ``dualsim/run/<run>/gate/{list,approve,reject,revalidate}``,
-and ``dualsim/run/<run>/ticket``, where a bridge asks whether a ticket still stands.
+``dualsim/run/<run>/ticket``, where a bridge asks whether a ticket still stands, and
+``.../gate/posture``, which issues posture tickets (:mod:`evolver.gate.posture_grant`)
+only here, while the run serves.
 
 Queries are answered from one thread (:class:`runtime.inbox.Inbox`), so decisions
 are taken one at a time and a slow one never holds up Zenoh; a ticket check is answered
@@ -20,6 +22,7 @@ from models.wire.attested import TicketCheck
 from models.wire.candidates import GATE_VERBS, GateReply, GateRequest
 from models.wire.evaluation import encode_error
 from models.wire.keys import RUN_GATE, RUN_TICKET
+from models.wire.posture import POSTURE_VERB, PostureTicketRequest, encode_posture_ticket
 from runtime.inbox import Inbox
 
 log = logging.getLogger("evolver.gate")
@@ -34,6 +37,8 @@ class GateAPI:
             self._inbox.add(key, partial(self.handle, verb), reply_on=key)
         tickets = RUN_TICKET.build(run=run_id)
         self._inbox.add(tickets, self.check_ticket, reply_on=tickets)
+        key = RUN_GATE.build(run=run_id, verb=POSTURE_VERB)
+        self._inbox.add(key, self.handle_posture, reply_on=key)
         self._inbox.start()
 
     def check_ticket(self, payload: bytes | None) -> tuple[bool, bytes]:
@@ -55,6 +60,14 @@ class GateAPI:
             log.warning("gate %s refused: %s", verb, exc)
             return False, encode_error(str(exc))
         return self.handle_with(self.gate, request)
+
+    def handle_posture(self, payload: bytes | None) -> tuple[bool, bytes]:
+        try:
+            request = PostureTicketRequest.decode(payload)
+            return True, encode_posture_ticket(self.gate.posture_ticket(request))
+        except InputError as exc:
+            log.warning("gate posture refused: %s", exc)
+            return False, encode_error(str(exc))
 
     @staticmethod
     def handle_with(gate: Gate, r: GateRequest) -> tuple[bool, bytes]:

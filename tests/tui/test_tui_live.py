@@ -23,7 +23,8 @@ from textual.pilot import Pilot
 from textual.widgets import DataTable
 
 from models.wire.candidates import GateReply, GateRequest
-from models.wire.keys import ROBOT_OUTCOME, RUN_GATE, RUN_STATUS
+from models.wire.keys import ROBOT_OUTCOME, ROBOT_RESET, RUN_GATE, RUN_STATUS
+from models.wire.reset import EstopReset
 from models.wire.robot_protocol import Outcome
 from models.wire.telemetry import Status
 from runtime.zenoh_cli import ZenohOptions, free_port
@@ -91,12 +92,16 @@ def naoqi_service(robot: DemoStack | str, name: str) -> Iterator[Any]:
 
 def console(stack: DemoStack) -> DualsimApp:
     """A console on the shared stack, whose mock robot is first stood up if an earlier
-    test's motion left it fallen (the bridge rightly refuses to move a fallen robot)."""
+    test's motion left it fallen (the bridge rightly refuses to move a fallen robot), and
+    whose bridge's e-stop is reset if an earlier test left it latched."""
     with naoqi_service(stack, "ALMemory") as memory:
         fallen = memory.getData("robotHasFallen")
     if fallen:
         with naoqi_service(stack, "ALRobotPosture") as posture:
             posture.goToPosture("StandInit", 1.0)
+    with zenoh.open(stack.zenoh_options(listen=False).apply(zenoh.Config)) as s:
+        key = ROBOT_RESET.build(robot=stack.settings.robot)
+        list(s.get(key, payload=EstopReset("tests").encode(), timeout=10))
     return make_app(
         ConsoleOptions(
             zenoh=stack.zenoh_options(listen=False),
@@ -282,6 +287,17 @@ async def test_estop_from_another_view_stops_the_mock_robot(stack):
         )
         assert not robot.state.busy and not app.link.heart.holding
         assert "E-STOP sent" in log_text(app)
+        # Latched: the next execution is refused until the operator resets it (asked).
+        await until(pilot, lambda: "E-STOP LATCHED" in plain(app, "#topbar"), "the latch shown")
+        await select(pilot, app, cid)
+        await pilot.press("e")
+        await until(pilot, lambda: "Refused by mock (estop)" in app.note, "the refusal")
+        await pilot.press("3", "ctrl+r")
+        await until(pilot, lambda: isinstance(app.screen, ConfirmNao), "the reset question")
+        await pilot.press("y")
+        await until(pilot, lambda: "e-stop reset" in app.note, "the reset confirmed")
+        await until(pilot, lambda: not robot.state.estop, "the latch released")
+        assert "E-STOP LATCHED" not in plain(app, "#topbar")
 
 
 async def test_only_validated_speeds_within_the_bridge_are_offered_and_a_refusal_shows_why(stack):
@@ -511,6 +527,23 @@ def another_bridge(
         proc.wait(20)
 
 
+@contextlib.contextmanager
+def another_mock(*args: str) -> Iterator[str]:
+    """A mock robot of its own (its falls and the heat of its stand-ups stay with it):
+    its NAOqi URL."""
+    naoqi = f"tcp://127.0.0.1:{free_port()}"
+    mock = subprocess.Popen(
+        [sys.executable, "-m", "sims.mock_robot.cli", "--listen", naoqi, *args],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+        yield naoqi
+    finally:
+        mock.terminate()
+        mock.wait(20)
+
+
 def robot_console(stack: DemoStack, bridge_endpoint: str, robot: str) -> DualsimApp:
     zenoh_options = ZenohOptions(
         None,
@@ -525,8 +558,12 @@ def robot_console(stack: DemoStack, bridge_endpoint: str, robot: str) -> Dualsim
 
 @pytest.fixture
 def nao_bridge(stack: DemoStack, endpoint: str) -> Iterator[str]:
-    """A second bridge on the same mock robot that says it drives a real NAO."""
-    with another_bridge(stack, endpoint, "nao1", "--target", "nao") as bridge:
+    """A second mock robot that answers as a NAO does (``--as-nao``), and a bridge on it
+    that therefore drives a real NAO (``--target nao``: the bridge asks the robot)."""
+    with (
+        another_mock("--as-nao") as naoqi,
+        another_bridge(stack, endpoint, "nao1", "--target", "nao", naoqi=naoqi) as bridge,
+    ):
         yield bridge
 
 
@@ -575,23 +612,14 @@ async def test_quitting_during_an_execution_stops_the_robot(stack, peer_session)
 
 @pytest.fixture
 def falls_robot(stack: DemoStack, endpoint: str) -> Iterator[tuple[str, str]]:
-    """A mock robot of its own (its falls and the heat of its stand-ups stay with it) and
-    a bridge on it with no fall on record: (bridge endpoint, NAOqi URL)."""
-    naoqi = f"tcp://127.0.0.1:{free_port()}"
-    mock = subprocess.Popen(
-        [sys.executable, "-m", "sims.mock_robot.cli", "--listen", naoqi],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
+    """A mock robot of its own and a bridge on it with no fall on record:
+    (bridge endpoint, NAOqi URL)."""
     limit = ("--max-falls-per-hour", str(FALL_LIMIT))
-    try:
-        with another_bridge(
-            stack, endpoint, "falls", "--target", "mock", *limit, naoqi=naoqi
-        ) as bridge:
-            yield bridge, naoqi
-    finally:
-        mock.terminate()
-        mock.wait(20)
+    with (
+        another_mock() as naoqi,
+        another_bridge(stack, endpoint, "falls", "--target", "mock", *limit, naoqi=naoqi) as b,
+    ):
+        yield b, naoqi
 
 
 async def test_falls_past_the_bridges_limit_refuse_executions_and_the_console_says_why(
