@@ -111,6 +111,7 @@ def test_a_final_state_stays_final_and_the_ramp_stays_closed(zen, rig):
     assert stored(rig, "x1") == "fell"
 
 
+@pytest.mark.world
 def test_a_finished_outcome_survives_a_killed_bridge_until_the_evolver_stores_it(tmp_path):
     """The evolver is away when the motion ends; the bridge is then killed with -9 and
     restarted: the outcome is still there, reaches the evolver when it is back, and the

@@ -87,6 +87,7 @@ def test_reads_do_not_take_the_write_lock(store, writer):
     assert ended and not isinstance(opened, Exception), opened
 
 
+@pytest.mark.world
 def test_the_gate_cli_refuses_to_write_a_store_an_evolver_holds(store):
     """The evolver holds the store's owner lock while it serves; the CLI is on another
     Zenoh network, so no evolver answers it within its 3 s."""

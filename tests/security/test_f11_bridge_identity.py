@@ -49,6 +49,7 @@ def refusal(proc: subprocess.Popen[str]) -> tuple[int | None, str]:
         return None, err
 
 
+@pytest.mark.world
 def test_a_second_bridge_for_the_same_robot_refuses_to_start(listening, bridge_args):
     code, err = refusal(bridge(listening, listening.robot, "mock", bridge_args))
     assert code == 2, f"the second bridge kept running (exit {code}):\n{err[-2000:]}"
@@ -59,6 +60,7 @@ def test_a_second_bridge_for_the_same_robot_refuses_to_start(listening, bridge_a
     assert listening.final_outcome(reply.execution).state == "transferred"
 
 
+@pytest.mark.world
 def test_a_bridge_told_nao_on_the_mock_robot_refuses(listening, bridge_args):
     code, err = refusal(bridge(listening, "mock-as-nao", "nao", bridge_args))
     assert code == 2, f"the bridge drove the mock as a NAO (exit {code}):\n{err[-2000:]}"
