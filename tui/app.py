@@ -30,6 +30,7 @@ from tui.link import Link
 from tui.messages import (
     CandidateChanged,
     CandidatesListed,
+    HoldNote,
     LinkNote,
     NoEvolver,
     OutcomeSeen,
@@ -42,11 +43,12 @@ from tui.messages import (
 from tui.model import Candidates, RobotPicture, Robots, RunPicture
 from tui.operator import OperatorActions
 from tui.options import ConsoleOptions
+from tui.presence import PRESENCE_KEY, needs_presence
 from tui.replies import ReplyHandlers
 from tui.views import Views, put
 from tui.views.gate import GateView
 from tui.views.log import EventLog
-from tui.views.robot import Controls, RobotView
+from tui.views.robot import Controls, Deadman, RobotView
 from tui.views.run import RunView
 
 VIEWS = ("run", "gate", "robot", "log")
@@ -62,6 +64,8 @@ class ConsoleBase(App[None]):
     ENABLE_COMMAND_PALETTE = False
     BINDINGS: ClassVar[list[BindingType]] = [
         Binding("space", "estop", "E-STOP", priority=True),
+        # Hold-to-run: taken from every view and dialog, as its repeats must be.
+        Binding(PRESENCE_KEY, "present", "Hold to run", show=False, priority=True),
         Binding("1", "view('run')", "Run", show=False),
         Binding("2", "view('gate')", "Gate", show=False),
         Binding("3", "view('robot')", "Robot", show=False),
@@ -247,6 +251,13 @@ class ConsoleBase(App[None]):
         if m.severity == "error":
             self.notify(m.text, severity="error")
 
+    def on_hold_note(self, m: HoldNote) -> None:
+        self.note = m.text
+        self.log_line(m.text, m.severity)
+        if m.severity == "error":
+            self.notify(m.text, severity="error")
+        self.refresh_views("controls")
+
     def on_gate_view_highlighted(self, m: GateView.Highlighted) -> None:
         offered = self._offered(m.candidate)
         if offered and self.speed not in offered:  # the slowest validated one: the safe start
@@ -322,6 +333,20 @@ class ConsoleBase(App[None]):
             ramp=self._ramp_text(cid),
             heartbeat=self.link is not None and bool(self.link.heart.holding),
             note=self.note,
+            deadman=self._deadman(),
+        )
+
+    def _deadman(self) -> Deadman | None:
+        """What keeps the target robot's dead-man held (None: no robot kind known)."""
+        robot = self._robot()
+        kind = robot.state.target if robot is not None and robot.state is not None else ""
+        if not kind:
+            return None
+        heart = self.link.heart if self.link is not None else None
+        return Deadman(
+            needs_presence(kind, self.options.hold_on_mock),
+            heart is not None and heart.presence.present(),
+            heart is not None and heart.waiting,
         )
 
     def _ticket_notes(self, now: float) -> dict[str, str]:

@@ -1,6 +1,7 @@
 """The operator's heartbeat, the console's half of the bridge's dead-man: sent only while
 an execution or a posture command is held for a robot and the UI keeps petting it, so a
-frozen console stops the robot."""
+frozen console stops the robot; on a target that needs a person (:mod:`tui.presence`),
+only while the operator holds the presence key too, and a hold that lapses is let go."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import zenoh
 
 from models.wire.keys import ROBOT_HEARTBEAT
 from models.wire.robot_protocol import Heartbeat
+from tui.presence import Presence
 
 HEARTBEAT_PERIOD_S = 0.1
 #: The heartbeat stops when the UI has not petted it for this long.
@@ -23,27 +25,64 @@ HEARTBEAT_WAIT_S = 3.0
 
 
 class Heartbeats:
-    def __init__(self, operator: str, complain: Callable[[str, str], None]) -> None:
-        self.operator, self._complain = operator, complain
+    def __init__(
+        self,
+        operator: str,
+        complain: Callable[[str, str], None],
+        lapsed: Callable[[str], None] = lambda robot: None,
+        presence: Presence | None = None,
+    ) -> None:
+        """``lapsed(robot)`` is called (from the heartbeat's thread) when the operator lets
+        go of the presence key during a hold that needs it."""
+        self.operator, self._complain, self._lapsed = operator, complain, lapsed
         self.session: zenoh.Session | None = None
+        self.presence = presence or Presence()
         self._robot = ""
+        #: This hold needs a person (hold-to-run), and one has held the key during it.
+        self._needs = self._enabled = False
         self._petted = 0.0
+        self._lock = threading.Lock()
         #: When each robot's state last showed a fresh heartbeat (monotonic s).
         self._seen: dict[str, float] = {}
         self._cond = threading.Condition()
 
-    def hold(self, robot: str) -> None:
-        """Start the heartbeat for ``robot`` and send the first beat now."""
-        self._robot = robot
+    def hold(self, robot: str, presence: bool = False) -> None:
+        """Start the heartbeat for ``robot`` and send the first beat now; with
+        ``presence``, only while the operator holds the presence key."""
+        with self._lock:
+            self._robot, self._needs, self._enabled = robot, presence, False
         self.pet()
-        self._send(robot, 0)
+        if self.due() == robot:
+            self._send(robot, 0)
 
     def release(self) -> None:
-        self._robot = ""
+        with self._lock:
+            self._robot = ""
 
     @property
     def holding(self) -> str:
         return self._robot
+
+    @property
+    def needs_presence(self) -> bool:
+        """The current hold goes on only while a person holds the presence key."""
+        return bool(self._robot) and self._needs
+
+    @property
+    def waiting(self) -> bool:
+        """Held for a robot that needs a person, and nobody has held the key yet."""
+        return self.needs_presence and not self._enabled
+
+    def await_presence(self, robot: str, timeout: float) -> bool:
+        """Wait (a thread) until the operator holds the presence key; False if nobody did
+        within ``timeout`` or the hold was let go meanwhile (an e-stop, say)."""
+        deadline = time.monotonic() + timeout
+        while self._robot == robot:
+            if self.presence.wait(min(0.1, max(0.0, deadline - time.monotonic()))):
+                return self._robot == robot
+            if time.monotonic() >= deadline:
+                return False
+        return False
 
     def pet(self) -> None:
         """Called by a UI timer: the console's event loop is alive."""
@@ -66,10 +105,29 @@ class Heartbeats:
         """Publish the heartbeat while held and petted, until ``closed`` (a thread)."""
         seq = 1
         while not closed.wait(HEARTBEAT_PERIOD_S):
-            robot = self._robot
-            if robot and time.monotonic() - self._petted < UI_SILENCE_S:
+            robot = self.due()
+            if robot:
                 self._send(robot, seq)
                 seq += 1
+
+    def due(self) -> str:
+        """The robot a beat is due for now ("" none): held, the UI alive, and (if the hold
+        needs it) a person present; a hold whose person let go is released for good."""
+        with self._lock:
+            robot = self._robot
+            if not robot or time.monotonic() - self._petted >= UI_SILENCE_S:
+                return ""
+            if not self._needs:
+                return robot
+            if self.presence.present():
+                self._enabled = True
+                return robot
+            lapsed = self._enabled
+            if lapsed:
+                self._robot = ""
+        if lapsed:
+            self._lapsed(robot)
+        return ""
 
     def _send(self, robot: str, seq: int) -> None:
         if self.session is None:

@@ -5,7 +5,9 @@ worker) decodes and posts one message per event, coalescing the robots' 100 Hz
 state to what a screen can show. Requests (status, gate verbs, execute, e-stop)
 are blocking ``get`` calls made from thread workers, which return the message to
 post. The operator heartbeat is published by :meth:`Link.beat` only while the UI
-keeps petting it, so a frozen console stops the robot through the bridge's dead-man.
+keeps petting it (and, where hold-to-run applies, while the operator holds the presence
+key), so a frozen console or an absent operator stops the robot through the bridge's
+dead-man.
 """
 
 from __future__ import annotations
@@ -54,6 +56,7 @@ from tui.messages import (
     EstopAnswered,
     ExecutionAnswered,
     GateAnswered,
+    HoldNote,
     LinkNote,
     NoEvolver,
     OutcomeSeen,
@@ -64,6 +67,7 @@ from tui.messages import (
     StatusReply,
     WorkerPresence,
 )
+from tui.presence import PRESENCE_KEY
 
 #: Robot states reach the screen at most this often (each robot).
 STATE_HZ = 10.0
@@ -98,7 +102,7 @@ class Link:
         self._estop_reason = ""
         self._complain = Throttle(lambda text: self._post(LinkNote(text)))
         #: The operator heartbeat: ``heart.hold(robot)`` while the robot acts for us.
-        self.heart = Heartbeats(operator, self._complain)
+        self.heart = Heartbeats(operator, self._complain, self._let_go)
 
     # --- lifecycle -------------------------------------------------------------------
 
@@ -352,6 +356,15 @@ class Link:
         except (zenoh.ZError, InputError) as exc:
             self._complain("estop", f"e-stop: {exc}")
         return EstopAnswered(acks, time.perf_counter() - started)
+
+    def _let_go(self, robot: str) -> None:
+        self._post(
+            HoldNote(
+                f"{PRESENCE_KEY} let go: the heartbeat to {robot} stopped, its bridge stops "
+                "the robot (start the motion again to go on)",
+                "error",
+            )
+        )
 
     def beat(self) -> None:
         """Publish the operator heartbeat while held, until closed (thread worker)."""

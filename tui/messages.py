@@ -114,3 +114,11 @@ class LinkNote(Message):
     def __init__(self, text: str, severity: str = "warning") -> None:
         super().__init__()
         self.text, self.severity = text, severity
+
+
+class HoldNote(Message):
+    """What hold-to-run asks of the operator, or why a motion did not start or go on."""
+
+    def __init__(self, text: str, severity: str = "warning") -> None:
+        super().__init__()
+        self.text, self.severity = text, severity

@@ -17,10 +17,12 @@ from models.wire.posture import PostureRequest
 from models.wire.robot_protocol import ExecuteRequest
 from tui.dialogs import ConfirmNao, RejectReason
 from tui.heartbeat import HEARTBEAT_WAIT_S
-from tui.messages import LinkNote
+from tui.messages import HoldNote, LinkNote
+from tui.presence import PRESENCE_KEY, START_WAIT_S, needs_presence
 
 if TYPE_CHECKING:  # the type checker sees the state and views the mixin acts on
     from tui.app import ConsoleBase as _Host
+    from tui.link import Link
 else:
     _Host = object
 
@@ -42,6 +44,15 @@ class OperatorActions(_Host):
             self.note = "E-STOP sent to every robot ..."
             self.log_line("E-STOP sent", "warning")
         self.refresh_views("controls")
+
+    def action_present(self) -> None:
+        """The presence key, pressed or repeated by the terminal (see :mod:`tui.presence`)."""
+        if self.link is not None:
+            presence = self.link.heart.presence
+            was = presence.present()
+            presence.confirm()
+            if not was:
+                self.refresh_views("controls")
 
     def action_view(self, name: str) -> None:
         self.tabs.active = name
@@ -137,7 +148,8 @@ class OperatorActions(_Host):
         self._asked_on_a_nao(
             kind,
             f"Run [b]{cid}[/] on the [b red]real NAO[/] [b]{robot}[/] at speed "
-            f"{speed:g}?\nThe robot will move. Stand by it, hand on the e-stop.",
+            f"{speed:g}?\nThe robot will move. Stand by it, hand on the e-stop.\n"
+            f"Then hold [b]{PRESENCE_KEY}[/]: it moves only while you hold it.",
             lambda: self._send(cid, robot, kind, speed),
         )
 
@@ -196,10 +208,8 @@ class OperatorActions(_Host):
             held = ticket, motion
             self.post_message(LinkNote(f"{cid} approved for {kind} at {speed:g}", "info"))
         ticket, motion = held
-        holding = time.monotonic()
-        link.heart.hold(robot)
-        if not link.heart.await_fresh(robot, holding, HEARTBEAT_WAIT_S):
-            self.post_message(LinkNote(f"{robot} does not show our heartbeat; asking anyway"))
+        if not self._hold(link, robot, kind, f"run {cid}"):
+            return
         answer = link.execute(robot, ExecuteRequest(motion, ticket, kind, speed))
         if answer.accepted is None and not self.running_ours():
             link.heart.release()
@@ -215,26 +225,48 @@ class OperatorActions(_Host):
             kind,
             f"Stand the [b red]real NAO[/] [b]{robot}[/] up (StandInit at speed "
             f"{STAND_UP_SPEED:g})?\nThe robot will move. Clear the space around it.",
-            lambda: self.posture(robot),
+            lambda: self.posture(robot, kind),
         )
 
     @work(thread=True, group="posture", exit_on_error=False)
-    def posture(self, robot: str) -> None:
+    def posture(self, robot: str, kind: str) -> None:
         """Hold the heartbeat for the bridge, ask for StandInit, report what it did."""
         link = self.link
         if link is None:
             self.post_message(LinkNote("no Zenoh session for a posture command", "error"))
             return
         self.post_message(LinkNote(f"asking {robot} to stand up (StandInit)", "info"))
-        holding = time.monotonic()
-        link.heart.hold(robot)
-        if not link.heart.await_fresh(robot, holding, HEARTBEAT_WAIT_S):
-            self.post_message(LinkNote(f"{robot} does not show our heartbeat; asking anyway"))
+        if not self._hold(link, robot, kind, "stand up"):
+            return
         request = PostureRequest("posture", "StandInit", STAND_UP_SPEED, self._op())
         answer = link.posture(robot, request)
         if not self.running_ours():
             link.heart.release()
         self.post_message(answer)
+
+    def _hold(self, link: Link, robot: str, kind: str, what: str) -> bool:
+        """Hold the heartbeat for ``robot`` (from a thread worker); where hold-to-run
+        applies, first wait for the operator to hold the presence key (False: nobody did,
+        or the hold was let go, and nothing is asked of the bridge)."""
+        needs = needs_presence(kind, self.options.hold_on_mock)
+        holding = time.monotonic()
+        link.heart.hold(robot, needs)
+        if needs:
+            self.post_message(
+                HoldNote(f"Hold {PRESENCE_KEY} to {what} on {robot}: it moves only while you do")
+            )
+            if not link.heart.await_presence(robot, START_WAIT_S):
+                why = (
+                    f"nobody held {PRESENCE_KEY} within {START_WAIT_S:g} s"
+                    if link.heart.holding == robot
+                    else "stopped before it started"
+                )
+                link.heart.release()
+                self.post_message(HoldNote(f"Did not {what} on {robot}: {why}", "error"))
+                return False
+        if not link.heart.await_fresh(robot, holding, HEARTBEAT_WAIT_S):
+            self.post_message(LinkNote(f"{robot} does not show our heartbeat; asking anyway"))
+        return True
 
     async def action_quit(self) -> None:
         if self.link is not None and self.running_ours():

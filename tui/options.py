@@ -12,6 +12,7 @@ from pathlib import Path
 from models.errors import InputError
 from models.wire.keys import ROBOT_TOKEN, RUN_STATUS
 from runtime.zenoh_cli import ZenohOptions, add_zenoh_arguments, zenoh_options
+from tui.presence import PRESENCE_KEY
 
 DEFAULT_SPEED = 0.25
 MIN_SPEED = 0.05
@@ -27,6 +28,8 @@ class ConsoleOptions:
     speed: float = DEFAULT_SPEED
     demo: bool = False
     demo_dir: Path | None = None
+    #: A mock robot needs hold-to-run too (a real NAO always does; see tui.presence).
+    hold_on_mock: bool = False
     #: Test switch: False turns off the timers and animations, for stable snapshots.
     live: bool = True
     clock: Callable[[], float] = field(default=time.time)
@@ -48,6 +51,12 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         default=DEFAULT_SPEED,
         help=f"initial speed factor (default {DEFAULT_SPEED}, capped by the gate's maximum)",
+    )
+    p.add_argument(
+        "--hold-on-mock",
+        action="store_true",
+        help=f"a mock robot moves only while {PRESENCE_KEY} is held too, as a real NAO always "
+        "does (default: on a mock the dead-man is the console being alive)",
     )
     add_zenoh_arguments(p)
     return p
@@ -71,6 +80,7 @@ def parse(argv: list[str] | None = None) -> ConsoleOptions:
         speed=args.speed,
         demo=args.demo,
         demo_dir=args.demo_dir,
+        hold_on_mock=args.hold_on_mock,
     )
 
 

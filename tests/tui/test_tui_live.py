@@ -121,6 +121,18 @@ async def until(pilot: Pilot, predicate: Callable[[], Any], what: str, timeout: 
     return value
 
 
+async def hold_h(pilot: Pilot, predicate: Callable[[], Any], what: str, timeout: float = 30.0):
+    """Hold the presence key (a key event every 0.1 s, as a terminal repeats a held key)
+    until ``predicate()`` is truthy; return its value."""
+    deadline = time.monotonic() + timeout
+    while not (value := predicate()):
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out holding h for {what}; note: {pilot.app.note!r}")
+        await pilot.press("h")
+        await pilot.pause(0.1)
+    return value
+
+
 def plain(app: DualsimApp, selector: str) -> str:
     widget = app.query_one(selector)
     if isinstance(widget, Figure):
@@ -530,14 +542,14 @@ async def test_a_real_nao_target_asks_for_confirmation(stack, nao_bridge):
         await pilot.press("e")
         await until(pilot, lambda: isinstance(app.screen, ConfirmNao), "the question again")
         await pilot.press("y")
-        execution = await until(
+        await until(pilot, lambda: "Hold h to run" in app.note, "the hold-to-run prompt")
+        execution = await hold_h(
             pilot,
             lambda: next((e for e in app.ours if e not in before), ""),
             "the NAO bridge to accept",
-            timeout=30,
         )
         assert f"nao1 runs {cid} at speed 0.25 as {execution}" in log_text(app)
-        await until(pilot, lambda: ended(app, execution), "the end", timeout=60)
+        await hold_h(pilot, lambda: ended(app, execution), "the end", timeout=60)
 
 
 async def test_quitting_during_an_execution_stops_the_robot(stack, peer_session):

@@ -21,12 +21,24 @@ from models.wire.candidates import CandidateView
 from models.wire.robot_protocol import Outcome, RobotState
 from tui import figure, fmt
 from tui.model import RobotPicture
+from tui.presence import PRESENCE_KEY
 from tui.views import put
 
 #: Smallest figure drawn (cells); it grows with the space it gets.
 FIGURE_W, FIGURE_H = 16, 8
 #: The joint table is rewritten at most this often (s): numbers at 20 Hz are a blur.
 JOINTS_EVERY_S = 0.25
+
+
+@dataclass(frozen=True)
+class Deadman:
+    """What holds the target robot's dead-man (see :mod:`tui.presence`)."""
+
+    #: Hold-to-run: the robot moves only while the operator holds the presence key;
+    #: else the heartbeat flows while the console runs (a mock's default).
+    presence: bool
+    present: bool = False  # the key is held now
+    waiting: bool = False  # a motion waits for the key to be held before it is sent
 
 
 @dataclass(frozen=True)
@@ -43,6 +55,8 @@ class Controls:
     note: str = ""  # the last refusal or stop, shown until the next execute
     #: Where the selected candidate stands on the target robot's speed ramp ("": no ramp).
     ramp: str = ""
+    #: None: the target's kind is not known yet.
+    deadman: Deadman | None = None
 
 
 class Figure(Widget):
@@ -189,13 +203,24 @@ def controls(robot: RobotPicture | None, running: Outcome | None, c: Controls) -
             f"{running.speed:g}) {bar} {100 * running.progress:.0f}%"
         )
     state = robot.state if robot is not None else None
-    if c.heartbeat:
+    if c.deadman is not None:
+        lines.append(deadman(c.deadman))
+    if c.heartbeat and c.deadman is not None and c.deadman.waiting:
+        lines.append(f"[b yellow]Hold {PRESENCE_KEY} now: the robot moves only while you do[/]")
+    elif c.heartbeat:
         age = state.heartbeat_age if state is not None else -1.0
         seen = f"the bridge saw it {age:.2f} s ago" if age >= 0 else "not seen by the bridge yet"
         lines.append(f"[b green]♥ Sending the operator heartbeat[/] ({seen})")
     if c.note:
         lines.append(escape(c.note))
     return "\n".join(lines)
+
+
+def deadman(d: Deadman) -> str:
+    if not d.presence:
+        return "[dim]dead-man: console alive (mock)[/]"
+    held = "[b green]held[/]" if d.present else "not held"
+    return f"dead-man: [b]hold {PRESENCE_KEY}[/] while it moves ({held}; let go and it stops)"
 
 
 def joints(state: RobotState) -> str:

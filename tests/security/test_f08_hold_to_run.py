@@ -1,0 +1,250 @@
+"""Finding 8: the dead-man was a console-alive watchdog, heartbeats flowing while the
+console's event loop ran whether or not a person was there. On a real NAO the robot must
+move only while the operator holds the presence key (hold-to-run, :mod:`tui.presence`).
+
+End to end: the real console under Textual's pilot, a real ``dualsim-bridge`` that says it
+drives a NAO, on the mock robot (its own process) over qi. The operator presses e and
+answers yes, as before; then either holds h (a key event every 0.1 s, slower than any
+terminal's auto-repeat) or does not. The plain objects are tried on their own too.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import numpy as np
+import pytest
+from rich.text import Text
+from textual.pilot import Pilot
+from textual.widgets import DataTable
+
+from models.wire.candidates import CandidateView
+from models.wire.codec import Fields
+from runtime.zenoh_cli import ZenohOptions, free_endpoint
+from tools.doubles.robot_stack import RobotStack, arm_swing
+from tui.cli import DualsimApp, make_app
+from tui.dialogs import ConfirmNao
+from tui.heartbeat import Heartbeats
+from tui.messages import CandidatesListed
+from tui.options import ConsoleOptions, parse
+from tui.presence import PRESENCE_WINDOW_S, Presence, needs_presence
+from tui.views.robot import Controls, Deadman, controls
+
+ROBOT, CID, SPEED = "nao1", "cand-1", 0.25
+MOTION = arm_swing()  # moves the arms fast and cannot fall
+#: 2 s of motion time at 0.25: 8 s of wall time, long enough to let go part way; a
+#: dead-man timeout of 1.5 s, so a loaded machine does not abort a motion that is held.
+BRIDGE_ENDPOINT = free_endpoint()
+BRIDGE = (
+    *("--target", "nao", "--episode", "2", "--settle", "0.3"),
+    *("--heartbeat-timeout", "1.5", "-l", BRIDGE_ENDPOINT),
+)
+SIZE = (120, 36)
+
+
+@pytest.fixture(scope="module")
+def stack(tmp_path_factory: pytest.TempPathFactory) -> Iterator[RobotStack]:
+    with RobotStack(
+        tmp_path_factory.mktemp("f08"), robot=ROBOT, bridge_args=BRIDGE, mock_process=True
+    ) as s:
+        yield s
+
+
+@pytest.fixture
+def robot(stack: RobotStack) -> RobotStack:
+    stack.reset_robot()
+    return stack
+
+
+def candidate() -> CandidateView:
+    """The candidate as the gate lists it: validated at 0.25."""
+    speed = {"speed": SPEED, "verdict": "validated", "reason": "no falls",
+             "reference_fitness": 800.0, "predicted_ball_dx": 0.5}  # fmt: skip
+    data = {"id": CID, "state": "validated", "verdict": "validated", "reason": "no falls",
+            "generation": 1, "fitness": 900.0, "genome": "0" * 104,
+            "motion_hash": MOTION.content_hash(), "speeds": [speed], "trials": [],
+            "executions": [], "history": []}  # fmt: skip
+    return CandidateView.from_fields(Fields(data, "candidate"))
+
+
+def console(stack: RobotStack) -> DualsimApp:
+    options = ZenohOptions(
+        None,
+        (
+            ("mode", '"peer"'),
+            ("connect/endpoints", json.dumps([stack.endpoint, BRIDGE_ENDPOINT])),
+            ("scouting/multicast/enabled", "false"),
+        ),
+    )
+    app = make_app(ConsoleOptions(zenoh=options, robot=ROBOT, operator="tester"))
+    # An approval the gate gave earlier: the console holds its ticket (no evolver here).
+    ticket = stack.ticket(MOTION, SPEED, target="nao", robot=ROBOT)
+    app.tickets[CID] = (ticket, MOTION)
+    return app
+
+
+async def until(pilot: Pilot, predicate: Callable[[], Any], what: str, timeout: float = 30.0):
+    deadline = time.monotonic() + timeout
+    while not (value := predicate()):
+        if time.monotonic() > deadline:
+            log = "\n".join(list(pilot.app.event_log.texts)[-8:])
+            raise AssertionError(f"timed out waiting for {what}; note {pilot.app.note!r}\n{log}")
+        await pilot.pause(0.05)
+    return value
+
+
+async def holding(pilot: Pilot, predicate: Callable[[], Any], what: str, timeout: float = 30.0):
+    """Hold h, as a terminal repeats a held key, until ``predicate()``; return its value."""
+    deadline = time.monotonic() + timeout
+    while not (value := predicate()):
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out holding h for {what}; note {pilot.app.note!r}")
+        await pilot.press("h")
+        await pilot.pause(0.1)
+    return value
+
+
+def plain(app: DualsimApp, selector: str) -> str:
+    content = app.query_one(selector).content
+    return Text.from_markup(content).plain if isinstance(content, str) else str(content)
+
+
+async def execute_on_the_nao(pilot: Pilot, app: DualsimApp) -> None:
+    """Select the candidate, press e, answer yes: what an operator does before moving."""
+    robots = app.robots.robots
+    await until(pilot, lambda: ROBOT in robots and robots[ROBOT].state, "the NAO's state")
+    app.post_message(CandidatesListed([candidate()]))
+    await pilot.press("2")
+    table = app.query_one("#candidates", DataTable)
+    await until(pilot, lambda: CID in table.rows, "the candidate in the table")
+    table.move_cursor(row=table.get_row_index(CID))
+    await until(pilot, lambda: app.gate_view.selected == CID, "the candidate selected")
+    await pilot.press("e")
+    await until(pilot, lambda: isinstance(app.screen, ConfirmNao), "the NAO question")
+    await pilot.press("y")
+
+
+def running(app: DualsimApp, stack: RobotStack) -> str:
+    """The execution the NAO's bridge accepted, once it has played a tenth of its motion."""
+    state = stack.state
+    ours = app.ours[-1] if app.ours else ""
+    ok = ours and state is not None and state.execution == ours and state.progress > 0.1
+    return ours if ok else ""
+
+
+def final(stack: RobotStack, execution: str) -> Any:
+    done = [o for o in stack.outcomes.get(execution, []) if o.final]
+    return done[-1] if done else None
+
+
+@pytest.mark.asyncio
+async def test_letting_go_of_h_mid_motion_aborts_it_through_the_dead_man(robot):
+    app = console(robot)
+    async with app.run_test(size=SIZE) as pilot:
+        await execute_on_the_nao(pilot, app)
+        execution = await holding(pilot, lambda: running(app, robot), "the motion to run")
+        let_go = time.monotonic()  # the operator walks away; the console runs on
+        outcome = await until(pilot, lambda: final(robot, execution), "the outcome", 20)
+        took = time.monotonic() - let_go
+        print(f"\nhold-to-run: let go, aborted after {took:.2f} s ({outcome.reason})")
+        assert outcome.state == "aborted", outcome
+        assert "operator heartbeat lost" in outcome.reason, outcome
+        # the window, then the bridge's timeout: a safety bound far above them
+        assert took < PRESENCE_WINDOW_S + 1.5 + 3.0
+        held = robot.commanded()
+        await pilot.pause(0.3)
+        assert np.array_equal(robot.commanded(), held), "the robot moved after the abort"
+        assert not app.link.heart.holding
+        assert "h let go: the heartbeat to nao1 stopped" in "\n".join(app.event_log.texts)
+        # Pressing h again does not take the stopped motion up again (nor start one).
+        await pilot.press("h")
+        await pilot.pause(0.3)
+        assert not app.link.heart.holding and not robot.state.busy
+
+
+@pytest.mark.asyncio
+async def test_holding_h_keeps_the_motion_going_to_its_end(robot):
+    app = console(robot)
+    async with app.run_test(size=SIZE) as pilot:
+        await execute_on_the_nao(pilot, app)
+        await pilot.press("3")
+        assert "dead-man: hold h while it moves" in plain(app, "#robot-controls")
+        execution = await holding(pilot, lambda: running(app, robot), "the motion to run")
+        outcome = await holding(pilot, lambda: final(robot, execution), "its end", 30)
+        assert (outcome.state, outcome.reason) == ("transferred", ""), outcome
+
+
+@pytest.mark.asyncio
+async def test_nobody_holding_h_sends_nothing_and_nothing_moves(robot):
+    app = console(robot)
+    commands = robot.motion_commands()
+    async with app.run_test(size=SIZE) as pilot:
+        await execute_on_the_nao(pilot, app)
+        await until(
+            pilot,
+            lambda: app.ours or "nobody held h" in app.note,
+            "the execution or its refusal",
+            timeout=20,
+        )
+        assert not app.ours, "the bridge accepted an execution nobody held h for"
+        assert "Did not run cand-1 on nao1: nobody held h within 10 s" in app.note
+        assert not app.link.heart.holding and robot.motion_commands() == commands
+        assert robot.state.heartbeat_age < 0  # not one heartbeat reached the bridge
+
+
+# --- the plain objects -------------------------------------------------------------------
+
+
+class Clock:
+    def __init__(self) -> None:
+        self.t = 100.0
+
+    def __call__(self) -> float:
+        return self.t
+
+
+def test_a_confirmation_counts_for_the_window_only():
+    clock = Clock()
+    p = Presence(1.0, clock)
+    assert not p.present()
+    p.confirm()
+    clock.t += 0.99
+    assert p.present()
+    clock.t += 0.02
+    assert not p.present() and not p.wait(0.0)
+
+
+def test_a_hold_that_needs_a_person_beats_only_while_one_is_there_and_stays_let_go():
+    clock, lapses = Clock(), []
+    heart = Heartbeats("op", lambda *_: None, lapses.append, Presence(1.0, clock))
+    heart.hold(ROBOT, presence=True)
+    assert heart.due() == "" and heart.waiting and heart.holding == ROBOT  # nobody yet
+    heart.presence.confirm()
+    assert heart.due() == ROBOT and not heart.waiting
+    clock.t += 0.5
+    heart.presence.confirm()  # a repeat of the held key
+    clock.t += 0.9
+    assert heart.due() == ROBOT
+    clock.t += 0.2  # let go: no key event for over the window
+    assert heart.due() == "" and heart.holding == "" and lapses == [ROBOT]
+    heart.presence.confirm()  # back: the stopped hold does not resume
+    assert heart.due() == "" and lapses == [ROBOT]
+
+
+def test_a_mock_keeps_the_console_alive_dead_man_unless_asked_and_says_which():
+    assert needs_presence("nao", False) and needs_presence("nao", True)
+    assert not needs_presence("mock", False) and needs_presence("mock", True)
+    assert parse(["--hold-on-mock"]).hold_on_mock and not parse([]).hold_on_mock
+    heart = Heartbeats("op", lambda *_: None)
+    heart.hold("mock")  # a mock by default: beats with nobody at the key
+    assert heart.due() == "mock" and not heart.waiting
+
+    def shown(deadman: Deadman) -> str:
+        c = Controls(ROBOT, SPEED, 0.5, None, (), False, deadman=deadman)
+        return Text.from_markup(controls(None, None, c)).plain
+
+    assert "dead-man: console alive (mock)" in shown(Deadman(False))
+    assert "dead-man: hold h while it moves (held; let go" in shown(Deadman(True, present=True))
