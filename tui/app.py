@@ -276,7 +276,7 @@ class ConsoleBase(App[None]):
         ``controls`` is the Robot view without its figure, for a quick key."""
         now = self.clock()
         active = self.tabs.active
-        heartbeat = self.link is not None and bool(self.link.heart.holding)
+        heartbeat = self._beating()
         put(self.topbar, status.topbar(self.run_picture, self._robot(), heartbeat, now))
         shown = which or VIEWS
         if "run" in shown and active == "run":
@@ -331,10 +331,15 @@ class ConsoleBase(App[None]):
             candidate=self.candidates.views.get(cid),
             offered=self._offered(cid),
             ramp=self._ramp_text(cid),
-            heartbeat=self.link is not None and bool(self.link.heart.holding),
+            heartbeat=self._beating(),
             note=self.note,
             deadman=self._deadman(),
         )
+
+    def _beating(self) -> bool:
+        """The console sends the operator heartbeat (held, and not waiting for a person)."""
+        heart = self.link.heart if self.link is not None else None
+        return heart is not None and bool(heart.holding) and not heart.waiting
 
     def _deadman(self) -> Deadman | None:
         """What keeps the target robot's dead-man held (None: no robot kind known)."""

@@ -251,22 +251,21 @@ class OperatorActions(_Host):
         needs = needs_presence(kind, self.options.hold_on_mock)
         holding = time.monotonic()
         link.heart.hold(robot, needs)
+        why = ""
         if needs:
             self.post_message(
                 HoldNote(f"Hold {PRESENCE_KEY} to {what} on {robot}: it moves only while you do")
             )
             if not link.heart.await_presence(robot, START_WAIT_S):
-                why = (
-                    f"nobody held {PRESENCE_KEY} within {START_WAIT_S:g} s"
-                    if link.heart.holding == robot
-                    else "stopped before it started"
-                )
-                link.heart.release()
-                self.post_message(HoldNote(f"Did not {what} on {robot}: {why}", "error"))
-                return False
-        if not link.heart.await_fresh(robot, holding, HEARTBEAT_WAIT_S):
+                why = f"nobody held {PRESENCE_KEY} within {START_WAIT_S:g} s"
+        if not why and not link.heart.await_fresh(robot, holding, HEARTBEAT_WAIT_S):
             self.post_message(LinkNote(f"{robot} does not show our heartbeat; asking anyway"))
-        return True
+        if link.heart.holding != robot:  # let go meanwhile (the key, an e-stop)
+            why = "stopped before it started"
+        if why:
+            link.heart.release()
+            self.post_message(HoldNote(f"Did not {what} on {robot}: {why}", "error"))
+        return not why
 
     async def action_quit(self) -> None:
         if self.link is not None and self.running_ours():

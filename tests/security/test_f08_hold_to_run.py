@@ -5,7 +5,8 @@ move only while the operator holds the presence key (hold-to-run, :mod:`tui.pres
 End to end: the real console under Textual's pilot, a real ``dualsim-bridge`` that says it
 drives a NAO, on the mock robot (its own process) over qi. The operator presses e and
 answers yes, as before; then either holds h (a key event every 0.1 s, slower than any
-terminal's auto-repeat) or does not. The plain objects are tried on their own too.
+terminal's auto-repeat) or does not. The plain objects are tried on their own too
+(their new names imported in the tests, so the end-to-end ones run on older code).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from textual.widgets import DataTable
 
 from models.wire.candidates import CandidateView
 from models.wire.codec import Fields
+from models.wire.keys import ROBOT_HEARTBEAT
 from runtime.zenoh_cli import ZenohOptions, free_endpoint
 from tools.doubles.robot_stack import RobotStack, arm_swing
 from tui.cli import DualsimApp, make_app
@@ -30,8 +32,7 @@ from tui.dialogs import ConfirmNao
 from tui.heartbeat import Heartbeats
 from tui.messages import CandidatesListed
 from tui.options import ConsoleOptions, parse
-from tui.presence import PRESENCE_WINDOW_S, Presence, needs_presence
-from tui.views.robot import Controls, Deadman, controls
+from tui.views.robot import Controls, controls
 
 ROBOT, CID, SPEED = "nao1", "cand-1", 0.25
 MOTION = arm_swing()  # moves the arms fast and cannot fall
@@ -152,8 +153,8 @@ async def test_letting_go_of_h_mid_motion_aborts_it_through_the_dead_man(robot):
         print(f"\nhold-to-run: let go, aborted after {took:.2f} s ({outcome.reason})")
         assert outcome.state == "aborted", outcome
         assert "operator heartbeat lost" in outcome.reason, outcome
-        # the window, then the bridge's timeout: a safety bound far above them
-        assert took < PRESENCE_WINDOW_S + 1.5 + 3.0
+        # the presence window (1 s), then the bridge's timeout: a safety bound far above
+        assert took < 1.0 + 1.5 + 3.0
         held = robot.commanded()
         await pilot.pause(0.3)
         assert np.array_equal(robot.commanded(), held), "the robot moved after the abort"
@@ -181,18 +182,25 @@ async def test_holding_h_keeps_the_motion_going_to_its_end(robot):
 async def test_nobody_holding_h_sends_nothing_and_nothing_moves(robot):
     app = console(robot)
     commands = robot.motion_commands()
-    async with app.run_test(size=SIZE) as pilot:
-        await execute_on_the_nao(pilot, app)
-        await until(
-            pilot,
-            lambda: app.ours or "nobody held h" in app.note,
-            "the execution or its refusal",
-            timeout=20,
-        )
-        assert not app.ours, "the bridge accepted an execution nobody held h for"
-        assert "Did not run cand-1 on nao1: nobody held h within 10 s" in app.note
-        assert not app.link.heart.holding and robot.motion_commands() == commands
-        assert robot.state.heartbeat_age < 0  # not one heartbeat reached the bridge
+    beats: list[bytes] = []  # every heartbeat on the NAO's key, as the bridge hears them
+    heard = robot.session.declare_subscriber(
+        ROBOT_HEARTBEAT.build(robot=ROBOT), lambda s: beats.append(s.payload.to_bytes())
+    )
+    try:
+        async with app.run_test(size=SIZE) as pilot:
+            await execute_on_the_nao(pilot, app)
+            await until(
+                pilot,
+                lambda: app.ours or "nobody held h" in app.note,
+                "the execution or its refusal",
+                timeout=20,
+            )
+            assert not app.ours, "the bridge accepted an execution nobody held h for"
+            assert "Did not run cand-1 on nao1: nobody held h within 10 s" in app.note
+            assert not app.link.heart.holding and robot.motion_commands() == commands
+            assert not beats, f"{len(beats)} heartbeats went out with nobody at the key"
+    finally:
+        heard.undeclare()
 
 
 # --- the plain objects -------------------------------------------------------------------
@@ -207,6 +215,8 @@ class Clock:
 
 
 def test_a_confirmation_counts_for_the_window_only():
+    from tui.presence import Presence
+
     clock = Clock()
     p = Presence(1.0, clock)
     assert not p.present()
@@ -218,6 +228,8 @@ def test_a_confirmation_counts_for_the_window_only():
 
 
 def test_a_hold_that_needs_a_person_beats_only_while_one_is_there_and_stays_let_go():
+    from tui.presence import Presence
+
     clock, lapses = Clock(), []
     heart = Heartbeats("op", lambda *_: None, lapses.append, Presence(1.0, clock))
     heart.hold(ROBOT, presence=True)
@@ -235,6 +247,9 @@ def test_a_hold_that_needs_a_person_beats_only_while_one_is_there_and_stays_let_
 
 
 def test_a_mock_keeps_the_console_alive_dead_man_unless_asked_and_says_which():
+    from tui.presence import needs_presence
+    from tui.views.robot import Deadman
+
     assert needs_presence("nao", False) and needs_presence("nao", True)
     assert not needs_presence("mock", False) and needs_presence("mock", True)
     assert parse(["--hold-on-mock"]).hold_on_mock and not parse([]).hold_on_mock

@@ -205,9 +205,7 @@ def controls(robot: RobotPicture | None, running: Outcome | None, c: Controls) -
     state = robot.state if robot is not None else None
     if c.deadman is not None:
         lines.append(deadman(c.deadman))
-    if c.heartbeat and c.deadman is not None and c.deadman.waiting:
-        lines.append(f"[b yellow]Hold {PRESENCE_KEY} now: the robot moves only while you do[/]")
-    elif c.heartbeat:
+    if c.heartbeat:
         age = state.heartbeat_age if state is not None else -1.0
         seen = f"the bridge saw it {age:.2f} s ago" if age >= 0 else "not seen by the bridge yet"
         lines.append(f"[b green]♥ Sending the operator heartbeat[/] ({seen})")
@@ -220,7 +218,10 @@ def deadman(d: Deadman) -> str:
     if not d.presence:
         return "[dim]dead-man: console alive (mock)[/]"
     held = "[b green]held[/]" if d.present else "not held"
-    return f"dead-man: [b]hold {PRESENCE_KEY}[/] while it moves ({held}; let go and it stops)"
+    line = f"dead-man: [b]hold {PRESENCE_KEY}[/] while it moves ({held}; let go and it stops)"
+    if d.waiting:
+        line += f"\n[b yellow]Hold {PRESENCE_KEY} now: the robot moves only while you do[/]"
+    return line
 
 
 def joints(state: RobotState) -> str:
