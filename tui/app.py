@@ -143,6 +143,7 @@ class ConsoleBase(App[None]):
                 self.post_message,
                 self.options.run,
                 self.options.operator,
+                self.options.hold_window_s,
             )
             link.open()
         except (zenoh.ZError, InputError) as exc:

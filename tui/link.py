@@ -67,7 +67,7 @@ from tui.messages import (
     StatusReply,
     WorkerPresence,
 )
-from tui.presence import PRESENCE_KEY
+from tui.presence import PRESENCE_KEY, PRESENCE_WINDOW_S, Presence
 
 #: Robot states reach the screen at most this often (each robot).
 STATE_HZ = 10.0
@@ -88,7 +88,12 @@ class _Urgent(TypedDict):
 
 class Link:
     def __init__(
-        self, config: zenoh.Config, post: Post, run: str = "", operator: str = "operator"
+        self,
+        config: zenoh.Config,
+        post: Post,
+        run: str = "",
+        operator: str = "operator",
+        hold_window_s: float = PRESENCE_WINDOW_S,
     ) -> None:
         self._config, self._post = config, post
         #: The run followed; fixed when given, else the most recent one that answers.
@@ -102,7 +107,7 @@ class Link:
         self._estop_reason = ""
         self._complain = Throttle(lambda text: self._post(LinkNote(text)))
         #: The operator heartbeat: ``heart.hold(robot)`` while the robot acts for us.
-        self.heart = Heartbeats(operator, self._complain, self._let_go)
+        self.heart = Heartbeats(operator, self._complain, self._let_go, Presence(hold_window_s))
 
     # --- lifecycle -------------------------------------------------------------------
 

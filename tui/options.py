@@ -12,10 +12,13 @@ from pathlib import Path
 from models.errors import InputError
 from models.wire.keys import ROBOT_TOKEN, RUN_STATUS
 from runtime.zenoh_cli import ZenohOptions, add_zenoh_arguments, zenoh_options
-from tui.presence import PRESENCE_KEY
+from tui.presence import PRESENCE_KEY, PRESENCE_WINDOW_S
 
 DEFAULT_SPEED = 0.25
 MIN_SPEED = 0.05
+#: A shorter window lapses between a press and the terminal's first repeat; a longer one
+#: lets the robot run on that long after the operator let go.
+MIN_HOLD_WINDOW_S, MAX_HOLD_WINDOW_S = 0.5, 5.0
 
 
 @dataclass(frozen=True)
@@ -30,6 +33,8 @@ class ConsoleOptions:
     demo_dir: Path | None = None
     #: A mock robot needs hold-to-run too (a real NAO always does; see tui.presence).
     hold_on_mock: bool = False
+    #: How long one press or auto-repeat of the presence key counts (s).
+    hold_window_s: float = PRESENCE_WINDOW_S
     #: Test switch: False turns off the timers and animations, for stable snapshots.
     live: bool = True
     clock: Callable[[], float] = field(default=time.time)
@@ -58,6 +63,14 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"a mock robot moves only while {PRESENCE_KEY} is held too, as a real NAO always "
         "does (default: on a mock the dead-man is the console being alive)",
     )
+    p.add_argument(
+        "--hold-window",
+        type=float,
+        default=PRESENCE_WINDOW_S,
+        help=f"how long one press or key repeat of {PRESENCE_KEY} counts, s (default "
+        f"{PRESENCE_WINDOW_S:g}: above the usual keyboard repeat delays; longer for a link "
+        "that delays keys)",
+    )
     add_zenoh_arguments(p)
     return p
 
@@ -70,6 +83,11 @@ def parse(argv: list[str] | None = None) -> ConsoleOptions:
         RUN_STATUS.build(run=args.run)
     if args.robot:
         ROBOT_TOKEN.build(robot=args.robot)
+    if not MIN_HOLD_WINDOW_S <= args.hold_window <= MAX_HOLD_WINDOW_S:
+        raise InputError(
+            f"--hold-window must be in [{MIN_HOLD_WINDOW_S:g}, {MAX_HOLD_WINDOW_S:g}] s, "
+            f"got {args.hold_window:g}"
+        )
     if args.demo_dir and not args.demo:
         raise InputError("--demo-dir goes with --demo")
     return ConsoleOptions(
@@ -81,6 +99,7 @@ def parse(argv: list[str] | None = None) -> ConsoleOptions:
         demo=args.demo,
         demo_dir=args.demo_dir,
         hold_on_mock=args.hold_on_mock,
+        hold_window_s=args.hold_window,
     )
 
 

@@ -6,7 +6,8 @@ The choice: **a held key's auto-repeats**, each one a confirmation that counts f
 repeats after the keyboard's repeat delay (250-660 ms on common set-ups, X11's default
 being the longest), at 2-30 repeats a second. A window of 1 s outlasts the longest
 common delay, so a steady hold never lapses, and letting go is noticed within 1 s; the
-bridge's dead-man then aborts the motion one heartbeat timeout later. A confirmation
+bridge's dead-man then aborts the motion one heartbeat timeout later. (``--hold-window``
+widens it for a link that delays keys in bursts, as a slow ssh does.) A confirmation
 "at least every N s" would need a window of many seconds to be bearable and would let
 a robot run on for all of them after the person has gone; the hold costs the operator
 nothing but keeping a finger down, and tapping the key at least once a second works

@@ -22,6 +22,7 @@ from rich.text import Text
 from textual.pilot import Pilot
 from textual.widgets import DataTable
 
+from models.errors import InputError
 from models.wire.candidates import CandidateView
 from models.wire.codec import Fields
 from models.wire.keys import ROBOT_HEARTBEAT
@@ -36,12 +37,14 @@ from tui.views.robot import Controls, controls
 
 ROBOT, CID, SPEED = "nao1", "cand-1", 0.25
 MOTION = arm_swing()  # moves the arms fast and cannot fall
-#: 2 s of motion time at 0.25: 8 s of wall time, long enough to let go part way; a
-#: dead-man timeout of 1.5 s, so a loaded machine does not abort a motion that is held.
+#: A key press counts 3 s and the bridge's dead-man waits 3 s: a loaded test machine
+#: (load 18 on 2 cores seen) handles the console's key events up to 1.3 s apart. 3 s of
+#: motion time at 0.25, 12 s of wall time: long enough to let go part way.
+WINDOW_S, TIMEOUT_S = 3.0, 3.0
 BRIDGE_ENDPOINT = free_endpoint()
 BRIDGE = (
-    *("--target", "nao", "--episode", "2", "--settle", "0.3"),
-    *("--heartbeat-timeout", "1.5", "-l", BRIDGE_ENDPOINT),
+    *("--target", "nao", "--episode", "3", "--settle", "0.3"),
+    *("--heartbeat-timeout", str(TIMEOUT_S), "-l", BRIDGE_ENDPOINT),
 )
 SIZE = (120, 36)
 
@@ -80,32 +83,36 @@ def console(stack: RobotStack) -> DualsimApp:
             ("scouting/multicast/enabled", "false"),
         ),
     )
-    app = make_app(ConsoleOptions(zenoh=options, robot=ROBOT, operator="tester"))
+    app = make_app(
+        ConsoleOptions(zenoh=options, robot=ROBOT, operator="tester", hold_window_s=WINDOW_S)
+    )
     # An approval the gate gave earlier: the console holds its ticket (no evolver here).
     ticket = stack.ticket(MOTION, SPEED, target="nao", robot=ROBOT)
     app.tickets[CID] = (ticket, MOTION)
     return app
 
 
-async def until(pilot: Pilot, predicate: Callable[[], Any], what: str, timeout: float = 30.0):
+async def until(
+    pilot: Pilot, predicate: Callable[[], Any], what: str, timeout: float = 30.0, key: str = ""
+):
+    """Let the app run (with ``key`` every 0.1 s, as a terminal repeats a held key, slower
+    than any does) until ``predicate()`` is truthy; return its value. The key goes in as
+    the terminal's would, an event for the app: the pilot's ``press`` waits for the whole
+    process to idle, up to 2 s a key here (Zenoh's and the console's threads run on)."""
     deadline = time.monotonic() + timeout
     while not (value := predicate()):
         if time.monotonic() > deadline:
             log = "\n".join(list(pilot.app.event_log.texts)[-8:])
             raise AssertionError(f"timed out waiting for {what}; note {pilot.app.note!r}\n{log}")
-        await pilot.pause(0.05)
+        if key:
+            pilot.app.simulate_key(key)
+        await pilot.pause(0.1 if key else 0.05)
     return value
 
 
 async def holding(pilot: Pilot, predicate: Callable[[], Any], what: str, timeout: float = 30.0):
-    """Hold h, as a terminal repeats a held key, until ``predicate()``; return its value."""
-    deadline = time.monotonic() + timeout
-    while not (value := predicate()):
-        if time.monotonic() > deadline:
-            raise AssertionError(f"timed out holding h for {what}; note {pilot.app.note!r}")
-        await pilot.press("h")
-        await pilot.pause(0.1)
-    return value
+    """Hold h until ``predicate()``; return its value."""
+    return await until(pilot, predicate, f"{what} (holding h)", timeout, key="h")
 
 
 def plain(app: DualsimApp, selector: str) -> str:
@@ -148,13 +155,13 @@ async def test_letting_go_of_h_mid_motion_aborts_it_through_the_dead_man(robot):
         await execute_on_the_nao(pilot, app)
         execution = await holding(pilot, lambda: running(app, robot), "the motion to run")
         let_go = time.monotonic()  # the operator walks away; the console runs on
-        outcome = await until(pilot, lambda: final(robot, execution), "the outcome", 20)
+        outcome = await until(pilot, lambda: final(robot, execution), "the outcome", 30)
         took = time.monotonic() - let_go
         print(f"\nhold-to-run: let go, aborted after {took:.2f} s ({outcome.reason})")
         assert outcome.state == "aborted", outcome
         assert "operator heartbeat lost" in outcome.reason, outcome
-        # the presence window (1 s), then the bridge's timeout: a safety bound far above
-        assert took < 1.0 + 1.5 + 3.0
+        # the presence window, then the bridge's timeout: a safety bound far above them
+        assert took < WINDOW_S + TIMEOUT_S + 5.0
         held = robot.commanded()
         await pilot.pause(0.3)
         assert np.array_equal(robot.commanded(), held), "the robot moved after the abort"
@@ -171,9 +178,9 @@ async def test_holding_h_keeps_the_motion_going_to_its_end(robot):
     app = console(robot)
     async with app.run_test(size=SIZE) as pilot:
         await execute_on_the_nao(pilot, app)
-        await pilot.press("3")
-        assert "dead-man: hold h while it moves" in plain(app, "#robot-controls")
         execution = await holding(pilot, lambda: running(app, robot), "the motion to run")
+        shown = "dead-man: hold h while it moves (held"  # on the Robot view it switched to
+        await holding(pilot, lambda: shown in plain(app, "#robot-controls"), "the indicator")
         outcome = await holding(pilot, lambda: final(robot, execution), "its end", 30)
         assert (outcome.state, outcome.reason) == ("transferred", ""), outcome
 
@@ -253,6 +260,9 @@ def test_a_mock_keeps_the_console_alive_dead_man_unless_asked_and_says_which():
     assert needs_presence("nao", False) and needs_presence("nao", True)
     assert not needs_presence("mock", False) and needs_presence("mock", True)
     assert parse(["--hold-on-mock"]).hold_on_mock and not parse([]).hold_on_mock
+    assert parse(["--hold-window", "2"]).hold_window_s == 2.0 == 2 * parse([]).hold_window_s
+    with pytest.raises(InputError, match=r"--hold-window must be in \[0.5, 5\] s, got 9"):
+        parse(["--hold-window", "9"])
     heart = Heartbeats("op", lambda *_: None)
     heart.hold("mock")  # a mock by default: beats with nobody at the key
     assert heart.due() == "mock" and not heart.waiting

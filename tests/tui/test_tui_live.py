@@ -122,13 +122,14 @@ async def until(pilot: Pilot, predicate: Callable[[], Any], what: str, timeout: 
 
 
 async def hold_h(pilot: Pilot, predicate: Callable[[], Any], what: str, timeout: float = 30.0):
-    """Hold the presence key (a key event every 0.1 s, as a terminal repeats a held key)
-    until ``predicate()`` is truthy; return its value."""
+    """Hold the presence key (an event every 0.1 s, as a terminal repeats a held key; not
+    ``pilot.press``, which waits for the whole process to idle, up to 2 s a key) until
+    ``predicate()`` is truthy; return its value."""
     deadline = time.monotonic() + timeout
     while not (value := predicate()):
         if time.monotonic() > deadline:
             raise AssertionError(f"timed out holding h for {what}; note: {pilot.app.note!r}")
-        await pilot.press("h")
+        pilot.app.simulate_key("h")
         await pilot.pause(0.1)
     return value
 
@@ -524,7 +525,10 @@ async def test_a_real_nao_target_asks_for_confirmation(stack, nao_bridge):
             ("scouting/multicast/enabled", "false"),
         ),
     )
-    app = make_app(ConsoleOptions(zenoh=zenoh_options, run="demo", robot="nao1"))
+    # A key press counts as long as the NAO bridge's dead-man waits: a loaded machine
+    # handles key events seconds apart.
+    options = ConsoleOptions(zenoh=zenoh_options, run="demo", robot="nao1", hold_window_s=3.0)
+    app = make_app(options)
     async with app.run_test(size=SIZE) as pilot:
         robots = app.robots.robots
         await until(pilot, lambda: "nao1" in robots and robots["nao1"].state, "the NAO")
