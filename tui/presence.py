@@ -11,7 +11,9 @@ widens it for a link that delays keys in bursts, as a slow ssh does.) A confirma
 "at least every N s" would need a window of many seconds to be bearable and would let
 a robot run on for all of them after the person has gone; the hold costs the operator
 nothing but keeping a finger down, and tapping the key at least once a second works
-too (on a terminal whose repeat is turned off).
+too (on a terminal whose repeat is turned off). The key is not space, the e-stop; and
+the confirmations are counted as the console handles the keys, so a console too stalled
+to handle them lets go as well.
 
 Like an enabling device, once released it stays released: a hold that lapsed during a
 motion does not resume when the key comes back (the heartbeat would restart before the
