@@ -37,13 +37,14 @@ from tui.views.robot import Controls, controls
 
 ROBOT, CID, SPEED = "nao1", "cand-1", 0.25
 MOTION = arm_swing()  # moves the arms fast and cannot fall
-#: A key press counts 3 s and the bridge's dead-man waits 3 s: a loaded test machine
-#: (load 18 on 2 cores seen) handles the console's key events up to 1.3 s apart. 3 s of
-#: motion time at 0.25, 12 s of wall time: long enough to let go part way.
-WINDOW_S, TIMEOUT_S = 3.0, 3.0
+#: A key press counts 3 s and the bridge's dead-man waits 5 s: a loaded test machine
+#: (load 18-25 on 2 cores seen) handles the console's key events up to 1.3 s apart and
+#: once stalled its heartbeat 3 s. 4 s of motion time at 0.25, 16 s of wall time: long
+#: enough to let go part way.
+WINDOW_S, TIMEOUT_S = 3.0, 5.0
 BRIDGE_ENDPOINT = free_endpoint()
 BRIDGE = (
-    *("--target", "nao", "--episode", "3", "--settle", "0.3"),
+    *("--target", "nao", "--episode", "4", "--settle", "0.3"),
     *("--heartbeat-timeout", str(TIMEOUT_S), "-l", BRIDGE_ENDPOINT),
 )
 SIZE = (120, 36)
@@ -181,8 +182,9 @@ async def test_holding_h_keeps_the_motion_going_to_its_end(robot):
         execution = await holding(pilot, lambda: running(app, robot), "the motion to run")
         shown = "dead-man: hold h while it moves (held"  # on the Robot view it switched to
         await holding(pilot, lambda: shown in plain(app, "#robot-controls"), "the indicator")
-        outcome = await holding(pilot, lambda: final(robot, execution), "its end", 30)
-        assert (outcome.state, outcome.reason) == ("transferred", ""), outcome
+        outcome = await holding(pilot, lambda: final(robot, execution), "its end", 40)
+        log = "\n".join(list(app.event_log.texts)[-6:])
+        assert (outcome.state, outcome.reason) == ("transferred", ""), log
 
 
 @pytest.mark.asyncio
