@@ -18,10 +18,12 @@ from models.wire.posture import PostureRequest, PostureTicketRequest
 from models.wire.robot_protocol import ExecuteRequest
 from tui.dialogs import ConfirmNao, RejectReason
 from tui.heartbeat import HEARTBEAT_WAIT_S
-from tui.messages import LinkNote
+from tui.messages import HoldNote, LinkNote
+from tui.presence import PRESENCE_KEY, START_WAIT_S, needs_presence
 
 if TYPE_CHECKING:  # the type checker sees the state and views the mixin acts on
     from tui.app import ConsoleBase as _Host
+    from tui.link import Link
 else:
     _Host = object
 
@@ -49,6 +51,15 @@ class OperatorActions(_Host):
             self.note = "E-STOP sent to every robot ..."
             self.log_line("E-STOP sent", "warning")
         self.refresh_views("controls")
+
+    def action_present(self) -> None:
+        """The presence key, pressed or repeated by the terminal (see :mod:`tui.presence`)."""
+        if self.link is not None:
+            presence = self.link.heart.presence
+            was = presence.present()
+            presence.confirm()
+            if not was:
+                self.refresh_views("controls")
 
     def action_view(self, name: str) -> None:
         self.tabs.active = name
@@ -144,7 +155,8 @@ class OperatorActions(_Host):
         self._asked_on_a_nao(
             kind,
             f"Run [b]{cid}[/] on the [b red]real NAO[/] [b]{robot}[/] at speed "
-            f"{speed:g}?\nThe robot will move. Stand by it, hand on the e-stop.",
+            f"{speed:g}?\nThe robot will move. Stand by it, hand on the e-stop.\n"
+            f"Then hold [b]{PRESENCE_KEY}[/]: it moves only while you hold it.",
             lambda: self._send(cid, robot, kind, speed),
         )
 
@@ -203,10 +215,8 @@ class OperatorActions(_Host):
             held = ticket, motion
             self.post_message(LinkNote(f"{cid} approved for {kind} at {speed:g}", "info"))
         ticket, motion = held
-        holding = time.monotonic()
-        link.heart.hold(robot)
-        if not link.heart.await_fresh(robot, holding, HEARTBEAT_WAIT_S):
-            self.post_message(LinkNote(f"{robot} does not show our heartbeat; asking anyway"))
+        if not self._hold(link, robot, kind, f"run {cid}"):
+            return
         answer = link.execute(robot, ExecuteRequest(motion, ticket, kind, speed))
         if answer.accepted is None and not self.running_ours():
             link.heart.release()
@@ -232,23 +242,23 @@ class OperatorActions(_Host):
 
     @work(thread=True, group="posture", exit_on_error=False)
     def posture(self, robot: str, kind: str, command: str, posture: str) -> None:
-        """Ask the evolver for a posture ticket, hold the heartbeat for the bridge, ask it
-        for the posture, report what it did."""
+        """Hold the heartbeat for the bridge (on a NAO: once the operator holds the
+        presence key), ask the evolver for a posture ticket, ask the bridge for the
+        posture, report what it did."""
         link = self.link
         if link is None:
             self.post_message(LinkNote("no Zenoh session for a posture command", "error"))
             return
+        what = f"{command} {posture}".strip()
+        self.post_message(LinkNote(f"asking {robot} to {what}", "info"))
+        if not self._hold(link, robot, kind, what):
+            return
         asked = PostureTicketRequest(robot, kind, command, posture, STAND_UP_SPEED, self._op())
         ticket, why = link.posture_ticket(asked)
         if ticket is None:
+            link.heart.release()
             self.post_message(LinkNote(f"no posture ticket for {robot}: {why}", "error"))
             return
-        what = f"{command} {posture}".strip()
-        self.post_message(LinkNote(f"asking {robot} to {what}", "info"))
-        holding = time.monotonic()
-        link.heart.hold(robot)
-        if not link.heart.await_fresh(robot, holding, HEARTBEAT_WAIT_S):
-            self.post_message(LinkNote(f"{robot} does not show our heartbeat; asking anyway"))
         request = PostureRequest(command, posture, STAND_UP_SPEED, self._op(), ticket)
         answer = link.posture(robot, request)
         if not self.running_ours():
@@ -279,6 +289,29 @@ class OperatorActions(_Host):
             self.post_message(LinkNote("no Zenoh session to reset the e-stop with", "error"))
             return
         self.post_message(self.link.reset(robot))
+
+    def _hold(self, link: Link, robot: str, kind: str, what: str) -> bool:
+        """Hold the heartbeat for ``robot`` (from a thread worker); where hold-to-run
+        applies, first wait for the operator to hold the presence key (False: nobody did,
+        or the hold was let go, and nothing is asked of the bridge)."""
+        needs = needs_presence(kind, self.options.hold_on_mock)
+        holding = time.monotonic()
+        link.heart.hold(robot, needs)
+        why = ""
+        if needs:
+            self.post_message(
+                HoldNote(f"Hold {PRESENCE_KEY} to {what} on {robot}: it moves only while you do")
+            )
+            if not link.heart.await_presence(robot, START_WAIT_S):
+                why = f"nobody held {PRESENCE_KEY} within {START_WAIT_S:g} s"
+        if not why and not link.heart.await_fresh(robot, holding, HEARTBEAT_WAIT_S):
+            self.post_message(LinkNote(f"{robot} does not show our heartbeat; asking anyway"))
+        if link.heart.holding != robot:  # let go meanwhile (the key, an e-stop)
+            why = "stopped before it started"
+        if why:
+            link.heart.release()
+            self.post_message(HoldNote(f"Did not {what} on {robot}: {why}", "error"))
+        return not why
 
     async def action_quit(self) -> None:
         if self.link is not None and self.running_ours():

@@ -129,6 +129,19 @@ async def until(pilot: Pilot, predicate: Callable[[], Any], what: str, timeout: 
     return value
 
 
+async def hold_h(pilot: Pilot, predicate: Callable[[], Any], what: str, timeout: float = 30.0):
+    """Hold the presence key (an event every 0.1 s, as a terminal repeats a held key; not
+    ``pilot.press``, which waits for the whole process to idle, up to 2 s a key) until
+    ``predicate()`` is truthy; return its value."""
+    deadline = time.monotonic() + timeout
+    while not (value := predicate()):
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out holding h for {what}; note: {pilot.app.note!r}")
+        pilot.app.simulate_key("h")
+        await pilot.pause(0.1)
+    return value
+
+
 def plain(app: DualsimApp, selector: str) -> str:
     widget = app.query_one(selector)
     if isinstance(widget, Figure):
@@ -544,7 +557,7 @@ def another_mock(*args: str) -> Iterator[str]:
         mock.wait(20)
 
 
-def robot_console(stack: DemoStack, bridge_endpoint: str, robot: str) -> DualsimApp:
+def robot_console(stack: DemoStack, bridge_endpoint: str, robot: str, **options: Any) -> DualsimApp:
     zenoh_options = ZenohOptions(
         None,
         (
@@ -553,7 +566,7 @@ def robot_console(stack: DemoStack, bridge_endpoint: str, robot: str) -> Dualsim
             ("scouting/multicast/enabled", "false"),
         ),
     )
-    return make_app(ConsoleOptions(zenoh=zenoh_options, run="demo", robot=robot))
+    return make_app(ConsoleOptions(zenoh=zenoh_options, run="demo", robot=robot, **options))
 
 
 @pytest.fixture
@@ -568,7 +581,9 @@ def nao_bridge(stack: DemoStack, endpoint: str) -> Iterator[str]:
 
 
 async def test_a_real_nao_target_asks_for_confirmation(stack, nao_bridge):
-    app = robot_console(stack, nao_bridge, "nao1")
+    # A key press counts as long as the NAO bridge's dead-man waits: a loaded machine
+    # handles key events seconds apart.
+    app = robot_console(stack, nao_bridge, "nao1", hold_window_s=3.0)
     async with app.run_test(size=SIZE) as pilot:
         robots = app.robots.robots
         await until(pilot, lambda: "nao1" in robots and robots["nao1"].state, "the NAO")
@@ -586,14 +601,14 @@ async def test_a_real_nao_target_asks_for_confirmation(stack, nao_bridge):
         await pilot.press("e")
         await until(pilot, lambda: isinstance(app.screen, ConfirmNao), "the question again")
         await pilot.press("y")
-        execution = await until(
+        await until(pilot, lambda: "Hold h to run" in app.note, "the hold-to-run prompt")
+        execution = await hold_h(
             pilot,
             lambda: next((e for e in app.ours if e not in before), ""),
             "the NAO bridge to accept",
-            timeout=30,
         )
         assert f"nao1 runs {cid} at speed 0.25 as {execution}" in log_text(app)
-        await until(pilot, lambda: ended(app, execution), "the end", timeout=60)
+        await hold_h(pilot, lambda: ended(app, execution), "the end", timeout=60)
 
 
 async def test_quitting_during_an_execution_stops_the_robot(stack, peer_session):
