@@ -126,11 +126,14 @@ class PostureDesk:
         if stop is not None:
             raise Refusal(stop.code, f"stopped before it began: {stop.reason}")
         call = self.link.call(start)
-        while not call.isFinished():
+        while True:
+            finished = call.isFinished()  # before the check: a stop that ended it is seen
             stop = self._stop()
             if stop is not None:
                 self._halt(call)
                 raise Refusal(stop.code, f"stopped part way: {stop.reason}")
+            if finished:
+                break
             time.sleep(WATCH_S)
         self.link.check(call)
         return call.value()

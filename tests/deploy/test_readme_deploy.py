@@ -155,7 +155,9 @@ def test_the_readme_deploy_commands_alone_give_a_working_secure_deployment(tmp_p
                 key = dirs["router"] / "kick.db.ticket-key"
                 wait_for(key.exists, "the evolver's ticket key", 60)
                 shutil.copy(key, dirs[machine] / key.name)  # "a copy of the evolver's key"
-                start(machine, ["dualsim-mock-robot", "--listen", naoqi], "serving NAOqi")
+                start(
+                    machine, ["dualsim-mock-robot", "--listen", naoqi, "--as-nao"], "serving NAOqi"
+                )
                 start(machine, argv, "connected to NAOqi")
             elif tool == "dualsim-tui":
                 command = shlex.join([str(BIN / tool), *argv[1:]])

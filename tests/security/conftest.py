@@ -13,13 +13,15 @@ from sims.mock_robot.body import MAX_VELOCITY
 from sims.mock_robot.world import RealWorld
 from tools.doubles.robot_stack import RobotStack
 
-#: The bridge plays 1 s of motion time (2 s at speed 0.5) and watches 0.2 s after.
-BRIDGE = ("--episode", "1.0", "--settle", "0.2")
+#: The bridge's own flags (none beyond the stack's).
+BRIDGE: tuple[str, ...] = ()
+#: The tickets play 1 s of motion time (2 s at speed 0.5), then watch 0.2 s.
+PLAYBACK = {"episode_s": 1.0, "settle_s": 0.2}
 
 
 @pytest.fixture(scope="module")
 def stack(tmp_path_factory: pytest.TempPathFactory) -> Iterator[RobotStack]:
-    with RobotStack(tmp_path_factory.mktemp("security"), bridge_args=BRIDGE) as s:
+    with RobotStack(tmp_path_factory.mktemp("security"), bridge_args=BRIDGE, **PLAYBACK) as s:
         yield s
 
 

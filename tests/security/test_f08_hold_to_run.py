@@ -44,7 +44,7 @@ MOTION = arm_swing()  # moves the arms fast and cannot fall
 WINDOW_S, TIMEOUT_S = 3.0, 5.0
 BRIDGE_ENDPOINT = free_endpoint()
 BRIDGE = (
-    *("--target", "nao", "--episode", "4", "--settle", "0.3"),
+    *("--target", "nao"),
     *("--heartbeat-timeout", str(TIMEOUT_S), "-l", BRIDGE_ENDPOINT),
 )
 SIZE = (120, 36)
@@ -53,7 +53,13 @@ SIZE = (120, 36)
 @pytest.fixture(scope="module")
 def stack(tmp_path_factory: pytest.TempPathFactory) -> Iterator[RobotStack]:
     with RobotStack(
-        tmp_path_factory.mktemp("f08"), robot=ROBOT, bridge_args=BRIDGE, mock_process=True
+        tmp_path_factory.mktemp("f08"),
+        robot=ROBOT,
+        bridge_args=BRIDGE,
+        mock_process=True,
+        as_nao=True,
+        episode_s=4.0,
+        settle_s=0.3,
     ) as s:
         yield s
 

@@ -270,15 +270,17 @@ class Decoded:
             raise AssertionError(f"the decoder crashed: {self.crash!r}") from self.crash
 
 
-def drain(proc: subprocess.Popen) -> None:
+def drain(proc: subprocess.Popen) -> list[bytes]:
     """Read a process's stderr to the end, so its log (a line for each refusal) never
-    fills the pipe and blocks it."""
+    fills the pipe and blocks it; the lines read so far."""
+    lines: list[bytes] = []
 
     def run() -> None:
-        for _ in proc.stderr:
-            pass
+        for line in proc.stderr:
+            lines.append(line)
 
     threading.Thread(target=run, daemon=True).start()
+    return lines
 
 
 def open_peer(listen: str) -> zenoh.Session:
@@ -434,8 +436,10 @@ class Evolver:
     """A finished short run whose ``dualsim-evolver --serve`` keeps serving, and a session
     that talks to it."""
 
-    def __init__(self, db: Path, session: zenoh.Session, proc: subprocess.Popen) -> None:
-        self.db, self.session, self.proc = db, session, proc
+    def __init__(
+        self, db: Path, session: zenoh.Session, proc: subprocess.Popen, log: list[bytes]
+    ) -> None:
+        self.db, self.session, self.proc, self.log = db, session, proc, log
 
     def gate(self, verb: str, payload: bytes | None) -> tuple[bool, bytes]:
         return ask(self.session, RUN_GATE.build(run="fz", verb=verb), payload)
@@ -470,8 +474,7 @@ def evolver(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Evolver]:
         proc = subprocess.Popen(
             [*cmd, "-e", ours, "-l", theirs], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
         )
-        drain(proc)
-        evolver = Evolver(db, session, proc)
+        evolver = Evolver(db, session, proc, drain(proc))
         try:
             deadline = time.monotonic() + 120
             while not _settled(evolver):
@@ -626,17 +629,13 @@ def test_the_outcome_subscriber_survives_every_payload(evolver):
 
     check()
     # The subscriber handles samples in order: once this one is stored, all were handled.
+    # It names no ticket the gate issued, so the gate says it ignores it, and why.
     probe = Outcome(
         "fz-probe", "mocky", ids[0], "0" * 64, "mock", 0.25, "running", 0.5, "", 1.0, Summary()
     )
     evolver.session.put(ROBOT_OUTCOME.build(robot="mocky", execution="fz-probe"), probe.encode())
     deadline = time.monotonic() + 30
-    while not any(
-        e["id"] == "fz-probe"
-        for c in evolver.candidates()
-        if c["id"] == ids[0]
-        for e in c["executions"]
-    ):
+    while not any(b"outcome fz-probe on mocky ignored" in line for line in evolver.log):
         assert time.monotonic() < deadline, "the outcome subscriber stopped handling outcomes"
         time.sleep(0.1)
     evolver.check_healthy()

@@ -4,7 +4,11 @@ measures it properly."""
 
 from __future__ import annotations
 
+import contextlib
+import os
+import threading
 import time
+from pathlib import Path
 
 import pytest
 
@@ -35,6 +39,20 @@ def test_64_workers_evaluate_10000_items_none_lost_none_twice(zsession, endpoint
     assert run.workers_used == WORKERS
 
 
+def dispatchers_cpu() -> float:
+    """CPU seconds the pool's dispatcher threads (``pool-*``) have used: theirs alone, not
+    the test process's other threads (a parallel run's process holds others)."""
+    tick = os.sysconf("SC_CLK_TCK")
+    total = 0
+    for t in threading.enumerate():
+        if t.name.startswith("pool-") and t.native_id is not None:
+            with contextlib.suppress(OSError):
+                fields = Path(f"/proc/self/task/{t.native_id}/stat").read_text()
+                utime, stime = fields.rsplit(")", 1)[1].split()[11:13]
+                total += int(utime) + int(stime)
+    return total / tick
+
+
 def test_an_idle_pool_of_64_workers_costs_almost_no_cpu(zsession, endpoint):
     """Its 128 dispatcher threads sleep until there is work (they used to poll every 10 ms:
     a quarter of a core for nothing)."""
@@ -43,9 +61,9 @@ def test_an_idle_pool_of_64_workers_costs_almost_no_cpu(zsession, endpoint):
         try:
             assert pool.wait_for_workers(WORKERS, 60)
             run_pass(pool, genome_items(100), 0)  # every dispatcher has run once
-            cpu = time.process_time()
+            cpu = dispatchers_cpu()
             time.sleep(1.0)
-            cpu = time.process_time() - cpu
+            cpu = dispatchers_cpu() - cpu
         finally:
             pool.close()
     assert cpu < 0.1, f"{cpu * 1000:.0f} ms CPU in 1 s idle"

@@ -97,15 +97,18 @@ class RobotStack:
         episode_s: float = 5.0,
         settle_s: float = SETTLE_S,
         acknowledge: bool = True,
+        as_nao: bool = False,
     ) -> None:
         """``zenoh_configs``: (console, bridge, evolver) Zenoh config files of a deployment,
         for this process, the bridge and the stand-in evolver; by default the bridge
         connects to a peer here. ``episode_s``, ``settle_s``: the playback its tickets
         name (the gate's, by default). ``acknowledge``: tell the bridge, as the evolver
-        does, that each final outcome is stored (else it keeps them and sends them again)."""
+        does, that each final outcome is stored (else it keeps them and sends them again).
+        ``as_nao``: the mock robot answers as a NAO does (for a ``--target nao`` bridge)."""
         self.workdir, self.robot, self.bridge_args = workdir, robot, bridge_args
         self.episode_s, self.settle_s, self.acknowledge = episode_s, settle_s, acknowledge
         self.revoked: dict[str, str] = {}
+        self.as_nao = as_nao
         self.zenoh_configs = zenoh_configs
         self.key_file = workdir / "ticket.key"
         self.key = load_or_create_key(self.key_file)
@@ -125,7 +128,7 @@ class RobotStack:
             self.naoqi_url = f"tcp://127.0.0.1:{free_port()}"
             self.start_mock_process()
         else:
-            self.mock = MockRobot(reality(), "tcp://127.0.0.1:0")
+            self.mock = MockRobot(reality(), "tcp://127.0.0.1:0", as_nao=as_nao)
             self.naoqi_url = self.mock.url
         if zenoh_configs is not None:
             config = zenoh.Config.from_file(str(zenoh_configs[0]))
@@ -186,6 +189,7 @@ class RobotStack:
 
     def start_mock_process(self) -> None:
         cmd = [sys.executable, "-m", "sims.mock_robot.cli", "--listen", self.naoqi_url]
+        cmd += ["--as-nao"] if self.as_nao else []
         self.mock_proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL)
         wait_for(self._reachable, "the mock robot to listen")
 
