@@ -179,7 +179,15 @@ class RealWorld:
             stiffness = self._stiffness.copy()
         if done is not None:
             self._restart()
-            done.set()
+        try:
+            self._advance(now, stiffness)
+        finally:
+            if done is not None:
+                done.set()
+
+    def _advance(self, now: float, stiffness: np.ndarray) -> None:
+        """One control period: commands through delay, rate limit and backlash to the
+        engine; then the published snapshot (a reset is done only once it shows)."""
         commands = self.generator.step(now, self.dt)
         self._move_hands(commands[body.HANDS], stiffness[body.HANDS])
         wanted, stiffness = commands[body.SIMULATED], stiffness[body.SIMULATED]

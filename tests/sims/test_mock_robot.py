@@ -295,6 +295,20 @@ def test_go_to_posture_moves_within_the_speed_fraction(nao):
     assert np.max(np.abs(posture("Stand") - STAND_INIT)) > 0.1
 
 
+def test_a_reset_is_done_only_once_the_robot_reads_stand_init(nao, robot):
+    """The snapshot the services read is the reset robot's from the moment reset returns
+    (it used to be the one before the reset for a tick)."""
+    motion, memory, posture_service = nao
+    stand_init = body_posture("StandInit")
+    knee = BODY_NAMES.index("LKneePitch")
+    for _ in range(3):
+        assert posture_service.goToPosture("Crouch", 1.0) is True
+        robot.world.reset()
+        read = memory.getData("Device/SubDeviceList/LKneePitch/Position/Sensor/Value")
+        assert abs(read - stand_init[knee]) < 0.05
+        assert np.max(np.abs(np.array(motion.getAngles("Body", True)) - stand_init)) < 0.05
+
+
 def test_the_world_keeps_real_time_or_says_it_fell_behind(robot):
     """Over 1-s windows the loop never runs ahead of the wall clock, and it never falls
     behind silently: a window short of 100 Hz by more than the allowed lag counts an

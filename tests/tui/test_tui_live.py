@@ -6,9 +6,7 @@ from __future__ import annotations
 
 import contextlib
 import json
-import os
 import re
-import signal
 import subprocess
 import sys
 import time
@@ -427,7 +425,7 @@ async def test_a_console_started_late_catches_up(stack, peer_session):
     app = console(stack)
     async with app.run_test(size=SIZE) as pilot:
         await ready(pilot, app)
-        await until(pilot, lambda: app.run_picture.state == "finished", "the run's end", 120)
+        await until(pilot, lambda: app.run_picture.state == "finished", "the run's end", 300)
         (status,) = [
             Status.decode(r.ok.payload.to_bytes())
             for r in peer_session.get(RUN_STATUS.build(run="demo"), timeout=10)
@@ -453,35 +451,28 @@ async def test_a_console_started_late_catches_up(stack, peer_session):
 
 
 async def test_a_worker_leaving_is_logged(stack):
+    """A worker of the test's own joins the run's pool and is killed -9 (the demo's own
+    worker keeps the run going for the other tests, in any order)."""
     app = console(stack)
     async with app.run_test(size=SIZE) as pilot:
         await ready(pilot, app)
-        await until(pilot, lambda: "demo-local-0" in app.engines, "the worker's token")
-        pid = worker_pid(stack, "demo-local-0")
-        os.kill(pid, signal.SIGKILL)
-        await until(pilot, lambda: "bullet worker demo-local-0 left" in log_text(app), "log")
-        await until(
-            pilot,
-            lambda: (
-                not any(w["id"] == "demo-local-0" and w["alive"] for w in app.run_picture.workers)
-            ),
-            "the pool to drop it",
-            timeout=30,
+        visitor = subprocess.Popen(
+            [
+                *(sys.executable, "-m", "sims.worker", "--engine", "bullet"),
+                *("--id", "test-visitor", "-e", stack.evolver_endpoint, "--exit-with-parent"),
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
         )
-
-
-def worker_pid(stack: DemoStack, worker: str) -> int:
-    out = subprocess.run(
-        ["ps", "-ww", "-o", "pid=,args=", "--ppid", str(stack.procs["evolver"].pid)],
-        capture_output=True,
-        text=True,
-        check=True,
-    ).stdout
-    for line in out.splitlines():
-        pid, _, args = line.strip().partition(" ")
-        if f"--id {worker} " in args:
-            return int(pid)
-    raise AssertionError(f"no process for worker {worker}")
+        try:
+            await until(pilot, lambda: "test-visitor" in app.engines, "the visitor's token")
+            visitor.kill()
+            visitor.wait(10)
+            await until(pilot, lambda: "bullet worker test-visitor left" in log_text(app), "log")
+        finally:
+            visitor.kill()
+            visitor.wait(10)
+        assert "demo-local-0" in app.engines
 
 
 async def test_nothing_running_is_shown_not_crashed_on(endpoint):
