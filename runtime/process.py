@@ -9,6 +9,7 @@ import os
 import signal
 import sys
 import threading
+import time
 
 log = logging.getLogger(__name__)
 
@@ -17,12 +18,32 @@ def stop_event(exit_with_parent: bool = False) -> threading.Event:
     """An event set by SIGINT or SIGTERM (and, with ``exit_with_parent``, by the parent
     process going away): what a command's main loop waits on to shut down cleanly."""
     stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.set())
+    _set_on_signals(stop, (signal.SIGINT, signal.SIGTERM))
     if exit_with_parent:
         die_with_parent()
         watch_parent(stop)
     return stop
+
+
+def _set_on_signals(stop: threading.Event, signals: tuple[signal.Signals, ...]) -> None:
+    """Set ``stop`` on any of ``signals``, from a thread: a handler that set it itself
+    would take the event's lock, and a signal arriving while the main thread holds it
+    (inside another ``set`` or a ``wait``, or a second SIGTERM during the first's handler)
+    would deadlock the process for good. The handlers do nothing in Python; the
+    interpreter's C handler writes each signal's number to a pipe a thread reads."""
+    read, write = os.pipe()
+    os.set_blocking(write, False)
+    signal.set_wakeup_fd(write, warn_on_full_buffer=False)
+    wanted = {int(s) for s in signals}
+    for sig in signals:
+        signal.signal(sig, lambda *_: None)
+
+    def relay() -> None:
+        while not wanted.intersection(os.read(read, 64)):
+            pass
+        stop.set()
+
+    threading.Thread(target=relay, name="signals", daemon=True).start()
 
 
 #: The environment variable a parent names itself in (:func:`child_env`): a child that
@@ -66,8 +87,10 @@ def watch_parent(stop: threading.Event, every_s: float = 0.5) -> None:
         return True
 
     def watch() -> None:
-        while not stop.wait(every_s) and not gone():
-            pass
+        """Watch on after ``stop`` is set too: a shutdown that hangs once the parent is
+        gone must still meet the deadline."""
+        while not gone():
+            time.sleep(every_s)
 
     if not gone():
         threading.Thread(target=watch, name="watch-parent", daemon=True).start()
