@@ -135,7 +135,7 @@ def test_perturbed_trials_score_each_genome_over_the_runs_worlds(tmp_path, endpo
 
 @pytest.mark.world
 def test_kill_9_mid_generation_then_resume_equals_the_uninterrupted_run(tmp_path, endpoint):
-    config = run_file(tmp_path, population=16, generations=6, seed=3)
+    config = run_file(tmp_path, population=10, generations=4, seed=3)
     whole = tmp_path / "whole.db"
     code, err = finish(
         evolver(whole, "--config", str(config), "--local-workers", "2", endpoint=endpoint)

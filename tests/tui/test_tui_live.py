@@ -36,16 +36,19 @@ from tui.views.robot import Figure
 #: The shared stack's start counts in the first test's time.
 pytestmark = [pytest.mark.world, pytest.mark.asyncio, pytest.mark.timeout(600)]
 
+#: The falls per hour before the fall test's own bridge refuses executions.
+FALL_LIMIT = 5
 #: A run that has validated candidates within seconds; a bridge whose maximum speed is
 #: below the gate's (so the console must offer the bridge's), which plays what the tickets
 #: name (the run's 5 s of motion time and the gate's settle), and whose dead-man allows 3 s,
-#: so a loaded test machine does not abort a motion under test.
-#: The falls per hour before the fall test's own bridge refuses executions (the shared
-#: bridge's limit is far above what all the tests together make the robot fall).
-FALL_LIMIT = 5
+#: so a loaded test machine does not abort a motion under test. Its fall limit is far
+#: above what all the tests together make the robot fall, and its temperature limit above
+#: what the shared robot's knees reach standing through the whole module on a loaded
+#: machine (the health rules are tests/nao_bridge's). The run is short, so that it ends
+#: early and its evolution does not load the machine through the module.
 SETTINGS = DemoSettings(
     population=12,
-    generations=10,
+    generations=4,
     threshold=540.0,
     trials=3,
     primary_workers=1,
@@ -54,6 +57,7 @@ SETTINGS = DemoSettings(
         *("--max-speed", "0.4"),
         *("--heartbeat-timeout", "3"),
         *("--max-falls-per-hour", "1000"),
+        *("--max-joint-temperature", "100"),
     ),
 )
 SIZE = (120, 40)
