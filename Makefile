@@ -32,18 +32,18 @@ test: $(STAMP)
 	$(BIN)/python -m pytest -n 2 --dist loadfile
 
 bench: $(STAMP)
-	$(BIN)/dualsim-bench
-	$(BIN)/dualsim-bench-agreement
-	$(BIN)/dualsim-bench-settings
-	$(BIN)/dualsim-bench-pool
-	$(BIN)/dualsim-bench-scale
-	$(BIN)/dualsim-bench-robot
-	$(BIN)/dualsim-bench-console
+	$(BIN)/dualsim-lab bench evaluators
+	$(BIN)/dualsim-lab bench agreement
+	$(BIN)/dualsim-lab bench settings
+	$(BIN)/dualsim-lab bench pool
+	$(BIN)/dualsim-lab bench scale
+	$(BIN)/dualsim-lab bench robot
+	$(BIN)/dualsim-lab bench console
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
-	$(BIN)/mypy models runtime evolver nao_bridge sims tui tools deploy
+	$(BIN)/mypy models runtime evolver nao_bridge sims tui tools lab deploy
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache .mypy_cache

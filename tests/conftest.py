@@ -8,6 +8,7 @@ from collections.abc import Iterator
 import pytest
 import tiers
 from reaper import _children_die_with_the_tests  # noqa: F401 (autouse, every test)
+from served_run import served_run  # noqa: F401 (the gate's and the lab's tests)
 from tiers import _kernel_guard  # noqa: F401 (autouse, every test)
 
 from models.vocab import ENGINES

@@ -1,2 +1,3 @@
-"""Offline and cross-role tools that no role imports: reports and figures, exports, the
-renderer, the benchmarks, and the test doubles the benchmarks and the tests share."""
+"""Operator-side utilities that no role imports: exports, the renderer, model files, the
+demo's seeds, and the test doubles the benchmarks (:mod:`lab.bench`) and the tests share.
+Research (studies, benchmarks, reports) is :mod:`lab`."""

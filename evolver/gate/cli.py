@@ -1,4 +1,4 @@
-"""``dualsim-gate``: the gate from a shell.
+"""``dualsim-gate``: the gate from a shell, what an operator does at the robot.
 
 ``list`` and ``ledger`` (a robot's executions, falls and joint load) read the run
 store. ``approve``, ``reject`` and ``revalidate`` go to the running evolver over
@@ -6,26 +6,18 @@ Zenoh when it answers, so it stays the only writer; with no evolver running they
 on the store directly (``revalidate`` then starts local validator workers), holding
 its owner lock, and refuse if an evolver holds it but does not answer. A ticket
 approved without an evolver is honoured only once one serves the run (a bridge asks
-it whether the ticket still stands). ``study`` plays every candidate on reality
-profiles (the shipped fleet, or your own files) at each speed, stores the plays
-(refused, like ``predictor``, while an evolver holds the store) and prints the
-paper's validation table with intervals; ``ablate`` plays them on one reality with
-each of its differences from the model left out in turn, to say which refuses the
-kicks; ``rejudge`` judges a finished run's candidates again under another
-``[gate]``, in a copy of the store. ``predictor`` fits the transfer predictor on the
-stored outcomes of one or more run stores, cross-validates it and keeps it,
-versioned, in the first; list --robot NAME then predicts transfer on that robot,
-shifted by its own outcomes.
+it whether the ticket still stands). ``list --robot NAME`` predicts transfer on that
+robot with the store's predictor, shifted by the robot's own outcomes. Research (the
+study, the ablation, rejudge, the predictor's fitting) is ``dualsim-lab``: those verbs
+here are refused with their new spelling.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import logging
 import sys
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -33,30 +25,26 @@ import zenoh
 
 from evolver.gate.api import GateAPI
 from evolver.gate.ledger import format_ledger, ledger
-from evolver.gate.play_cli import PLAY_COMMANDS, add_play_commands
-from evolver.gate.predictor import calibration_text, figures_text
-from evolver.gate.predictor_store import Predicted, predictions, train
-from evolver.gate.robot_offset import describe
+from evolver.gate.offline import PoolsAt, offline_gate, owned, worker_session
+from evolver.gate.predictor_model import describe
+from evolver.gate.predictor_store import Predicted, predictions
 from evolver.gate.service import Gate
 from evolver.gate.tables import GateStore
-from evolver.pool.local import WorkerStartError, local_pools
-from evolver.store import RunStore, StoreLocked, exclusive
+from evolver.pool.local import WorkerStartError
+from evolver.store import RunStore
 from models.errors import InputError
 from models.gate.speeds import speed_text
-from models.gate.tickets import load_or_create_key
-from models.runconfig import RunConfig
 from models.vocab import TARGETS
 from models.wire.candidates import CandidateView, GateReply, GateRequest
 from models.wire.evaluation import decode_error
 from models.wire.keys import RUN_GATE
-from runtime.cli import fail, run_command
+from runtime.cli import ExitCode, fail, run_command
 from runtime.logs import setup_logging
-from runtime.sockets import announce
-from runtime.zenoh_cli import DEFAULT_ENDPOINT, add_zenoh_arguments, zenoh_options
+from runtime.zenoh_cli import add_zenoh_arguments
 
 PROG = "dualsim-gate"
-#: Where this command listens for the local workers it starts (study, offline revalidate).
-LOCAL_ENDPOINT = "tcp/127.0.0.1:7461"
+#: The research verbs this command once had, refused with their new spelling.
+MOVED = {verb: f"dualsim-lab {verb}" for verb in ("study", "ablate", "rejudge", "predictor")}
 log = logging.getLogger("gate")
 
 
@@ -110,33 +98,7 @@ def build_parser() -> argparse.ArgumentParser:
     reject = command("reject", "take a candidate out of the running")
     reject.add_argument("--reason", default="", help="why (recorded)")
     command("revalidate", "run the validation chain again")
-    add_play_commands(command)
-    text = (
-        "fit the transfer predictor on every stored study play and robot execution, print "
-        "its figures cross-validated by reality (and by run), keep it in the first store"
-    )
-    predictor = sub.add_parser("predictor", help=text, description=text)
-    predictor.add_argument(
-        "--db", type=Path, action="append", required=True, help="a run store (repeatable)"
-    )
-    predictor.add_argument(
-        "--hold-out",
-        action="append",
-        default=[],
-        metavar="NAME",
-        help="a reality to judge the predictor on after training without it (repeatable)",
-    )
-    predictor.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    predictor.add_argument("-v", "--verbose", action="store_true")
     return parser
-
-
-def _offline_gate(store: RunStore, args: argparse.Namespace, pools: dict | None = None) -> Gate:
-    record = store.run()
-    if record is None:
-        raise InputError(f"{args.db} holds no run")
-    key = load_or_create_key(args.ticket_key or args.db.with_name(args.db.name + ".ticket-key"))
-    return Gate(store, RunConfig.from_dict(record.config), record.id, key, pools or {})
 
 
 def _ask_evolver(
@@ -195,71 +157,23 @@ def _print_list(
 
 
 def _offline(
-    store: RunStore, args: argparse.Namespace, pools_at: Any, gate: Gate, request: GateRequest
+    store: RunStore, args: argparse.Namespace, pools_at: PoolsAt, gate: Gate, request: GateRequest
 ) -> tuple[bool, Any]:
     """Act on the store directly: no evolver is running to do it."""
     if request.verb != "revalidate":
         ok, payload = GateAPI.handle_with(gate, request)
         return ok, GateReply.decode(payload) if ok else decode_error(payload)
     with pools_at(list(gate.config.gate.engines), 1, ".gate.log") as pools:
-        gate = _offline_gate(store, args, pools)
+        gate = offline_gate(store, args.db, args.ticket_key, pools)
         gate.revalidate(request.candidate, request.operator)
         validated = gate.validate(request.candidate, request.operator)
         return True, GateReply(candidate=gate.view(validated))
 
 
-@contextlib.contextmanager
-def _owned(db: Path, why: str) -> Iterator[None]:
-    """Hold the store's owner lock (the one a running evolver holds, see
-    :func:`evolver.store.exclusive`) while this command writes it; refuse if an evolver
-    holds it: the store has one writer."""
-    try:
-        with exclusive(db):
-            yield
-    except StoreLocked as exc:
-        raise InputError(
-            f"{why}, and {exc}: it is the store's only writer, so nothing was written "
-            "(ask it over Zenoh: is this command on its Zenoh network? see -e)"
-        ) from None
-
-
-def _predictor(args: argparse.Namespace) -> int:
-    for db in args.db:
-        if not db.exists():
-            raise InputError(f"{db}: no such file")
-    with contextlib.ExitStack() as opened:
-        opened.enter_context(_owned(args.db[0], "the predictor is kept in the first store"))
-        named = [(str(db), GateStore(opened.enter_context(RunStore(db)))) for db in args.db]
-        version, report = train(named, args.hold_out)
-    if args.json:
-        print(json.dumps(report))
-        return 0
-    t, m = report["trained_on"], report["metrics"]
-    print(
-        f"predictor v{version} in {args.db[0]}: {t['rows']} outcomes of {t['candidates']} "
-        f"candidates on {len(t['realities'])} realities, from {len(t['stores'])} store(s)"
-    )
-    print(f"by reality: {figures_text(m['by_reality'])}")
-    after = m["by_reality_after_robot_outcomes"]
-    print(
-        f"by reality, then {after['revealed']} of the held-out reality's outcomes learnt: "
-        f"{figures_text(after)}"
-    )
-    if "by_run" in m:
-        print(f"by run (candidates of the training runs left out): {figures_text(m['by_run'])}")
-    if "held_out_realities" in m:
-        print(
-            f"trained without {', '.join(args.hold_out)}: {figures_text(m['held_out_realities'])}"
-        )
-    print("calibration by reality (held-out p, observed transfer rate):")
-    print("\n".join(calibration_text(m["by_reality"])))
-    return 0
-
-
 def _robot_line(robot: str, predicted: Predicted | None) -> str:
     """What the listing's p rests on for ``robot`` (its shift and outcomes, if a model)."""
     if predicted is None:
-        return f"{robot}: no predictor model in the store (fit one: dualsim-gate predictor)"
+        return f"{robot}: no predictor model in the store (fit one: dualsim-lab predictor)"
     if predicted.robot_outcomes == 0:
         return f"{robot}: no outcomes on it yet; p is the fleet's"
     said = describe(predicted.robot_shift, predicted.robot_outcomes)
@@ -285,16 +199,10 @@ def _ledger(store: GateStore, args: argparse.Namespace) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.command == "predictor":
-        return _predictor(args)
     if not args.db.exists():
         raise InputError(f"{args.db}: no such file")
-    # Reach a running evolver, and be reachable by local workers of our own.
-    local = args.listen[0] if args.listen else LOCAL_ENDPOINT
-    args.connect = args.connect or ([] if args.zenoh_config else [DEFAULT_ENDPOINT])
-    args.listen = args.listen or ([] if args.zenoh_config else [LOCAL_ENDPOINT])
     with RunStore(args.db) as store:
-        gate = _offline_gate(store, args)
+        gate = offline_gate(store, args.db, args.ticket_key)
         if args.command == "list":
             predicted = predictions(gate.candidates, args.robot or "")
             if args.robot and not args.json:
@@ -303,18 +211,8 @@ def run(args: argparse.Namespace) -> int:
             return 0
         if args.command == "ledger":
             return _ledger(gate.candidates, args)
-        with zenoh.open(zenoh_options(args).apply(zenoh.Config)) as session:
-            announce(log, f"dualsim-gate {args.command}")
-
-            def pools_at(engines: list[str], workers: int, suffix: str):
-                log_path = args.db.with_name(args.db.name + suffix)
-                return local_pools(session, engines, local, workers, log_path, args.command)
-
-            if args.command in PLAY_COMMANDS:
-                if args.command != "study":  # ablate prints, rejudge writes a copy of its own
-                    return PLAY_COMMANDS[args.command](gate, args, pools_at)
-                with _owned(args.db, "a study stores its plays"):
-                    return PLAY_COMMANDS[args.command](gate, args, pools_at)
+        # Reach a running evolver, and be reachable by local workers of our own.
+        with worker_session(args, log, f"dualsim-gate {args.command}") as (session, pools_at):
             request = GateRequest(
                 args.command,
                 args.candidate,
@@ -326,7 +224,7 @@ def run(args: argparse.Namespace) -> int:
             )
             answer = _ask_evolver(session, gate.run_id, request)
             if answer is None:
-                with _owned(args.db, f"no evolver answered {args.command} for run {gate.run_id}"):
+                with owned(args.db, f"no evolver answered {args.command} for run {gate.run_id}"):
                     log.info("no evolver answers for run %s; acting on %s", gate.run_id, args.db)
                     answer = _offline(store, args, pools_at, gate, request)
     ok, body = answer
@@ -336,8 +234,20 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def moved(argv: list[str]) -> str | None:
+    """The new spelling of a research verb this command no longer has, if ``argv`` names
+    one (its first word that is not an option)."""
+    verb = next((a for a in argv if not a.startswith("-")), None)
+    return MOVED.get(verb or "")
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    words = sys.argv[1:] if argv is None else argv
+    spelling = moved(words)
+    if spelling is not None:
+        said = f"{PROG} {spelling.split()[-1]} moved: use {spelling} (see {spelling} --help)"
+        return fail(PROG, said, ExitCode.BAD_INPUT)
+    args = build_parser().parse_args(words)
     setup_logging("gate", args.verbose)
     return run_command(PROG, lambda: run(args), failures=(WorkerStartError,))
 

@@ -3,7 +3,8 @@ from what the gate measured and stored (its trials, its verdict's reference and
 predicted ball travel, the primary engine's own play), never from a reality; and the
 labelled rows, one per outcome "reality" gave: a study play (transferred or not, by
 the one definition in :func:`models.gate.rules.outcome`) or a robot's execution
-(transferred = 1, fell = 0, the robot's name as the reality)."""
+(transferred = 1, fell = 0, the robot's name as the reality). The daemon reads them to
+apply a stored model (its predictor stage, a listing for a robot); the lab, to fit one."""
 
 from __future__ import annotations
 

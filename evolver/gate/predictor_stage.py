@@ -1,6 +1,6 @@
 """The gate's predictor stage (``[[gate.stages]] kind = "predictor"``): after the engine
 stages, a speed they validated stays validated only if the store's latest transfer
-predictor (``dualsim-gate predictor``) gives it a probability of transfer of at least
+predictor (``dualsim-lab predictor``) gives it a probability of transfer of at least
 the stage's threshold. Without a usable model the speed is marginal, and says why: a
 gate that asks for the predictor never passes a candidate without it.
 
@@ -37,7 +37,7 @@ def predictor_verdict(
 
     stored = ModelStore(store.store).latest()
     if stored is None:
-        return verdict(False, "no predictor model in the store (fit one: dualsim-gate predictor)")
+        return verdict(False, "no predictor model in the store (fit one: dualsim-lab predictor)")
     if stored.model.feature_names != FEATURES:
         return verdict(
             False, f"predictor model v{stored.version} has other features (fit it again)"

@@ -1,21 +1,21 @@
 """The transfer predictor's models in the run store, versioned: each fit is kept with
 what it was trained on (rows, stores, realities, candidates) and its cross-validated
 figures, as JSON (a model is a few numbers; no pickle, so a store never runs code).
-Its own table, created here: the gate's tables do not depend on it."""
+Its own table, created here: the gate's tables do not depend on it. The gate reads the
+latest model to apply it; ``dualsim-lab predictor`` (:mod:`lab.training`) fits and puts
+one."""
 
 from __future__ import annotations
 
 import json
 import time
-from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from evolver.gate.features import FEATURES, candidate_features, samples
-from evolver.gate.predictor import Model, by_reality, by_run, fit, split
-from evolver.gate.robot_offset import by_reality_after, outcome_shift, shifted
+from evolver.gate.predictor_model import Model, outcome_shift, shifted
 from evolver.gate.tables import GateStore
 from evolver.store import RunStore
 
@@ -104,35 +104,3 @@ def predictions(store: GateStore, robot: str = "") -> Predicted | None:
         return Predicted(stored.version, {}, shift, n)
     p = shifted(stored.model.probability(np.array([rows[k][0] for k in keys])), shift)
     return Predicted(stored.version, {k: float(q) for k, q in zip(keys, p, strict=True)}, shift, n)
-
-
-def train(
-    named: Sequence[tuple[str, GateStore]], held_out: Collection[str] = ()
-) -> tuple[int, dict[str, Any]]:
-    """Fit the predictor on every outcome of the named stores, cross-validate it by
-    reality (and by run, given two stores or more; and trained without the ``held_out``
-    realities, judged on them, when some are named), and keep it, versioned, in the
-    first store. Returns the version and the report."""
-    rows = [s for name, store in named for s in samples(store, name)]
-    model = fit(rows)
-    realities = sorted({s.reality for s in rows})
-    trained_on = {
-        "rows": len(rows),
-        "stores": [name for name, _ in named],
-        "realities": realities,
-        "candidates": len({(s.store, s.candidate) for s in rows}),
-    }
-    metrics: dict[str, Any] = {
-        "by_reality": by_reality(rows),
-        "by_reality_after_robot_outcomes": by_reality_after(rows),
-    }
-    if len(named) >= 2:
-        metrics["by_run"] = by_run(rows)
-    if held_out:
-        metrics["held_out_realities"] = split(
-            [s for s in rows if s.reality not in held_out],
-            [s for s in rows if s.reality in held_out],
-        ) | {"realities": sorted(set(held_out) & set(realities))}
-    version = ModelStore(named[0][1].store).put(model, trained_on, metrics)
-    report = {"version": version, "trained_on": trained_on, "metrics": metrics}
-    return version, report | {"model": model.to_dict()}

@@ -139,7 +139,7 @@ def _only(data: Any, cls: type, where: str) -> dict[str, Any]:
 
 def default_settings(engine: str) -> SimSettings:
     """The settings a run uses unless told otherwise: the fastest whose physics stays
-    within the documented tolerances of a fine reference (``dualsim-bench-settings``)."""
+    within the documented tolerances of a fine reference (``dualsim-lab bench settings``)."""
     if engine == "bullet":
         return SimSettings("bullet", timestep=0.005, solver_iterations=10)
     if engine == "mujoco":

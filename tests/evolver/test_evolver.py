@@ -308,7 +308,7 @@ def test_report_json_matches_the_store(tmp_path, endpoint):
     )
     assert code == 0, err
     proc = subprocess.run(
-        [str(BIN / "dualsim-report"), "--db", str(db), "--json"],
+        [sys.executable, "-m", "lab.cli", "report", "--db", str(db), "--json"],
         capture_output=True,
         text=True,
         check=False,
@@ -322,7 +322,7 @@ def test_report_json_matches_the_store(tmp_path, endpoint):
     )
     assert report["best"]["fitness"] == max(g["best"] for g in report["generations"])
     missing = subprocess.run(
-        [str(BIN / "dualsim-report"), "--db", str(tmp_path / "no.db")],
+        [sys.executable, "-m", "lab.cli", "report", "--db", str(tmp_path / "no.db")],
         capture_output=True,
         text=True,
         check=False,

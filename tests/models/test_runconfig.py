@@ -49,7 +49,7 @@ def test_defaults_are_the_papers_values():
     s = c.sim_settings()
     assert s.engine == "bullet"
     assert s.episode_s == 5.0  # T
-    assert (s.timestep, s.solver_iterations) == (0.005, 10)  # dualsim-bench-settings chose them
+    assert (s.timestep, s.solver_iterations) == (0.005, 10)  # dualsim-lab bench settings chose them
     assert c.pool == PoolConfig(batch_size=0, batch_timeout_s=60.0, pipeline=2)
 
 

@@ -607,7 +607,7 @@ def test_the_mock_killed_mid_execution_aborts_and_the_bridge_recovers(killable):
 @pytest.mark.slow
 def test_the_robot_benchmark_reports_every_number():
     done = subprocess.run(
-        [sys.executable, "-m", "tools.bench.robot_timing", "--trials", "1", "--seconds", "1"],
+        [sys.executable, "-m", "lab.bench.robot_timing", "--trials", "1", "--seconds", "1"],
         capture_output=True,
         text=True,
         timeout=300,

@@ -313,7 +313,7 @@ def test_the_world_keeps_real_time_or_says_it_fell_behind(robot):
     """Over 1-s windows the loop never runs ahead of the wall clock, and it never falls
     behind silently: a window short of 100 Hz by more than the allowed lag counts an
     overrun. (How close to 100 Hz it runs on a loaded machine is a benchmark figure:
-    ``dualsim-bench-robot``.)"""
+    ``dualsim-lab bench robot``.)"""
     w, lag_ticks = robot.world, MAX_LAG_S / robot.world.dt
     for _ in range(3):
         ticks, overruns, t0 = w.ticks, w.overruns, time.monotonic()

@@ -1,5 +1,5 @@
 """The pool at scale: 64 zero-cost workers on real Zenoh sessions over loopback TCP, 10,000
-evaluations, none lost, none twice. The overhead is printed; ``dualsim-bench-scale``
+evaluations, none lost, none twice. The overhead is printed; ``dualsim-lab bench scale``
 measures it properly."""
 
 from __future__ import annotations
@@ -11,9 +11,9 @@ import time
 from pathlib import Path
 
 import pytest
+from lab.bench.scale import ENGINE, genome_items, run_pass, zero_cost_workers
 
 from evolver.pool.scheduler import WorkerPool
-from tools.bench.scale import ENGINE, genome_items, run_pass, zero_cost_workers
 
 pytestmark = pytest.mark.slow
 WORKERS, EVALUATIONS = 64, 10_000

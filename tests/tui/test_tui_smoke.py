@@ -1,7 +1,7 @@
 """The console in a real terminal (tmux), read off the screen as an operator would: alone
 on an empty network, and ``dualsim-tui --demo`` from start to a motion run on the mock
 robot (the key-to-screen times on the way are reported, not judged: that figure is
-``dualsim-bench-console``'s), no process left behind after quitting, and none after the
+``dualsim-lab bench console``'s), no process left behind after quitting, and none after the
 console is killed with -9."""
 
 from __future__ import annotations

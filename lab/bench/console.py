@@ -1,4 +1,4 @@
-"""``dualsim-bench-console``: how fast the console answers a key while evolution keeps
+"""``dualsim-lab bench console``: how fast the console answers a key while evolution keeps
 both cores busy, against the same console with nothing running, side by side in one run.
 
 Each console runs in a real terminal (tmux, 120 x 36) and is read off the screen as an
@@ -25,7 +25,7 @@ from pathlib import Path
 from runtime.cli import run_command
 from runtime.zenoh_cli import free_endpoint
 
-PROG = "dualsim-bench-console"
+PROG = "dualsim-lab bench console"
 BIN = Path(sys.executable).parent
 ROW = re.compile(r"^ ?c\d{4}-[0-9a-f]{8}\s", re.M)
 

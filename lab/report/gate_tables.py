@@ -6,8 +6,8 @@ from __future__ import annotations
 
 from collections import Counter
 
-from evolver.gate.study import OUTCOMES, study_table
 from evolver.gate.tables import Candidate, GateStore
+from lab.study import OUTCOMES, study_table
 from models.vocab import FINAL_EXECUTION_STATES, VERDICTS
 
 #: Best first, as the paper's table lists them.

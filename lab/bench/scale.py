@@ -1,4 +1,4 @@
-"""``dualsim-bench-scale``: the pool's own cost per evaluation, with many workers.
+"""``dualsim-lab bench scale``: the pool's own cost per evaluation, with many workers.
 
 Zero-cost workers (:mod:`tools.doubles.zero_workers`: the real protocol, nothing
 simulated) join a :class:`~evolver.pool.scheduler.WorkerPool` over real Zenoh sessions and
@@ -27,6 +27,7 @@ import numpy as np
 import zenoh
 
 from evolver.pool.scheduler import Batch, WorkerPool, auto_batch_size
+from lab.bench.cluster import project
 from models.motion import genome
 from models.motion.keyframes import Motion
 from models.robot.joints import STAND_INIT
@@ -35,7 +36,6 @@ from models.task.settings import default_settings
 from models.wire.evaluation import EvalItem, EvalReply, EvalRequest
 from runtime.zenoh_cli import free_endpoint
 from sims.task.evaluator import Evaluator
-from tools.bench.cluster import project
 from tools.doubles.zero_workers import synthetic_episode
 
 ENGINE = "mujoco"  # what the zero-cost workers claim; the protocol needs a real engine's name
@@ -202,7 +202,7 @@ def cluster_report(overhead_s: float) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="dualsim-bench-scale", description=__doc__.split("\n\n")[0]
+        prog="dualsim-lab bench scale", description=__doc__.split("\n\n")[0]
     )
     parser.add_argument("--workers", type=int, default=64, help="zero-cost workers (64)")
     parser.add_argument("--evaluations", type=int, default=10_000, help="per pass (10000)")

@@ -1,4 +1,4 @@
-"""``dualsim-bench-settings``: choose each engine's physics settings from measurements.
+"""``dualsim-lab bench settings``: choose each engine's physics settings from measurements.
 
 For each engine, every candidate setting (time step, solver iterations, and MuJoCo's
 integrator, solver and friction cone) plays the agreement battery's motions — the
@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from lab.bench.agreement import SPEEDS, evolved_motions, reference_motions
 from models.errors import InputError
 from models.motion.keyframes import Motion
 from models.motion.speed import SETTLE_S, Playback
@@ -35,7 +36,6 @@ from models.task.settings import SimSettings, default_settings
 from models.vocab import Engine
 from sims.task.evaluator import make_engine
 from sims.task.kick import Trace, run_episode
-from tools.bench.agreement import SPEEDS, evolved_motions, reference_motions
 
 MIN_FALL_AGREEMENT = 0.95
 MAX_TILT_RMS_DEG = 2.0
@@ -180,7 +180,7 @@ def table(engine_name: str, verdicts: list[Verdict]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="dualsim-bench-settings", description=__doc__)
+    parser = argparse.ArgumentParser(prog="dualsim-lab bench settings", description=__doc__)
     parser.add_argument("--engines", nargs="+", choices=list(Engine), default=list(Engine))
     parser.add_argument("--repeats", type=int, default=5, help="standing episodes timed")
     args = parser.parse_args(argv)

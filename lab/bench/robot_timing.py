@@ -1,5 +1,6 @@
-"""The robot side's numbers: a NAOqi call through qi, the state rate, an execute round trip,
-and e-stop to standstill, on the whole stack of :mod:`tools.doubles.robot_stack`.
+"""``dualsim-lab bench robot``: the robot side's numbers: a NAOqi call through qi, the
+state rate, an execute round trip, and e-stop to standstill, on the whole stack of
+:mod:`tools.doubles.robot_stack`.
 
 The e-stop latency runs from the moment the stop message is sent (an express put at top
 priority, as the console sends it) to the first control tick at which every joint of the
@@ -118,7 +119,7 @@ def estop_trials(stack: RobotStack, n: int) -> tuple[list[float], list[float]]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="dualsim-bench-robot", description=__doc__.split("\n\n")[0]
+        prog="dualsim-lab bench robot", description=__doc__.split("\n\n")[0]
     )
     parser.add_argument("--trials", type=int, default=9, help="e-stop trials (default 9)")
     parser.add_argument("--seconds", type=int, default=5, help="state rate windows of 1 s")

@@ -1,4 +1,4 @@
-"""``dualsim-bench-pool``: the pool's cost and scaling, measured side by side.
+"""``dualsim-lab bench pool``: the pool's cost and scaling, measured side by side.
 
 The same genomes (PyBullet, default settings) are evaluated through the
 Zenoh pool with one local worker and with two, in alternating passes so both
@@ -62,7 +62,7 @@ def _timed(pool: WorkerPool, items: list[EvalItem]) -> tuple[float, float]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="dualsim-bench-pool", description=__doc__.split("\n\n")[0]
+        prog="dualsim-lab bench pool", description=__doc__.split("\n\n")[0]
     )
     parser.add_argument("--genomes", type=int, default=96, help="genomes per pass (default 96)")
     parser.add_argument("--repeats", type=int, default=2, help="alternating passes (default 2)")
@@ -117,7 +117,7 @@ def main(argv: list[str] | None = None) -> int:
             f"short evolution: 120 x {args.generations} on 2 workers, {simulated} simulated in "
             f"{run_s:.1f} s = {simulated / run_s:.2f} eval/s; paper scale (120 x 500) at this "
             f"rate: {500 * run_s / args.generations / 3600:.2f} h (early generations fall sooner "
-            "than evolved ones: dualsim-bench projects an evolved population)"
+            "than evolved ones: dualsim-lab bench evaluators projects an evolved population)"
         )
         validation_cost(session, args.listen, log, Path(tmp), args.generations)
     return 0

@@ -9,8 +9,8 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from evolver.gate.service import Gate
-from evolver.gate.study import Play, Rate, definition, judge, play
 from evolver.pool.scheduler import WorkerPool
+from lab.study import Play, Rate, definition, judge, play
 from models.errors import InputError
 from models.gate.speeds import speed_text
 from models.task.ablation import Ablation

@@ -1,4 +1,4 @@
-"""``dualsim-bench``: evaluator speed per engine, as ratios measured side by side.
+"""``dualsim-lab bench evaluators``: evaluator speed per engine, as ratios measured side by side.
 
 For a fixed mix of motions (StandInit held, the sample kick, seeded random
 genomes), each episode is timed through the evaluator (reset, reference,
@@ -159,7 +159,9 @@ def report(b: EngineBench, cores: int, populations: list[Population]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="dualsim-bench", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="dualsim-lab bench evaluators", description=__doc__.split("\n\n")[0]
+    )
     parser.add_argument(
         "--random", type=int, default=20, help="random genomes in the mix (default 20)"
     )

@@ -1,6 +1,7 @@
 """The transfer predictor: features from what the gate stored, labels from study plays
 and robot executions, cross-validation by reality and by run, the versioned model in
-the store, and the CLI. Every store is a real SQLite run store in tmp_path, written
+the store, and the CLI (``dualsim-lab predictor`` fits, ``dualsim-gate list`` applies).
+Every store is a real SQLite run store in tmp_path, written
 through the gate's own store API."""
 
 from __future__ import annotations
@@ -22,14 +23,17 @@ from sklearn.preprocessing import StandardScaler
 
 from evolver.gate.cli import main as gate_main
 from evolver.gate.features import FEATURES, candidate_features, samples
-from evolver.gate.predictor import Model, by_reality, by_run, fit, reality_blind_ceiling
+from evolver.gate.predictor_model import Model, shift, shifted
 from evolver.gate.predictor_stage import predictor_verdict
-from evolver.gate.predictor_store import ModelStore, predictions, train
-from evolver.gate.robot_offset import by_reality_after, shift, shifted
-from evolver.gate.study import format_table, study_table
+from evolver.gate.predictor_store import ModelStore, predictions
 from evolver.gate.tables import GateStore, StudyRow
 from evolver.search.evolution import nominal_key
-from evolver.store import RunStore
+from evolver.store import RunStore, exclusive
+from lab.cli import main as lab_main
+from lab.predictor import by_reality, by_run, fit, reality_blind_ceiling
+from lab.robot_offset import by_reality_after
+from lab.study import format_table, study_table
+from lab.training import train
 from models.errors import InputError
 from models.gate.rules import Stage
 from models.gate.speeds import SpeedVerdict
@@ -262,6 +266,15 @@ def gate_cli(*args: str) -> str:
     return done.stdout
 
 
+def lab_cli(*args: str) -> str:
+    """``dualsim-lab ARGS`` in a process of its own (as a module: the worktree's code)."""
+    done = subprocess.run(
+        [sys.executable, "-m", "lab.cli", *args], capture_output=True, text=True, check=False
+    )
+    assert done.returncode == 0, done.stderr
+    return done.stdout
+
+
 def listing(capsys, *args: str) -> str:
     capsys.readouterr()
     assert gate_main(["list", *args]) == 0
@@ -272,7 +285,7 @@ def listing(capsys, *args: str) -> str:
 def test_predictor_and_list_from_the_command_line(tmp_path, separable, capsys):
     other = build(tmp_path / "other.db", QUALITY[1::2], lambda q, rng: q > 0.5)
     report = json.loads(
-        gate_cli(
+        lab_cli(
             "predictor",
             "--db",
             str(separable),
@@ -293,6 +306,21 @@ def test_predictor_and_list_from_the_command_line(tmp_path, separable, capsys):
     assert [s["speed"] for s in speeds] == [0.25, 0.5, 1.0] and speeds[0]["probability"] > 0.9
     assert "; p 0." in listing(capsys, "--db", str(separable))
     assert "predicted_transfer" not in json.loads(listing(capsys, "--db", str(other), "--json"))[0]
+
+
+def test_the_predictor_refuses_a_store_an_evolver_serves(separable, capsys):
+    """The evolver holds the store's owner lock while it serves: it is the store's only
+    writer, so fitting a model into that store is refused, and nothing is written."""
+    with exclusive(separable):  # what dualsim-evolver run holds from start to end
+        assert lab_main(["predictor", "--db", str(separable)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("dualsim-lab: error: the predictor is kept in the first store")
+    assert "in use by another evolver" in err and "nothing was written" in err
+    with RunStore(separable) as store:
+        assert ModelStore(store).latest() is None
+    # Freed, the same command fits and keeps version 1.
+    assert lab_main(["predictor", "--db", str(separable), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["version"] == 1
 
 
 # --- learning from one robot ------------------------------------------------------------
@@ -322,7 +350,7 @@ def test_outcomes_that_only_the_reality_decides_are_learnt_from_a_few_of_them(se
 
 @pytest.mark.world
 def test_list_for_a_robot_shifts_p_by_its_executions(tmp_path, separable, capsys):
-    gate_cli("predictor", "--db", str(separable))
+    lab_cli("predictor", "--db", str(separable))
     with RunStore(separable) as store:
         gate = GateStore(store)
         for n in range(6):  # the best candidate falls on this robot every time
@@ -413,8 +441,8 @@ def test_a_run_gated_by_the_predictor_waits_for_a_model_and_then_heeds_it(
     assert engine_passed, [v["reason"] for v in views]
     realities = ("--reality", "lab-nao-on-competition-carpet", "--reality", "laggy-link")
     study = ("study", "--db", db, *realities, "--repeats", "1", "--local-workers", "1")
-    gate_cli(*study, *here, "-l", free_endpoint())
-    gate_cli("predictor", "--db", db)
+    lab_cli(*study, *here, "-l", free_endpoint())
+    lab_cli("predictor", "--db", db)
     cid = engine_passed[0]["id"]
     again = json.loads(gate_cli("revalidate", cid, "--db", db, *here, "-l", free_endpoint()))
     (speed,) = again["candidate"]["speeds"]

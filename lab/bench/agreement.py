@@ -1,4 +1,4 @@
-"""``dualsim-bench-agreement``: do the two engines model the same robot? The agreement
+"""``dualsim-lab bench agreement``: do the two engines model the same robot? The agreement
 battery, printed as a table.
 
 Reference motions — StandInit held, a slow squat, the weight onto one leg and the other
@@ -176,7 +176,7 @@ def _line(rows: list[Row]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="dualsim-bench-agreement", description=__doc__)
+    parser = argparse.ArgumentParser(prog="dualsim-lab bench agreement", description=__doc__)
     parser.add_argument(
         "--evolved", type=Path, default=EVOLVED, help="genomes (JSON list of hex) to add"
     )

@@ -1,6 +1,7 @@
-"""The gate commands that play the run's candidates on local workers: ``study`` (on
-realities, as the gate's evidence, stored), ``ablate`` (one reality taken apart, as a
-diagnosis, printed) and ``rejudge`` (under another gate, in a copy of the store)."""
+"""The lab's verbs that play a run's candidates on local workers: ``study`` (on
+realities, as the gate's evidence, stored in the run store), ``ablate`` (one reality
+taken apart, as a diagnosis, printed) and ``rejudge`` (under another gate, in a copy of
+the store)."""
 
 from __future__ import annotations
 
@@ -10,28 +11,22 @@ import logging
 import os
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
-from evolver.gate.ablation import check, format_ablation, run_ablation
-from evolver.gate.rejudge import (
-    comparison,
-    comparison_text,
-    copy_for,
-    rejudge_all,
-    validated_per_speed,
-)
+from evolver.gate.offline import PoolsAt
 from evolver.gate.service import Gate
-from evolver.gate.study import format_table, play, study_table
 from evolver.gate.tables import GateStore
 from evolver.progress_bar import StudyProgress
 from evolver.store import RunStore, exclusive
+from lab.ablation import check, format_ablation, run_ablation
+from lab.rejudge import comparison, comparison_text, copy_for, rejudge_all, validated_per_speed
+from lab.study import format_table, play, study_table
 from models.checks import integer, number
 from models.gate.tickets import load_or_create_key
 from models.runconfig import RunConfig
 from models.task.ablation import ablations
 from models.task.reality import fleet, reality, reality_table, shipped
 
-log = logging.getLogger("gate")
+log = logging.getLogger("lab")
 
 Command = Callable[..., argparse.ArgumentParser]
 
@@ -61,13 +56,12 @@ def _output_and_workers(p: argparse.ArgumentParser) -> None:
 
 
 def add_play_commands(command: Command) -> None:
-    """The three subcommands, made by the gate CLI's ``command`` (which adds --db and
+    """The three subcommands, made by the lab CLI's ``command`` (which adds --db and
     the Zenoh options)."""
     study = command(
         "study",
         "every candidate on every reality at every speed, N times: the gate's verdict per "
         "speed against what reality did, with 95-percent Wilson intervals and the lift",
-        False,
     )
     study.add_argument(
         "--reality",
@@ -87,7 +81,6 @@ def add_play_commands(command: Command) -> None:
         "judged and of those validated at that speed, and the change from the reality as "
         "it is. The plays are printed, not stored: the study table and the "
         "predictor see only the realities themselves",
-        False,
     )
     ablate.add_argument("reality", metavar="FILE|NAME", help="a reality file or a shipped name")
     _play_arguments(ablate, 1)
@@ -101,7 +94,6 @@ def add_play_commands(command: Command) -> None:
         "after. The copy is a run of its own id; the original store is only read. An "
         "interrupted rejudge is finished by dualsim-evolver run --db INTO --config RUN_FILE "
         "--resume --serve",
-        False,
     )
     rejudge.add_argument(
         "--run-file",
@@ -111,6 +103,9 @@ def add_play_commands(command: Command) -> None:
         "run's config only in [gate]",
     )
     rejudge.add_argument("--into", type=Path, required=True, help="the copy (a new file)")
+    rejudge.add_argument(
+        "--operator", default="operator", help="who rejudged (recorded in the copy)"
+    )
     _output_and_workers(rejudge)
 
 
@@ -123,7 +118,7 @@ def _checked(gate: Gate, args: argparse.Namespace) -> list[float]:
     return speeds
 
 
-def study(gate: Gate, args: argparse.Namespace, pools_at: Any) -> int:
+def study(gate: Gate, args: argparse.Namespace, pools_at: PoolsAt) -> int:
     realities = [reality(r) for r in args.reality] if args.reality else fleet()
     speeds = _checked(gate, args)
     engines = list(dict.fromkeys(r.engine for r in realities))
@@ -137,7 +132,7 @@ def study(gate: Gate, args: argparse.Namespace, pools_at: Any) -> int:
     return 0
 
 
-def ablate(gate: Gate, args: argparse.Namespace, pools_at: Any) -> int:
+def ablate(gate: Gate, args: argparse.Namespace, pools_at: PoolsAt) -> int:
     _, data = reality_table(args.reality)
     variants = ablations(data)
     speeds = _checked(gate, args)
@@ -150,7 +145,7 @@ def ablate(gate: Gate, args: argparse.Namespace, pools_at: Any) -> int:
     return 0
 
 
-def rejudge(gate: Gate, args: argparse.Namespace, pools_at: Any) -> int:
+def rejudge(gate: Gate, args: argparse.Namespace, pools_at: PoolsAt) -> int:
     integer("--local-workers", args.local_workers, 1, 256)
     config = RunConfig.load(args.run_file)
     source = gate.candidates.store

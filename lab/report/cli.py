@@ -1,4 +1,4 @@
-"""``dualsim-report``: a run's summary from its store; ``--json`` is the stable interface."""
+"""``dualsim-lab report``: a run's summary from its store; ``--json`` is the stable interface."""
 
 from __future__ import annotations
 
@@ -11,13 +11,18 @@ from typing import Any
 
 from evolver.gate.tables import GateStore
 from evolver.store import RunStore
+from lab.report.figures import fitness_figure, restriction_figure
+from lab.report.gate_tables import candidate_sheet, gate_table
 from models.errors import InputError
 from models.runconfig import RunConfig
 from runtime.cli import run_command
-from tools.report.figures import fitness_figure, restriction_figure
-from tools.report.gate_tables import candidate_sheet, gate_table
 
-PROG = "dualsim-report"
+PROG = "dualsim-lab report"
+DESCRIPTION = (
+    "Summarise dualsim run stores: a JSON summary (--json), or with --out DIR the figures "
+    "(fitness.png, restriction.png), the gate table (gate.md) and one reality-gap sheet per "
+    "candidate."
+)
 
 
 def summary(store: RunStore) -> dict[str, Any]:
@@ -69,13 +74,8 @@ def _progress(done: int, total: int, what: str) -> None:
         sys.stderr.write(f"\r[{bar:<20}] {done}/{total} {what}{end}")
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        prog=PROG,
-        description="Summarise dualsim run stores: a JSON summary (--json), or with --out DIR "
-        "the figures (fitness.png, restriction.png), the gate table (gate.md) and one "
-        "reality-gap sheet per candidate.",
-    )
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The report's flags, on its own parser or on ``dualsim-lab report``."""
     parser.add_argument(
         "--db",
         type=Path,
@@ -85,6 +85,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     parser.add_argument("--out", type=Path, help="write the figures and tables into this folder")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog=PROG, description=DESCRIPTION)
+    add_arguments(parser)
     args = parser.parse_args(argv)
     return run_command(PROG, lambda: report(args))
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tools.bench.evaluators import EVOLVED_POPULATION, Population
+from lab.bench.evaluators import EVOLVED_POPULATION, Population
 
 
 @dataclass(frozen=True)

@@ -11,12 +11,12 @@ from collections.abc import Callable, Collection, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from evolver.gate.ceiling import ceiling_text, ceilings
 from evolver.gate.features import samples
-from evolver.gate.predictor import by_reality, figures_text
 from evolver.gate.service import Gate
 from evolver.gate.tables import GateStore, StudyRow
 from evolver.pool.scheduler import Batch, WorkerPool
+from lab.ceiling import ceiling_text, ceilings
+from lab.predictor import by_reality, figures_text
 from models.gate.rules import MIN_KICK_M, TRANSFER_SHARE, outcome
 from models.gate.speeds import SpeedVerdict, speed_text
 from models.task.reality import Reality
@@ -247,7 +247,7 @@ def format_table(result: dict[str, Any]) -> str:
     lines += [f"  speed {speed_text(c['speed'])}: {ceiling_text(c)}" for c in result["ceiling"]]
     lines += [
         "",
-        "the transfer predictor, each reality held out in turn (dualsim-gate predictor)",
+        "the transfer predictor, each reality held out in turn (dualsim-lab predictor)",
         f"  {figures_text(result['predictor'])}",
     ]
     lines += ["", "per reality", head]

@@ -1,7 +1,9 @@
 """The transfer predictor (Koos et al. 2013, the transferability approach): the
 probability that a candidate transfers at a speed, learned from every outcome stored
 (study plays, robot executions) on the features the gate measured
-(:mod:`evolver.gate.features`), against the fixed rule "validated transfers".
+(:mod:`evolver.gate.features`), against the fixed rule "validated transfers". This is
+the fitting and its cross-validation, research the daemon never runs; the model it
+makes (:class:`evolver.gate.predictor_model.Model`) is what the gate applies.
 
 The model is scikit-learn's L2-regularised logistic regression on standardised
 features (gaps filled with the training mean). Why: the data are few distinct feature
@@ -13,8 +15,8 @@ and it is a handful of numbers, stored as JSON and evaluated without scikit-lear
 The classes are not reweighted (that would trade the calibration away); a yes/no
 prediction is ``p`` at least the training rows' transfer rate, the cut that balances the
 two classes' errors for calibrated probabilities whatever that rate is.
-scikit-learn is imported only where a model is fitted or scored: the evolver, which at
-most applies a stored model, starts a second sooner without it.
+scikit-learn is imported only where a model is fitted or scored, here in the lab: the
+evolver, which at most applies a stored model, starts a second sooner without it.
 """
 
 from __future__ import annotations
@@ -22,12 +24,12 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
 
 from evolver.gate.features import FEATURES, Sample
+from evolver.gate.predictor_model import Model, matrix
 from models.errors import InputError
 
 #: The regularisation strength: scikit-learn's default, not tuned on any study.
@@ -36,52 +38,6 @@ C = 1.0
 MIN_ROWS = 20
 #: The calibration table's bins of predicted probability.
 BINS = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
-
-
-@dataclass(frozen=True)
-class Model:
-    """A fitted predictor: standardise (gaps to the mean), then the logistic."""
-
-    feature_names: tuple[str, ...]
-    means: tuple[float, ...]
-    scales: tuple[float, ...]
-    coefficients: tuple[float, ...]
-    intercept: float
-    #: The cut for a yes/no prediction: the training rows' transfer rate (0.5 in models
-    #: stored before it was kept).
-    threshold: float = 0.5
-
-    def probability(self, rows: np.ndarray) -> np.ndarray:
-        """P(transfer) of each feature row."""
-        x = np.array(rows, dtype=float).reshape(-1, len(self.feature_names))
-        means = np.array(self.means)
-        x = np.where(np.isnan(x), means, x)
-        z = (x - means) / np.array(self.scales) @ np.array(self.coefficients) + self.intercept
-        return 1.0 / (1.0 + np.exp(-z))
-
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> Model:
-        try:
-            names = tuple(str(n) for n in data["feature_names"])
-            vectors = [
-                tuple(float(v) for v in data[k]) for k in ("means", "scales", "coefficients")
-            ]
-            intercept = float(data["intercept"])
-            threshold = float(data.get("threshold", 0.5))
-        except (KeyError, TypeError, ValueError) as exc:
-            raise InputError(f"predictor model: unreadable ({exc})") from None
-        if any(len(v) != len(names) for v in vectors):
-            raise InputError("predictor model: vectors and feature names differ in length")
-        means, scales, coefficients = vectors
-        return cls(names, means, scales, coefficients, intercept, threshold)
-
-
-def matrix(samples: Sequence[Sample]) -> tuple[np.ndarray, np.ndarray]:
-    x = np.array([s.features for s in samples], dtype=float).reshape(-1, len(FEATURES))
-    return x, np.array([s.transferred for s in samples], dtype=int)
 
 
 def fit(samples: Sequence[Sample]) -> Model:

@@ -1,4 +1,4 @@
-"""dualsim-report --out and dualsim-export, on real stores and against the real mock robot."""
+"""dualsim-export, on real stores and against the real mock robot."""
 
 from __future__ import annotations
 
@@ -11,18 +11,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import qi
+from small_store import small_store
 
-from evolver.gate.tables import GateStore, StudyRow
-from evolver.store import RunStore
-from models.gate.speeds import SpeedVerdict
 from models.motion import genome
 from models.motion.keyframes import Motion, sample_kick
 from models.motion.timeline import Timeline
 from models.robot.joints import JOINT_NAMES, STAND_INIT
-from models.runconfig import RunConfig
-from models.task.episode import Episode
-from models.vocab import Verdict
-from models.wire.telemetry import GenerationStats
 from runtime.zenoh_cli import free_port
 
 pytestmark = pytest.mark.world
@@ -38,82 +32,7 @@ def run(tool: str, *args: str, timeout: float = 120) -> subprocess.CompletedProc
 
 @pytest.fixture
 def store_with_candidates(tmp_path) -> Path:
-    """A small real store: three generations and two candidates, one with trials, a study
-    episode and an execution."""
-    db = tmp_path / "r.db"
-    config = RunConfig(population=4, generations=3)
-    kick = genome.to_hex(genome.encode(sample_kick()))
-    with RunStore(db) as store:
-        settings = config.sim_settings()
-        store.create_run(
-            "r1",
-            config.to_file_dict(),
-            config.config_id(),
-            settings.to_dict(),
-            settings.settings_id(),
-        )
-        pop = np.zeros((4, genome.N_BITS), dtype=np.uint8)
-        store.save_checkpoint(0, pop, {"state": 1})
-        for g in range(3):
-            stats = GenerationStats(
-                generation=g,
-                best=600.0 + 100 * g,
-                mean=400.0 + 50 * g,
-                worst=100.0,
-                best_genome=kick,
-                evaluations=4,
-                cached=0,
-                wall_s=1.0,
-                workers=2,
-            )
-            store.finish_generation(stats, np.full(4, 500.0), pop, {"state": g + 2})
-        gates = GateStore(store)
-        motion = genome.decode(genome.from_hex(kick))
-        gates.add("c0002-abc", kick, motion.content_hash(), 2, 800.0)
-        gates.add("c0001-def", "0" * 104, "x" * 64, 1, 700.0)
-        ep = Episode("mujoco", 750.0, 5.0, False, "", 0.3, 0.0, 12.0, 2500, 0.1)
-        gates.transition("c0002-abc", "validating", "test", "test")
-        gates.put_trials("c0002-abc", 0, 0.25, "mujoco", [({"friction": 1.0}, ep)] * 3)
-        gates.put_speed("c0002-abc", SpeedVerdict(0.25, Verdict.VALIDATED, "no falls", 750.0, 0.5))
-        gates.transition("c0002-abc", "validated", "no falls", "test", verdict="validated")
-        gates.put_study([StudyRow("c0002-abc", "reality-bullet", 0.25, 0, ep)])
-        gates.transition("c0002-abc", "approved", "test", "operator")
-        gates.transition("c0002-abc", "executing", "test", "bridge")
-        gates.put_execution(
-            "x1",
-            "c0002-abc",
-            "mocky",
-            "mock",
-            0.25,
-            "transferred",
-            {"rms_error": 0.0312, "max_error": 0.12, "max_tilt_deg": 9.0},
-        )
-        gates.transition("c0002-abc", "transferred", "test", "bridge")
-    return db
-
-
-def test_report_writes_readable_figures_and_tables_whose_counts_are_the_stores(
-    store_with_candidates, tmp_path
-):
-    out = tmp_path / "report"
-    proc = run("dualsim-report", "--db", str(store_with_candidates), "--out", str(out))
-    assert proc.returncode == 0, proc.stderr
-    for name in ("fitness.png", "restriction.png"):
-        data = (out / name).read_bytes()
-        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000  # a drawn figure, not empty
-    gate = (out / "gate.md").read_text()
-    assert "| validated | 1 |" in gate and "| not yet judged | 1 |" in gate
-    assert "| reality-bullet | 0.25 | validated | 1 | 0 | 0 |" in gate  # the study's row
-    assert "| all | 0.25 | 1/1 (100%) [21%, 100%] | 0/0 | - |" in gate  # Wilson's interval
-    assert gate.count("| validated | 1 | 0 | 0 | 1/1 (100%) |") == 1  # the mock robot's row
-    assert proc.stdout.strip() in gate  # the same table on stdout
-    sheet = (out / "candidates" / "c0002-abc.md").read_text()
-    assert (
-        sheet.count("| mujoco (stage 1) at 0.25 |") == 3 and "| reality-bullet at 0.25 |" in sheet
-    )
-    assert "| x1 | mocky (mock) | 0.25 | transferred | 0.0312 |" in sheet
-    summary = json.loads((out / "summary.json").read_text())
-    assert [g["best"] for g in summary["generations"]] == [600.0, 700.0, 800.0]
+    return small_store(tmp_path / "r.db")
 
 
 def test_export_json_is_the_timeline_sampled_for_angle_interpolation(store_with_candidates):

@@ -1,0 +1,1 @@
+"""``dualsim-lab report``: a run's figures, gate tables and candidate sheets from its store."""

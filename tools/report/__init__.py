@@ -1,1 +1,0 @@
-"""``dualsim-report``: a run's figures, gate tables and candidate sheets from its store."""
