@@ -17,6 +17,7 @@ from short_run import RAMP_GATE, SHORT_RUN
 from models.wire.candidates import CandidateView, GateReply, GateRequest
 from models.wire.evaluation import decode_error
 from models.wire.keys import RUN_CANDIDATE, RUN_GATE
+from runtime.zenoh_cli import free_endpoint
 
 BIN = Path(sys.executable).parent
 RUN = SHORT_RUN + RAMP_GATE
@@ -122,7 +123,7 @@ def lab_cli(*args: str) -> subprocess.CompletedProcess:
             "--local-workers",
             "1",
             "-l",
-            "tcp/127.0.0.1:17765",
+            free_endpoint(),  # a fixed port collides with another run of the suite
         ],
         capture_output=True,
         text=True,
