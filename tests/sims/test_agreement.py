@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from lab.bench.agreement import battery, evolved_motions, reference_motions
 
+from lab.bench.agreement import battery, evolved_motions, reference_motions
 from models.task.scenario import Scenario
 from sims.task.evaluator import Evaluator
 

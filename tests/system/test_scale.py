@@ -11,9 +11,9 @@ import time
 from pathlib import Path
 
 import pytest
-from lab.bench.scale import ENGINE, genome_items, run_pass, zero_cost_workers
 
 from evolver.pool.scheduler import WorkerPool
+from lab.bench.scale import ENGINE, genome_items, run_pass, zero_cost_workers
 
 pytestmark = pytest.mark.slow
 WORKERS, EVALUATIONS = 64, 10_000
