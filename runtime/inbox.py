@@ -1,7 +1,7 @@
 """Work queues and queryables served from one thread of their own.
 
-A Zenoh queryable callback that blocks holds up every later query (DESIGN.md, "Zenoh"),
-so queries that take work are queued by the callback and answered, one at a time, from
+A Zenoh queryable callback that blocks holds up every later query (docs/design.md, "Roles
+and keys"), so queries that take work are queued by the callback and answered, one at a time, from
 a thread: the handler turns a payload into ``(ok, reply)``, ``ok`` replies on the key
 given (or the query's own), anything else is an error reply; every query is dropped
 once answered, whatever happened.

@@ -1,8 +1,8 @@
 """The paper's validation table, in silico, as evidence: every candidate of a run,
 whatever its verdicts, played on every reality profile at every speed, ``repeats``
 seeded times each, and the gate's verdict at that speed set against what "reality" did
-(DESIGN.md, "Speed": transferred = no fall and at least half the ball travel the gate's
-engine predicted at that speed)."""
+(docs/reference/gate.md, "What transferred means": transferred = no fall and at least
+half the ball travel the gate's engine predicted at that speed)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""The candidate life cycle (DESIGN.md, "The gate"), one table of legal transitions.
+"""The candidate life cycle, one table of legal transitions (docs/reference/gate.md,
+"Life cycle and tickets").
 
 ::
 

@@ -121,8 +121,8 @@ def _pair(name: str, value: Any, top: float = 10.0) -> tuple[float, float]:
 
 
 #: A kick transfers when the robot stays up and moves the ball forward at least this
-#: share of the travel the validating engine predicted (DESIGN.md, "Speed"); the study
-#: judges realities by it and the gate's trials must hold it.
+#: share of the travel the validating engine predicted (docs/reference/gate.md, "What
+#: transferred means"); the study judges realities by it and the gate's trials must hold it.
 TRANSFER_SHARE = 0.5
 #: Less forward ball travel than this (m) is no kick at all, whatever was predicted.
 MIN_KICK_M = 0.01

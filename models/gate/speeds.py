@@ -21,8 +21,8 @@ RANK = (Verdict.VALIDATED, Verdict.MARGINAL, Verdict.UNSTABLE)
 class SpeedVerdict:
     """The gate's verdict at one speed, why, the fitness the trials had to hold there,
     and how far the last stage's engine, unperturbed, moved the ball: a robot must reach
-    half of that for the motion to count as transferred at this speed (DESIGN.md,
-    "Speed")."""
+    half of that for the motion to count as transferred at this speed
+    (docs/reference/gate.md, "What transferred means")."""
 
     speed: float
     verdict: Verdict

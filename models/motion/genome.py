@@ -12,7 +12,7 @@ bits                  gene
 400 .. 415            duration value v_k of keyframe k, at bit 400 + 4 k
 ====================  =====================================================
 
-Decoding (DESIGN.md "The motion"): keyframe k's range for each joint is
+Decoding (docs/design.md, "The motion and the fitness"): keyframe k's range for each joint is
 shrunk towards the neutral pose n (StandInit) by ``1 + r_k``,
 ``[n - (n - lo)/(1 + r_k), n + (hi - n)/(1 + r_k)]``, and level 0..15 maps
 linearly across it; ``d_k = d_min + v_k d_step``. RHipYawPitch's genes are
@@ -41,7 +41,8 @@ _HEX = re.compile(r"[0-9a-fA-F]*")
 
 @dataclass(frozen=True)
 class GenomeCoding:
-    """How genes map to angles and durations; the defaults are DESIGN.md's."""
+    """How genes map to angles and durations; the defaults are the paper's
+    (docs/reference/motion.md)."""
 
     d_min: float = 0.1
     d_step: float = 0.1

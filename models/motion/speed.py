@@ -1,4 +1,5 @@
-"""What playing a motion at a speed means, everywhere (DESIGN.md, "Speed").
+"""What playing a motion at a speed means, everywhere (docs/design.md, "The motion and
+the fitness").
 
 A motion of ``motion_s`` seconds of motion time (the paper's T) played at speed ``s``
 runs **all** of it over ``motion_s / s`` seconds of wall time, then holds its last pose

@@ -1,6 +1,6 @@
 """models.motion.genome: the 416-bit genome, its hex form, decoding and encoding.
 
-Expected values come from the documented definition (README "The motion", the module
+Expected values come from the documented definition (docs/reference/motion.md, the module
 docstring) written out independently here, or are hand-computed numbers.
 """
 

@@ -30,9 +30,9 @@ from models.robot.joints import (
 )
 from models.robot.kinematics import axis_angle, link_frames, rotation_to_quat_wxyz, rpy_to_rotation
 
-README = Path(__file__).resolve().parents[2] / "README.md"
+README = Path(__file__).resolve().parents[2] / "docs/reference/motion.md"
 
-#: README "The motion": NAOqi's "Body" order without the hands.
+#: docs/reference/motion.md: NAOqi's "Body" order without the hands.
 DOCUMENTED_ORDER = [
     "HeadYaw", "HeadPitch", "LShoulderPitch", "LShoulderRoll", "LElbowYaw", "LElbowRoll",
     "LWristYaw", "LHipYawPitch", "LHipRoll", "LHipPitch", "LKneePitch", "LAnklePitch",
@@ -98,10 +98,10 @@ def test_documented_order():
     assert R_HIP_YAW_PITCH == 13
 
 
-def test_readme_lists_the_same_order():
+def test_the_reference_lists_the_same_order():
     text = README.read_text("utf-8")
     m = re.search(r"without the\s+hands:\s*`([^`]*)`", text)
-    assert m, "README no longer lists the joint order"
+    assert m, "docs/reference/motion.md no longer lists the joint order"
     assert m.group(1).split() == list(JOINT_NAMES)
 
 

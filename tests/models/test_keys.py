@@ -1,6 +1,6 @@
 """models.wire.keys: every Zenoh key of dualsim, with its builder, parser and wildcard.
 
-The literal keys are those of DESIGN.md's key table, written out here by hand.
+The literal keys are those of docs/reference/zenoh-keys.md's key table, written out here by hand.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ FAST = settings(max_examples=30, deadline=None, database=None)
 CHUNK_CHARS = string.ascii_letters + string.digits + "_.-"
 chunks = st.text(alphabet=CHUNK_CHARS, min_size=1, max_size=24)
 
-# (format, fields given, the key DESIGN.md spells)
+# (format, fields given, the key docs/reference/zenoh-keys.md spells)
 DESIGN_TABLE = [
     (keys.RUN_PROGRESS, {"run": "r42"}, "dualsim/run/r42/progress"),
     (keys.RUN_STATUS, {"run": "r42"}, "dualsim/run/r42/status"),

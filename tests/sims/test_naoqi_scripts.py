@@ -84,8 +84,8 @@ def test_a_sensor_logger_reads_joint_inertial_foot_and_motor_keys(robot):
 FIRST_SERVICE_METHOD_UID = 100
 
 
-def test_the_readme_lists_every_method_the_mock_serves_and_no_other(robot):
-    readme = (Path(__file__).parents[2] / "README.md").read_text()
+def test_the_reference_lists_every_method_the_mock_serves_and_no_other(robot):
+    readme = (Path(__file__).parents[2] / "docs/reference/mock-robot.md").read_text()
     table = readme[readme.index("| service | methods |") :]
     table = table[: table.index("\n\n")]
     listed = {
