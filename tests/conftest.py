@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import json
 from collections.abc import Iterator
 
 import pytest
 import tiers
+from loopback import session_config
 from reaper import _children_die_with_the_tests  # noqa: F401 (autouse, every test)
-from served_run import served_run  # noqa: F401 (the gate's and the lab's tests)
+from served_run import judged_run, served_run  # noqa: F401 (the gate's and the lab's tests)
 from tiers import _kernel_guard  # noqa: F401 (autouse, every test)
 
 from models.vocab import ENGINES
@@ -51,17 +51,6 @@ import zenoh  # noqa: E402
 
 from models.wire.keys import WORKER_TOKEN  # noqa: E402
 from runtime.zenoh_cli import free_endpoint  # noqa: E402
-
-
-def session_config(listen: list[str] = (), connect: list[str] = ()) -> zenoh.Config:
-    config = zenoh.Config()
-    config.insert_json5("mode", '"peer"')
-    config.insert_json5("scouting/multicast/enabled", "false")
-    if listen:
-        config.insert_json5("listen/endpoints", json.dumps(list(listen)))
-    if connect:
-        config.insert_json5("connect/endpoints", json.dumps(list(connect)))
-    return config
 
 
 @pytest.fixture

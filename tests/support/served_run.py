@@ -4,14 +4,18 @@ lab's (which need the store to themselves: :func:`stop_evolver`)."""
 from __future__ import annotations
 
 import json
+import shutil
 import signal
 import subprocess
 import sys
 import threading
+import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 import zenoh
+from loopback import session_config
 from short_run import RAMP_GATE, SHORT_RUN
 
 from models.wire.candidates import CandidateView, GateReply, GateRequest
@@ -35,10 +39,39 @@ def ask(session: zenoh.Session, verb: str, **fields) -> tuple[bool, object]:
     return False, decode_error(r.err.payload.to_bytes())
 
 
-@pytest.fixture
-def served_run(tmp_path, endpoint, endpoint2, zsession):
-    """A finished short run whose evolver keeps serving the gate; candidate updates
-    collected from Zenoh."""
+@dataclass(frozen=True)
+class JudgedRun:
+    """A finished short run, evolved and judged once per test process: its store (with
+    the ticket key) and every candidate update the live run published."""
+
+    folder: Path
+    updates: tuple[dict, ...]
+
+    def copy_to(self, folder: Path) -> Path:
+        """The store and its ticket key in ``folder``; the template stays as it was."""
+        for f in self.folder.iterdir():
+            if f.name.startswith("gate.db") and not f.name.endswith(".lock"):
+                shutil.copy2(f, folder / f.name)
+        return folder / "gate.db"
+
+
+def start_evolver(db: Path, endpoint: str, listen: str, *args: str) -> subprocess.Popen:
+    return subprocess.Popen(
+        [
+            *(str(BIN / "dualsim-evolver"), "run", "--db", str(db), *args),
+            *("--local-workers", "2", "--serve", "-e", endpoint, "-l", listen),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+@pytest.fixture(scope="session")
+def judged_run(tmp_path_factory: pytest.TempPathFactory) -> JudgedRun:
+    """The short run evolved and judged live once: each test then serves a copy of it
+    (evolving one per test cost half a minute each, a third of the gate's tests' time)."""
+    folder = tmp_path_factory.mktemp("judged-run")
     updates: list[dict] = []
     judged = threading.Condition()
 
@@ -47,48 +80,65 @@ def served_run(tmp_path, endpoint, endpoint2, zsession):
             updates.append(CandidateView.decode(sample.payload.to_bytes()).to_dict())
             judged.notify_all()
 
-    sub = zsession.declare_subscriber(RUN_CANDIDATE.wildcard(run="grun"), on_candidate)
-    config = tmp_path / "run.toml"
+    config = folder / "run.toml"
     config.write_text(RUN)
-    db = tmp_path / "gate.db"
-    proc = subprocess.Popen(
-        [
-            str(BIN / "dualsim-evolver"),
-            "run",
-            "--db",
-            str(db),
-            "--config",
-            str(config),
-            "--local-workers",
-            "2",
-            "--run-id",
-            "grun",
-            "--serve",
-            "-e",
-            endpoint,
-            "-l",
-            endpoint2,
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
+    endpoint = free_endpoint()
+    with zenoh.open(session_config(listen=[endpoint])) as session:
+        sub = session.declare_subscriber(RUN_CANDIDATE.wildcard(run="grun"), on_candidate)
+        db = folder / "gate.db"
+        proc = start_evolver(
+            db, endpoint, free_endpoint(), "--config", str(config), "--run-id", "grun"
+        )
+        try:
+            with judged:
+                ok = judged.wait_for(
+                    lambda: (
+                        len({u["id"] for u in updates}) >= 2
+                        and all(u["verdict"] for u in latest(updates).values())
+                    ),
+                    timeout=180,
+                )
+            assert ok, "no judged candidates in time"
+        finally:
+            stop_evolver(proc)
+            sub.undeclare()
+    return JudgedRun(folder, tuple(updates))
+
+
+@pytest.fixture
+def served_run(tmp_path, endpoint, endpoint2, zsession, judged_run):
+    """A copy of the judged run, served by its own evolver (``--resume --serve``);
+    the live run's candidate updates, and those this evolver publishes, in ``updates``."""
+    updates: list[dict] = list(judged_run.updates)
+    sub = zsession.declare_subscriber(
+        RUN_CANDIDATE.wildcard(run="grun"),
+        lambda sample: updates.append(CandidateView.decode(sample.payload.to_bytes()).to_dict()),
     )
+    db = judged_run.copy_to(tmp_path)
+    proc = start_evolver(db, endpoint, endpoint2, "--resume")
     EVOLVERS[db] = proc
     try:
-        with judged:
-            ok = judged.wait_for(
-                lambda: (
-                    len({u["id"] for u in updates}) >= 2
-                    and all(u["verdict"] for u in latest(updates).values())
-                ),
-                timeout=180,
-            )
-        assert ok, "no judged candidates in time"
+        deadline = time.monotonic() + 120
+        while not gate_answers(zsession):
+            assert proc.poll() is None, f"the evolver ended: {proc.communicate()[1][-2000:]}"
+            assert time.monotonic() < deadline, "the resumed evolver does not serve its gate"
+            time.sleep(0.2)
         yield db, zsession, updates
     finally:
         sub.undeclare()
         if EVOLVERS.pop(db).returncode is None:  # not stopped by the test
             stop_evolver(proc)
+
+
+def gate_answers(session: zenoh.Session) -> bool:
+    replies = list(
+        session.get(
+            RUN_GATE.build(run="grun", verb="list"),
+            payload=GateRequest("list").encode(),
+            timeout=2,
+        )
+    )
+    return any(r.ok is not None for r in replies)
 
 
 def stop_evolver(proc: subprocess.Popen) -> None:
