@@ -359,8 +359,17 @@ def test_a_second_evolver_on_the_same_store_is_refused(tmp_path, endpoint, endpo
     finally:
         first.kill()
         first.wait()
-    # The kernel released the lock with the killed process: --resume now proceeds.
-    code, err = finish(evolver(db, "--resume", "--local-workers", "1", endpoint=endpoint2))
+    # The kernel released the lock with the killed process: --resume now proceeds (it
+    # stores a generation more; the rest of the run is not this test's).
+    before = rows(db, "SELECT COUNT(*) FROM generations")[0][0]
+    resumed = evolver(db, "--resume", "--local-workers", "1", endpoint=endpoint2)
+    deadline = time.monotonic() + 120
+    while rows(db, "SELECT COUNT(*) FROM generations")[0][0] <= before:
+        assert resumed.poll() is None, resumed.communicate()[1][-2000:]
+        assert time.monotonic() < deadline, "the resumed run stored no generation"
+        time.sleep(0.05)
+    resumed.send_signal(signal.SIGTERM)
+    code, err = finish(resumed)
     assert code == 0, err
 
 
