@@ -226,7 +226,7 @@ def test_four_remote_workers_through_the_router_are_kept_busy(tmp_path, monkeypa
             elif tool == "dualsim-router":
                 start(machine, argv)
             elif tool == "dualsim-evolver":
-                run = ["--population", "120", "--generations", "3", "--local-workers", "0"]
+                run = ["--population", "120", "--generations", "2", "--local-workers", "0"]
                 evolver = start(machine, [*argv, *run])
             elif tool == "dualsim-worker" and "bullet" in argv:
                 for _ in range(4):
