@@ -339,6 +339,17 @@ class RunStore:
                 added += cur.rowcount
         return added
 
+    def episodes_of(self, engine: str, settings_id: str) -> list[tuple[str, str, Episode]]:
+        """Every stored play of one engine under one settings id that names its genome:
+        (genome hex, scenario id, episode), in the order they were stored."""
+        with self._read() as db:
+            rows = db.execute(
+                "SELECT genome, scenario_id, episode FROM evaluations"
+                " WHERE engine=? AND settings_id=? AND genome IS NOT NULL ORDER BY created, rowid",
+                (engine, settings_id),
+            ).fetchall()
+        return [(g, sid, Episode.from_dict(json.loads(e))) for g, sid, e in rows]
+
     def count_evaluations(self) -> int:
         with self._read() as db:
             return db.execute("SELECT COUNT(*) FROM evaluations").fetchone()[0]

@@ -8,12 +8,14 @@ model left out in turn, to say which refuses the kicks (printed, not stored);
 ``rejudge`` judges a finished run's candidates again under another ``[gate]``, in a copy
 of the store. ``predictor`` fits the transfer predictor on the stored outcomes of one or
 more run stores, cross-validates it and keeps it, versioned, in the first, where the
-gate applies it. ``bench NAME`` runs one benchmark; ``report`` draws a run's figures and
-tables.
+gate applies it. ``repertoire`` shows the archive of diverse kicks a run's evaluations
+make (coverage, QD-score, the elites). ``bench NAME`` runs one benchmark; ``report``
+draws a run's figures and tables.
 
 A lab command never writes to a store an evolver is serving: ``study`` and
 ``predictor`` hold the store's owner lock while they write, and refuse (exit 2) while an
-evolver holds it; ``ablate`` only reads, ``rejudge`` writes a copy of its own.
+evolver holds it; ``ablate`` and ``repertoire`` only read, ``rejudge`` writes a copy of
+its own.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from evolver.gate.tables import GateStore
 from evolver.pool.local import WorkerStartError
 from evolver.store import RunStore
 from lab.play import PLAY_COMMANDS, add_play_commands
+from lab.repertoire import build, format_repertoire, offers_of
 from lab.report import cli as report_cli
 from lab.training import report_text, train
 from models.errors import InputError
@@ -107,6 +110,19 @@ def build_parser() -> argparse.ArgumentParser:
     )
     predictor.add_argument("--json", action="store_true", help="one JSON object on stdout")
     predictor.add_argument("-v", "--verbose", action="store_true")
+    text = (
+        "the repertoire a run's evaluations make: every genome the primary engine played "
+        "in all of the run's worlds, kept by a grid archive (pyribs) over the kick's ball "
+        "direction, peak torso lean and least support margin, the best of each cell; "
+        "reads the store (an evolver may be serving it)"
+    )
+    repertoire = sub.add_parser(
+        "repertoire", help="the archive of diverse kicks a run's evaluations make", description=text
+    )
+    repertoire.add_argument("--db", type=Path, required=True, help="the run store")
+    repertoire.add_argument("--top", type=int, default=20, help="elites printed (default 20)")
+    repertoire.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    repertoire.add_argument("-v", "--verbose", action="store_true")
     report = sub.add_parser(
         "report",
         help="a run's summary, figures and gate tables",
@@ -147,7 +163,18 @@ def _play(args: argparse.Namespace) -> int:
                 return verb(gate, args, pools_at)
 
 
+def _repertoire(args: argparse.Namespace) -> int:
+    if not args.db.exists():
+        raise InputError(f"{args.db}: no such file")
+    with RunStore(args.db) as store:
+        rep = build(offers_of(store))
+    print(json.dumps(rep.to_dict()) if args.json else format_repertoire(rep, args.top))
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.command == "repertoire":
+        return _repertoire(args)
     if args.command == "predictor":
         return _predictor(args)
     if args.command == "report":

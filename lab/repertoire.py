@@ -1,0 +1,133 @@
+"""The repertoire a run's evaluations make: every genome the primary engine played in
+all of the run's worlds, offered to a grid archive (pyribs) at its descriptor (from its
+play in the nominal world, :mod:`models.repertoire.descriptors`) with its fitness as the
+GA scored it (the mean or the worst over the worlds). No play is added: it is a function
+of the store, so a resumed run's repertoire is the uninterrupted run's."""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+from ribs.archives import GridArchive
+
+from evolver.search.evolution import NOMINAL, playback_settings_id
+from evolver.store import RunStore
+from models.errors import InputError
+from models.repertoire.descriptors import AXES, descriptor, grid
+from models.runconfig import RunConfig
+
+
+@dataclass(frozen=True)
+class Offer:
+    """A genome as the archive sees it."""
+
+    genome: str
+    fitness: float
+    descriptor: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class Elite:
+    genome: str
+    fitness: float
+    descriptor: tuple[float, ...]
+    cell: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class Repertoire:
+    #: Best first.
+    elites: tuple[Elite, ...]
+    offered: int
+    cells: int
+
+    @property
+    def coverage(self) -> float:
+        return len(self.elites) / self.cells
+
+    @property
+    def qd_score(self) -> float:
+        """The sum of the elites' fitness (fitness is never negative: no offset)."""
+        return float(sum(e.fitness for e in self.elites))
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "axes": [asdict(a) for a in AXES],
+            "offered": self.offered,
+            "cells": self.cells,
+            "coverage": self.coverage,
+            "qd_score": self.qd_score,
+            "elites": [asdict(e) for e in self.elites],
+        }
+
+
+def build(offers: Sequence[Offer]) -> Repertoire:
+    """The best offer of each cell (the first of equals, in the order given)."""
+    dims, ranges = grid()
+    archive = GridArchive(solution_dim=1, dims=dims, ranges=ranges)
+    if offers:
+        archive.add(
+            solution=np.arange(len(offers), dtype=float)[:, None],
+            objective=np.array([o.fitness for o in offers]),
+            measures=np.array([o.descriptor for o in offers]),
+        )
+    data = archive.data(["solution", "index"])
+    elites = [
+        Elite(
+            offers[int(s[0])].genome,
+            offers[int(s[0])].fitness,
+            offers[int(s[0])].descriptor,
+            tuple(int(c) for c in archive.int_to_grid_index([i])[0]),
+        )
+        for s, i in zip(data["solution"], data["index"], strict=True)
+    ]
+    elites.sort(key=lambda e: (-e.fitness, e.cell))
+    return Repertoire(tuple(elites), len(offers), int(np.prod(dims)))
+
+
+def offers_of(store: RunStore) -> list[Offer]:
+    """Every genome evolution played in all of its worlds, in the order it was stored."""
+    record = store.run()
+    if record is None:
+        raise InputError("the store holds no run")
+    config = RunConfig.from_dict(record.config)
+    worlds = [s.scenario_id() for s in config.evolution_scenarios()]
+    nominal = NOMINAL.scenario_id()
+    plays: dict[str, dict[str, Any]] = defaultdict(dict)
+    for genome_hex, scenario_id, episode in store.episodes_of(
+        config.engine, playback_settings_id(config)
+    ):
+        if scenario_id in worlds:
+            plays[genome_hex][scenario_id] = episode
+    offers = []
+    for genome_hex, by_world in plays.items():  # dicts keep the order of first storing
+        if len(by_world) < len(worlds) or nominal not in by_world:
+            continue
+        place = descriptor(by_world[nominal])
+        if place is None:
+            continue
+        scores = [by_world[w].fitness for w in worlds]
+        fitness = min(scores) if config.world_fitness == "min" else float(np.mean(scores))
+        offers.append(Offer(genome_hex, float(fitness), place))
+    return offers
+
+
+def format_repertoire(rep: Repertoire, top: int) -> str:
+    names = ", ".join(f"{a.name} ({a.unit}, {a.low:g}..{a.high:g}, {a.cells})" for a in AXES)
+    lines = [
+        f"axes: {names}",
+        f"{rep.offered} genomes offered, {len(rep.elites)} elites in {rep.cells} cells: "
+        f"coverage {rep.coverage:.1%}, QD-score {rep.qd_score:.0f}",
+    ]
+    if rep.elites:
+        lines.append(f"{'fitness':>8}  {'direction':>9}  {'lean':>5}  {'margin':>7}  cell")
+        for e in rep.elites[:top]:
+            d, lean, margin = e.descriptor
+            lines.append(f"{e.fitness:8.1f}  {d:9.1f}  {lean:5.1f}  {margin:7.3f}  {e.cell}")
+        if len(rep.elites) > top:
+            lines.append(f"... and {len(rep.elites) - top} more (--top N, or --json for all)")
+    return "\n".join(lines)

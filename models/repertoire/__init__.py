@@ -1,0 +1,1 @@
+"""The repertoire: kicks kept for being different, not only for being the best."""
