@@ -23,7 +23,7 @@ from textual.message import Message
 
 from models.errors import InputError
 from models.gate.tickets import PostureTicket
-from models.wire.candidates import CandidateView, GateReply, GateRequest
+from models.wire.candidates import GateReply, GateRequest
 from models.wire.evaluation import decode_error
 from models.wire.keys import (
     ROBOT_ESTOP,
@@ -54,13 +54,12 @@ from models.wire.robot_protocol import (
     ExecuteRequest,
     Outcome,
     Refused,
-    RobotState,
 )
-from models.wire.telemetry import Progress, Status
+from models.wire.telemetry import Status
 from runtime.throttle import Throttle
+from tui.events import decode
 from tui.heartbeat import Heartbeats
 from tui.messages import (
-    CandidateChanged,
     CandidatesListed,
     EstopAnswered,
     ExecutionAnswered,
@@ -70,12 +69,9 @@ from tui.messages import (
     NoEvolver,
     OutcomeSeen,
     PostureAnswered,
-    ProgressMade,
     ResetAnswered,
-    RobotPresence,
     RobotStateSeen,
     StatusReply,
-    WorkerPresence,
 )
 from tui.presence import PRESENCE_KEY, PRESENCE_WINDOW_S, Presence
 
@@ -185,33 +181,14 @@ class Link:
 
     def _handle(self, kind: str, key: str, payload: bytes) -> None:
         try:
-            message = self._decode(kind, key, payload)
+            message = decode(kind, key, payload, self.run)
         except InputError as exc:
             self._complain(f"{kind}:{key}", f"ignored a malformed {kind} on {key}: {exc}")
             return
+        if isinstance(message, RobotStateSeen):
+            self.heart.saw(message.state.robot, message.state.heartbeat_age)
         if message is not None:
             self._post(message)
-
-    def _decode(self, kind: str, key: str, payload: bytes) -> Message | None:
-        if kind == "progress":
-            p = Progress.decode(payload)
-            return ProgressMade(p) if p.run == self.run else None
-        if kind == "candidate":
-            if RUN_CANDIDATE.parse(key)["run"] != self.run:
-                return None
-            return CandidateChanged(CandidateView.decode(payload))
-        if kind == "state":
-            state = RobotState.decode(payload)
-            self.heart.saw(state.robot, state.heartbeat_age)
-            return RobotStateSeen(state)
-        if kind == "outcome":
-            return OutcomeSeen(Outcome.decode(payload))
-        if kind == "worker":
-            fields = WORKER_TOKEN.parse(key)
-            return WorkerPresence(fields["engine"], fields["worker"], bool(payload))
-        if kind == "robot":
-            return RobotPresence(ROBOT_TOKEN.parse(key)["robot"], bool(payload))
-        raise AssertionError(f"unknown event kind {kind}")
 
     # --- polling (thread worker) ---------------------------------------------------------
 
