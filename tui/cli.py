@@ -12,14 +12,16 @@ from models.errors import InputError
 from runtime.cli import run_command
 from tui.app import DualsimApp
 from tui.demo import DemoStack
+from tui.operator import Operator
 from tui.options import ConsoleOptions, parse
 
 PROG = "dualsim-tui"
 
 
 def make_app(options: ConsoleOptions, demo: DemoStack | None = None) -> DualsimApp:
-    """The one factory of the console, for the command line and the tests."""
-    return DualsimApp(options, demo)
+    """The one factory of the console, for the command line and the tests: the operator's
+    side (link, tickets, heartbeat) is built here and given to the app."""
+    return DualsimApp(options, Operator(options), demo)
 
 
 def run_demo(options: ConsoleOptions) -> int:

@@ -1,31 +1,45 @@
-"""The operator's keys, mixed into the console app: each acts on what the app shows and
-hands any Zenoh request to a thread worker (:mod:`tui.link`)."""
+"""The operator's side of the console, without Textual: the Zenoh link, the tickets the
+gate signed, the executions this console started, the operator heartbeat that holds a
+robot's dead-man, and what each request's reply means.
+
+The app is given one (:func:`tui.cli.make_app` builds it): it runs the blocking methods
+in thread workers, calls the others from its event loop, and shows the :class:`Report`
+they return. What the operator's threads have to say reaches the app only as messages
+(:mod:`tui.messages`), through the ``post`` it attaches. So a test drives the whole of it
+with a fake link and no app.
+"""
 
 from __future__ import annotations
 
-import asyncio
+import logging
 import time
 from collections.abc import Callable
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
 
-from rich.markup import escape
-from textual import work
+import zenoh
+from textual.message import Message
 
+from models.errors import InputError
 from models.gate.tickets import Ticket
 from models.motion.keyframes import Motion
 from models.wire.candidates import GateRequest
 from models.wire.posture import PostureRequest, PostureTicketRequest
-from models.wire.robot_protocol import ExecuteRequest
-from tui.dialogs import ConfirmNao, RejectReason
+from models.wire.robot_protocol import ExecuteRequest, Outcome
+from models.wire.telemetry import Status
+from runtime.sockets import listening
 from tui.heartbeat import HEARTBEAT_WAIT_S
-from tui.messages import HoldNote, LinkNote
-from tui.presence import PRESENCE_KEY, START_WAIT_S, needs_presence
-
-if TYPE_CHECKING:  # the type checker sees the state and views the mixin acts on
-    from tui.app import ConsoleBase as _Host
-    from tui.link import Link
-else:
-    _Host = object
+from tui.link import Link
+from tui.messages import (
+    EstopAnswered,
+    ExecutionAnswered,
+    GateAnswered,
+    HoldNote,
+    LinkNote,
+    PostureAnswered,
+    ResetAnswered,
+)
+from tui.options import ConsoleOptions
+from tui.presence import PRESENCE_KEY, START_WAIT_S, Deadman, needs_presence
 
 #: How fast the console stands a robot up (fraction of the joints' maximum speed).
 STAND_UP_SPEED = 0.3
@@ -36,285 +50,343 @@ POSTURE_KEYS = {
     "rest": ("rest", "", f"Rest {{}} (Crouch at speed {STAND_UP_SPEED:g}, then relax)"),
 }
 
+Post = Callable[[Message], object]
+#: An approval's ticket and the motion it signs.
+Held = tuple[Ticket, Motion]
+#: Opens the link (blocking); the test's fake stands in for it.
+LinkOpener = Callable[[ConsoleOptions, Post], Link]
+Loop = Callable[[], None]
 
-class OperatorActions(_Host):
-    """Mixed into :class:`tui.app.DualsimApp`, whose state and views (its base
-    :class:`tui.app.ConsoleBase`) it uses."""
 
-    def action_estop(self) -> None:
+@dataclass(frozen=True)
+class Report:
+    """What the console says about a request or a reply: a log line, and an alert (with
+    its title) for what the operator must not miss."""
+
+    line: str
+    severity: str = "info"
+    alert: str = ""
+    title: str = ""
+
+
+def open_link(options: ConsoleOptions, post: Post) -> Link:
+    """The console's Zenoh session, opened (blocking)."""
+    if options.zenoh is None:
+        raise InputError("no Zenoh options to open a session with")
+    link = Link(
+        options.zenoh.apply(zenoh.Config),
+        post,
+        options.run,
+        options.operator,
+        options.hold_window_s,
+    )
+    link.open()
+    return link
+
+
+def _nowhere(_: Message) -> None:
+    """Where messages go before an app attaches (and in tests that do not look)."""
+
+
+class Operator:
+    """The operator's requests and their state; see the module's docstring."""
+
+    def __init__(self, options: ConsoleOptions, opener: LinkOpener = open_link) -> None:
+        self.options, self._open = options, opener
+        self._post: Post = _nowhere
+        self.link: Link | None = None
+        #: Unused approvals, by candidate: an execute that fits one asks the gate no more.
+        self.tickets: dict[str, Held] = {}
+        #: Executions this console started, in order (their heartbeat is ours to send).
+        self.ours: list[str] = []
+        self._ended: set[str] = set()
+        #: The last refusal, stop or prompt, shown under the Robot view's controls.
+        self.note = ""
+
+    def attach(self, post: Post) -> None:
+        """Where the operator's messages go: the app's ``post_message`` (thread-safe)."""
+        self._post = post
+
+    # --- the link --------------------------------------------------------------------
+
+    def connect(self) -> tuple[Loop, ...]:
+        """Open the link (blocking: it can take a while) and return its loops, each to run
+        in a thread of its own; none if it did not open (a message says why)."""
+        try:
+            link = self._open(self.options, self._post)
+        except (zenoh.ZError, InputError) as exc:
+            self._post(LinkNote(f"cannot open the Zenoh session: {exc}", "error"))
+            return ()
+        level, line = listening("the console")
+        self._post(LinkNote(line, "warning" if level >= logging.WARNING else "info"))
+        self.link = link
+        return link.stopper, link.pump, link.beat, link.poll
+
+    def close(self) -> None:
+        """Close the link (blocking), which ends its loops."""
+        if self.link is not None:
+            self.link.close()
+
+    def status(self) -> list[Status]:
+        """The followed run's status, asked now (blocking)."""
+        return self.link.status() if self.link is not None else []
+
+    # --- the heartbeat -------------------------------------------------------------------
+
+    def pet(self) -> None:
+        """The UI's timer: its event loop is alive, so the heartbeat may go on."""
+        if self.link is not None:
+            self.link.heart.pet()
+
+    def confirm_presence(self) -> bool:
+        """The presence key, pressed or repeated; True if the operator was not present
+        before (the controls say so now)."""
+        if self.link is None:
+            return False
+        presence = self.link.heart.presence
+        was = presence.present()
+        presence.confirm()
+        return not was
+
+    @property
+    def beating(self) -> bool:
+        """The console sends the operator heartbeat (held, and not waiting for a person)."""
+        heart = self.link.heart if self.link is not None else None
+        return heart is not None and bool(heart.holding) and not heart.waiting
+
+    def deadman(self, kind: str) -> Deadman | None:
+        """What holds the dead-man of a robot of ``kind`` (None: no kind known yet)."""
+        if not kind:
+            return None
+        heart = self.link.heart if self.link is not None else None
+        return Deadman(
+            needs_presence(kind, self.options.hold_on_mock),
+            heart is not None and heart.presence.present(),
+            heart is not None and heart.waiting,
+        )
+
+    def ticket_notes(self, now: float) -> dict[str, str]:
+        """The unused tickets that have not expired (the rest are dropped), described."""
+        for cid, (ticket, _) in list(self.tickets.items()):
+            if ticket.expires <= now:
+                del self.tickets[cid]
+        return {
+            cid: f"{t.target} at speed {t.speed:g}, expires in {t.expires - now:.0f} s"
+            for cid, (t, _) in self.tickets.items()
+        }
+
+    def running_ours(self) -> list[str]:
+        """This console's executions that have not ended (as far as outcomes tell)."""
+        return [e for e in self.ours if e not in self._ended]
+
+    def outcome(self, o: Outcome) -> None:
+        """An outcome the console took as news: the end of one of ours is noted, and the
+        heartbeat let go with the last one."""
+        if not o.final or o.execution not in self.ours:
+            return
+        self._ended.add(o.execution)
+        why = f": {o.reason}" if o.reason else ""
+        self.note = f"Execution {o.execution}: {o.state}{why}"
+        if self.link is not None and not self.running_ours():
+            self.link.heart.release()
+
+    def robot_gone(self, robot: str) -> None:
+        """A bridge went away: nobody is left to hear a heartbeat held for it."""
+        if self.link is not None and self.link.heart.holding == robot:
+            self.link.heart.release()
+            self.note = f"The bridge for {robot} went away during the execution"
+
+    # --- the e-stop ----------------------------------------------------------------------
+
+    def estop(self) -> Report:
+        """The e-stop key: let go of the heartbeat and have the link's stopper thread
+        send the stop at once (it waits for nothing on this thread)."""
         if self.link is None:
             self.note = "E-STOP could not be sent: no Zenoh session!"
-            self.log_line(self.note, "error")
-        else:
-            self.link.heart.release()
-            self.link.trigger_estop(f"e-stop key pressed by {self.options.operator}")
-            self.note = "E-STOP sent to every robot ..."
-            self.log_line("E-STOP sent", "warning")
-        self.refresh_views("controls")
+            return Report(self.note, "error")
+        self.link.heart.release()
+        self.link.trigger_estop(f"e-stop key pressed by {self.options.operator}")
+        self.note = "E-STOP sent to every robot ..."
+        return Report("E-STOP sent", "warning")
 
-    def action_present(self) -> None:
-        """The presence key, pressed or repeated by the terminal (see :mod:`tui.presence`)."""
+    def must_stop_to_quit(self) -> bool:
+        """One of our executions runs: quitting sends an e-stop first."""
+        return self.link is not None and bool(self.running_ours())
+
+    def stop_all(self, reason: str) -> None:
+        """Stop every robot and wait for the acknowledgements (blocking)."""
         if self.link is not None:
-            presence = self.link.heart.presence
-            was = presence.present()
-            presence.confirm()
-            if not was:
-                self.refresh_views("controls")
+            self.link.estop(reason)
 
-    def action_view(self, name: str) -> None:
-        self.tabs.active = name
+    # --- requests (blocking: from thread workers) ------------------------------------------
 
-    def action_target(self) -> None:
-        names = self.robots.names()
-        if names:
-            i = names.index(self.target) if self.target in names else -1
-            self.target = names[(i + 1) % len(names)]
-        self.refresh_views("robot")
+    def approve(self, cid: str, kind: str, speed: float, robot: str) -> None:
+        self._gate(GateRequest("approve", cid, kind, speed, operator=self._op, robot=robot))
 
-    def action_speed(self, direction: int) -> None:
-        """Step through the speeds on offer: the selected candidate's validated ones, or
-        (none selected) the gate's, within the maxima."""
-        top = self._top_speed()
-        choices = self._offered(self.gate_view.selected) or tuple(
-            s for s in self.run_picture.speeds if s <= top
-        )
-        if not choices:
+    def reject(self, cid: str, reason: str) -> None:
+        self._gate(GateRequest("reject", cid, reason=reason, operator=self._op))
+
+    def revalidate(self, cid: str) -> None:
+        self._gate(GateRequest("revalidate", cid, operator=self._op))
+
+    def _gate(self, request: GateRequest) -> None:
+        if self.link is None:
+            self._post(LinkNote("no Zenoh session for the gate", "error"))
             return
-        if direction > 0:
-            self.speed = next((s for s in choices if s > self.speed), choices[-1])
-        else:
-            self.speed = next((s for s in reversed(choices) if s < self.speed), choices[0])
-        self.refresh_views("controls")
+        self._post(self.link.gate(request))
 
-    def _chosen(self) -> str:
-        cid = self.gate_view.selected
-        if not cid:
-            self.notify("No candidate selected (Gate view)", severity="warning")
-        return cid
-
-    def _target_kind(self) -> str:
-        robot = self._robot()
-        return robot.state.target if robot is not None and robot.state is not None else ""
-
-    def action_approve(self) -> None:
-        cid, kind = self._chosen(), self._target_kind()
-        if cid and not kind:
-            self.notify("No robot to approve for: no bridge state seen", severity="warning")
-        elif cid and self._speed_offered(cid):
-            self.gate(
-                GateRequest(
-                    "approve", cid, kind, self.speed, operator=self._op(), robot=self.target
-                )
-            )
-
-    def _speed_offered(self, cid: str) -> bool:
-        """Whether the chosen speed is offered for ``cid``: validated by the gate and open on
-        the robot's speed ramp (else say which it is not)."""
-        offered = self._offered(cid)
-        if self.speed in offered:
-            return True
-        view = self.candidates.views.get(cid)
-        validated = view is not None and self.speed in view.validated_speeds()
-        why = "not open on this robot's speed ramp" if validated else "not validated"
-        if offered:
-            text = ", ".join(f"{s:g}" for s in offered)
-            self.note = f"{cid} is {why} at speed {self.speed:g}: choose {text} (- +)"
-        else:
-            self.note = (
-                f"{cid} is validated at no speed this robot may run (maximum {self._top_speed():g})"
-            )
-        self.notify(self.note, severity="warning")
-        self.refresh_views("controls")
-        return False
-
-    def action_reject(self) -> None:
-        cid = self._chosen()
-        if cid:
-
-            def rejected(reason: str | None) -> None:
-                if reason:
-                    self.gate(GateRequest("reject", cid, reason=reason, operator=self._op()))
-
-            self.push_screen(RejectReason(cid), rejected)
-
-    def action_revalidate(self) -> None:
-        cid = self._chosen()
-        if cid:
-            self.gate(GateRequest("revalidate", cid, operator=self._op()))
-
-    def action_execute(self) -> None:
-        cid, robot, kind = self._chosen(), self.target, self._target_kind()
-        if not cid:
-            return
-        if not kind:
-            self.notify("No robot to run on: no bridge state seen", severity="warning")
-            return
-        if not self._speed_offered(cid):
-            return
-        speed = self.speed
-        self._asked_on_a_nao(
-            kind,
-            f"Run [b]{cid}[/] on the [b red]real NAO[/] [b]{robot}[/] at speed "
-            f"{speed:g}?\nThe robot will move. Stand by it, hand on the e-stop.\n"
-            f"Then hold [b]{PRESENCE_KEY}[/]: it moves only while you hold it.",
-            lambda: self._send(cid, robot, kind, speed),
-        )
-
-    def _asked_on_a_nao(self, kind: str, question: str, act: Callable[[], object]) -> None:
-        """``act`` at once on a mock; on a real NAO only once the operator says yes."""
-        if kind != "nao":
-            act()
-            return
-
-        def confirmed(yes: bool | None) -> None:
-            if yes:
-                act()
-
-        self.push_screen(ConfirmNao(question), confirmed)
-
-    def _send(self, cid: str, robot: str, kind: str, speed: float) -> None:
+    def execute(self, cid: str, robot: str, kind: str, speed: float) -> Loop:
+        """Take the unused ticket that fits, if one does, and say the execution goes out
+        (on the UI thread); return the request itself, to run in a thread worker."""
         held = self.tickets.pop(cid, None)
         if held is not None and (held[0].target, held[0].speed) != (kind, speed):
             held = None  # approved for another kind of robot or speed: ask again
         if held is not None and held[0].robot not in ("", robot):
             held = None  # bound to another robot: its ramp, not this one's
         self.note = f"Sending {cid} to {robot} at speed {speed:g} ..."
-        self.refresh_views("controls")
-        self.execute(cid, robot, kind, speed, held)
+        return lambda: self._execute(cid, robot, kind, speed, held)
 
-    def _op(self) -> str:
-        return self.options.operator
-
-    @work(thread=True, group="gate", exit_on_error=False)
-    def gate(self, request: GateRequest) -> None:
-        if self.link is None:
-            self.post_message(LinkNote("no Zenoh session for the gate", "error"))
-            return
-        self.post_message(self.link.gate(request))
-
-    @work(thread=True, group="execute", exit_on_error=False)
-    def execute(
-        self, cid: str, robot: str, kind: str, speed: float, held: tuple[Ticket, Motion] | None
-    ) -> None:
+    def _execute(self, cid: str, robot: str, kind: str, speed: float, held: Held | None) -> None:
         """Approve (unless an unused ticket fits), hold the heartbeat, ask the bridge."""
         link = self.link
         if link is None:
-            self.post_message(LinkNote("no Zenoh session to execute with", "error"))
+            self._post(LinkNote("no Zenoh session to execute with", "error"))
             return
         if held is None:
-            approval = link.gate(
-                GateRequest("approve", cid, kind, speed, operator=self._op(), robot=robot)
-            )
+            request = GateRequest("approve", cid, kind, speed, operator=self._op, robot=robot)
+            approval = link.gate(request)
             if not approval.ok:
-                self.post_message(approval)
+                self._post(approval)
                 return
             ticket, motion = approval.reply.ticket, approval.reply.motion
             if ticket is None or motion is None:
-                self.post_message(LinkNote(f"the gate approved {cid} without a ticket", "error"))
+                self._post(LinkNote(f"the gate approved {cid} without a ticket", "error"))
                 return
             held = ticket, motion
-            self.post_message(LinkNote(f"{cid} approved for {kind} at {speed:g}", "info"))
+            self._post(LinkNote(f"{cid} approved for {kind} at {speed:g}", "info"))
         ticket, motion = held
         if not self._hold(link, robot, kind, f"run {cid}"):
             return
         answer = link.execute(robot, ExecuteRequest(motion, ticket, kind, speed))
         if answer.accepted is None and not self.running_ours():
             link.heart.release()
-        self.post_message(answer)
+        self._post(answer)
 
-    def action_stand_up(self) -> None:
-        """Go to StandInit (from the floor too: the robot gets up); on a real NAO, asked."""
-        self.action_posture("stand")
-
-    def action_posture(self, key: str) -> None:
-        """A posture key (``stand``, ``wake``, ``rest``): on a real NAO, asked first."""
-        robot, kind = self.target, self._target_kind()
-        if not kind:
-            self.notify("No robot for a posture command: no bridge state seen", severity="warning")
-            return
-        command, posture, what = POSTURE_KEYS[key]
-        self._asked_on_a_nao(
-            kind,
-            f"{what.format(f'the [b red]real NAO[/] [b]{robot}[/]')}?\n"
-            "The robot will move. Clear the space around it.",
-            lambda: self.posture(robot, kind, command, posture),
-        )
-
-    @work(thread=True, group="posture", exit_on_error=False)
-    def posture(self, robot: str, kind: str, command: str, posture: str) -> None:
-        """Hold the heartbeat for the bridge (on a NAO: once the operator holds the
-        presence key), ask the evolver for a posture ticket, ask the bridge for the
-        posture, report what it did."""
+    def posture(self, robot: str, kind: str, key: str) -> None:
+        """A posture key (:data:`POSTURE_KEYS`): hold the heartbeat for the bridge (on a
+        NAO once the operator holds the presence key), ask the evolver for a posture
+        ticket, ask the bridge for the posture, post what it did."""
         link = self.link
         if link is None:
-            self.post_message(LinkNote("no Zenoh session for a posture command", "error"))
+            self._post(LinkNote("no Zenoh session for a posture command", "error"))
             return
+        command, posture, _ = POSTURE_KEYS[key]
         what = f"{command} {posture}".strip()
-        self.post_message(LinkNote(f"asking {robot} to {what}", "info"))
+        self._post(LinkNote(f"asking {robot} to {what}", "info"))
         if not self._hold(link, robot, kind, what):
             return
-        asked = PostureTicketRequest(robot, kind, command, posture, STAND_UP_SPEED, self._op())
+        asked = PostureTicketRequest(robot, kind, command, posture, STAND_UP_SPEED, self._op)
         ticket, why = link.posture_ticket(asked)
         if ticket is None:
             link.heart.release()
-            self.post_message(LinkNote(f"no posture ticket for {robot}: {why}", "error"))
+            self._post(LinkNote(f"no posture ticket for {robot}: {why}", "error"))
             return
-        request = PostureRequest(command, posture, STAND_UP_SPEED, self._op(), ticket)
-        answer = link.posture(robot, request)
+        answer = link.posture(
+            robot, PostureRequest(command, posture, STAND_UP_SPEED, self._op, ticket)
+        )
         if not self.running_ours():
             link.heart.release()
-        self.post_message(answer)
+        self._post(answer)
 
-    def action_reset_estop(self) -> None:
-        """Release the target robot's latched e-stop, once the operator confirms."""
-        robot = self._robot()
-        if robot is None or robot.state is None or not robot.state.estop:
-            self.notify("No latched e-stop on the target robot", severity="information")
-            return
-        name = robot.name
-        question = (
-            f"Reset the e-stop of [b]{name}[/] ({escape(robot.state.estop)})?\n"
-            "Nothing moves on a reset; executions and postures can then be asked for again."
-        )
-
-        def confirmed(yes: bool | None) -> None:
-            if yes:
-                self.reset_estop(name)
-
-        self.push_screen(ConfirmNao(question, "reset the e-stop"), confirmed)
-
-    @work(thread=True, group="reset", exit_on_error=False)
-    def reset_estop(self, robot: str) -> None:
+    def reset(self, robot: str) -> None:
+        """Release ``robot``'s latched e-stop (nothing moves)."""
         if self.link is None:
-            self.post_message(LinkNote("no Zenoh session to reset the e-stop with", "error"))
+            self._post(LinkNote("no Zenoh session to reset the e-stop with", "error"))
             return
-        self.post_message(self.link.reset(robot))
+        self._post(self.link.reset(robot))
 
     def _hold(self, link: Link, robot: str, kind: str, what: str) -> bool:
-        """Hold the heartbeat for ``robot`` (from a thread worker); where hold-to-run
-        applies, first wait for the operator to hold the presence key (False: nobody did,
-        or the hold was let go, and nothing is asked of the bridge)."""
+        """Hold the heartbeat for ``robot``; where hold-to-run applies, first wait for the
+        operator to hold the presence key (False: nobody did, or the hold was let go, and
+        nothing is asked of the bridge)."""
         needs = needs_presence(kind, self.options.hold_on_mock)
         holding = time.monotonic()
         link.heart.hold(robot, needs)
         why = ""
         if needs:
-            self.post_message(
+            self._post(
                 HoldNote(f"Hold {PRESENCE_KEY} to {what} on {robot}: it moves only while you do")
             )
             if not link.heart.await_presence(robot, START_WAIT_S):
                 why = f"nobody held {PRESENCE_KEY} within {START_WAIT_S:g} s"
         if not why and not link.heart.await_fresh(robot, holding, HEARTBEAT_WAIT_S):
-            self.post_message(LinkNote(f"{robot} does not show our heartbeat; asking anyway"))
+            self._post(LinkNote(f"{robot} does not show our heartbeat; asking anyway"))
         if link.heart.holding != robot:  # let go meanwhile (the key, an e-stop)
             why = "stopped before it started"
         if why:
             link.heart.release()
-            self.post_message(HoldNote(f"Did not {what} on {robot}: {why}", "error"))
+            self._post(HoldNote(f"Did not {what} on {robot}: {why}", "error"))
         return not why
 
-    async def action_quit(self) -> None:
-        if self.link is not None and self.running_ours():
-            self.log_line("quitting during an execution: e-stop first", "warning")
-            await asyncio.to_thread(self.link.estop, "the operator console quit")
-        self.exit()
+    @property
+    def _op(self) -> str:
+        return self.options.operator
+
+    # --- replies (on the UI thread) ----------------------------------------------------------
+
+    def gate_answered(self, m: GateAnswered) -> Report | None:
+        if not m.ok:
+            self.note = f"The gate refused {m.verb} of {m.candidate}: {m.reason}"
+            line = f"gate refused {m.verb} of {m.candidate}: {m.reason}"
+            return Report(line, "error", m.reason, f"{m.verb} refused")
+        ticket, motion = m.reply.ticket, m.reply.motion
+        if m.verb != "approve" or ticket is None or motion is None:
+            return None
+        self.tickets[m.candidate] = (ticket, motion)
+        return Report(f"{m.candidate} approved for {ticket.target} at {ticket.speed:g}")
+
+    def execution_answered(self, m: ExecutionAnswered) -> Report:
+        a = m.accepted
+        if a is not None:
+            self.ours.append(a.execution)
+            self.note = f"{m.robot} accepted execution {a.execution}: about {a.duration_s:.0f} s"
+            return Report(f"{m.robot} runs {a.candidate} at speed {a.speed:g} as {a.execution}",
+                          "good")  # fmt: skip
+        self.note = f"Refused by {m.robot} ({m.code}): {m.reason}"
+        line = f"{m.robot} refused {m.candidate} ({m.code}): {m.reason}"
+        return Report(line, "error", m.reason, f"{m.robot} refused ({m.code})")
+
+    def posture_answered(self, m: PostureAnswered) -> Report:
+        done = m.done
+        if done is not None:
+            result = "reached" if done.reached else "not reached"
+            self.note = f"{m.robot}: {done.posture or done.command} {result} (now {done.now})"
+            return Report(self.note, "good" if done.reached else "warning")
+        self.note = f"{m.robot} refused the posture command ({m.code}): {m.reason}"
+        return Report(self.note, "error", m.reason, f"{m.robot} refused ({m.code})")
+
+    def reset_answered(self, m: ResetAnswered) -> Report:
+        if m.done is not None:
+            was = f" (it was: {m.done.was})" if m.done.was else " (none was latched)"
+            self.note = f"{m.robot}: e-stop reset{was}; nothing moved"
+            return Report(self.note, "good")
+        self.note = f"{m.robot} refused the e-stop reset ({m.code}): {m.reason}"
+        return Report(self.note, "error", m.reason, f"{m.robot} refused the reset")
+
+    def estop_answered(self, m: EstopAnswered) -> Report:
+        if not m.acks:
+            self.note = "E-STOP: no bridge acknowledged it!"
+            return Report(self.note, "error", self.note)
+        names = ", ".join(
+            f"{a.robot} (execution {a.execution})" if a.execution else a.robot for a in m.acks
+        )
+        self.note = (
+            f"E-STOP acknowledged by {names} in {1000 * m.latency_s:.0f} ms; "
+            "latched until reset (ctrl+r)"
+        )
+        return Report(self.note, "warning")
+
+    def hold_noted(self, m: HoldNote) -> Report:
+        """What hold-to-run asks of the operator, or why a motion did not start."""
+        self.note = m.text
+        return Report(m.text, m.severity, m.text if m.severity == "error" else "")

@@ -25,6 +25,7 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 
 #: A confirmation (a key press or one of its auto-repeats) counts for this long (s).
 PRESENCE_WINDOW_S = 1.0
@@ -64,3 +65,14 @@ class Presence:
         """Wait (a thread) until someone confirms; True if they are present."""
         with self._cond:
             return self._cond.wait_for(self.present, timeout)
+
+
+@dataclass(frozen=True)
+class Deadman:
+    """What holds the target robot's dead-man, as the Robot view shows it."""
+
+    #: Hold-to-run: the robot moves only while the operator holds the presence key;
+    #: else the heartbeat flows while the console runs (a mock's default).
+    presence: bool
+    present: bool = False  # the key is held now
+    waiting: bool = False  # a motion waits for the key to be held before it is sent

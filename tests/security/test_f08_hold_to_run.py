@@ -95,7 +95,7 @@ def console(stack: RobotStack) -> DualsimApp:
     )
     # An approval the gate gave earlier: the console holds its ticket (no evolver here).
     ticket = stack.ticket(MOTION, SPEED, target="nao", robot=ROBOT)
-    app.tickets[CID] = (ticket, MOTION)
+    app.operator.tickets[CID] = (ticket, MOTION)
     return app
 
 
@@ -110,7 +110,9 @@ async def until(
     while not (value := predicate()):
         if time.monotonic() > deadline:
             log = "\n".join(list(pilot.app.event_log.texts)[-8:])
-            raise AssertionError(f"timed out waiting for {what}; note {pilot.app.note!r}\n{log}")
+            raise AssertionError(
+                f"timed out waiting for {what}; note {pilot.app.operator.note!r}\n{log}"
+            )
         if key:
             pilot.app.simulate_key(key)
         await pilot.pause(0.1 if key else 0.05)
@@ -145,7 +147,7 @@ async def execute_on_the_nao(pilot: Pilot, app: DualsimApp) -> None:
 def running(app: DualsimApp, stack: RobotStack) -> str:
     """The execution the NAO's bridge accepted, once it has played a tenth of its motion."""
     state = stack.state
-    ours = app.ours[-1] if app.ours else ""
+    ours = app.operator.ours[-1] if app.operator.ours else ""
     ok = ours and state is not None and state.execution == ours and state.progress > 0.1
     return ours if ok else ""
 
@@ -172,12 +174,12 @@ async def test_letting_go_of_h_mid_motion_aborts_it_through_the_dead_man(robot):
         held = robot.commanded()
         await pilot.pause(0.3)
         assert np.array_equal(robot.commanded(), held), "the robot moved after the abort"
-        assert not app.link.heart.holding
+        assert not app.operator.link.heart.holding
         assert "h let go: the heartbeat to nao1 stopped" in "\n".join(app.event_log.texts)
         # Pressing h again does not take the stopped motion up again (nor start one).
         await pilot.press("h")
         await pilot.pause(0.3)
-        assert not app.link.heart.holding and not robot.state.busy
+        assert not app.operator.link.heart.holding and not robot.state.busy
 
 
 @pytest.mark.asyncio
@@ -206,13 +208,13 @@ async def test_nobody_holding_h_sends_nothing_and_nothing_moves(robot):
             await execute_on_the_nao(pilot, app)
             await until(
                 pilot,
-                lambda: app.ours or "nobody held h" in app.note,
+                lambda: app.operator.ours or "nobody held h" in app.operator.note,
                 "the execution or its refusal",
                 timeout=20,
             )
-            assert not app.ours, "the bridge accepted an execution nobody held h for"
-            assert "Did not run cand-1 on nao1: nobody held h within 10 s" in app.note
-            assert not app.link.heart.holding and robot.motion_commands() == commands
+            assert not app.operator.ours, "the bridge accepted an execution nobody held h for"
+            assert "Did not run cand-1 on nao1: nobody held h within 10 s" in app.operator.note
+            assert not app.operator.link.heart.holding and robot.motion_commands() == commands
             assert not beats, f"{len(beats)} heartbeats went out with nobody at the key"
     finally:
         heard.undeclare()

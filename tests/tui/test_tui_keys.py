@@ -32,4 +32,4 @@ async def test_a_late_focus_in_a_hidden_view_neither_brings_it_back_nor_takes_ke
         await pilot.pause()
         await pilot.pause()
         assert app.tabs.active == "robot"
-        assert app.focused is None
+        assert app.focused is app.robot_view  # the view shown keeps the focus, and its keys

@@ -124,7 +124,7 @@ async def until(pilot: Pilot, predicate: Callable[[], Any], what: str, timeout: 
             app = pilot.app
             seen = "\n".join(list(app.event_log.texts)[-8:])
             raise AssertionError(
-                f"timed out after {timeout:g} s waiting for {what}; note: {app.note!r}; "
+                f"timed out after {timeout:g} s waiting for {what}; note: {app.operator.note!r}; "
                 f"last log lines:\n{seen}"
             )
         await pilot.pause(0.05)
@@ -138,7 +138,9 @@ async def hold_h(pilot: Pilot, predicate: Callable[[], Any], what: str, timeout:
     deadline = time.monotonic() + timeout
     while not (value := predicate()):
         if time.monotonic() > deadline:
-            raise AssertionError(f"timed out holding h for {what}; note: {pilot.app.note!r}")
+            raise AssertionError(
+                f"timed out holding h for {what}; note: {pilot.app.operator.note!r}"
+            )
         pilot.app.simulate_key("h")
         await pilot.pause(0.1)
     return value
@@ -194,12 +196,12 @@ async def ready(pilot: Pilot, app: DualsimApp) -> str:
 
 async def execute(pilot: Pilot, app: DualsimApp, cid: str) -> str:
     """Press e on ``cid``; return the execution the bridge accepted."""
-    before = list(app.ours)
+    before = list(app.operator.ours)
     await select(pilot, app, cid)
     await pilot.press("e")
     return await until(
         pilot,
-        lambda: next((e for e in app.ours if e not in before), ""),
+        lambda: next((e for e in app.operator.ours if e not in before), ""),
         "the bridge to accept",
         timeout=30,
     )
@@ -247,7 +249,7 @@ async def test_approve_execute_on_the_mock_robot_and_see_the_outcome(stack):
         # Any end is shown with the bridge's reason (under heavy load the bridge may abort).
         assert f"Execution {execution}: {outcome.state}" in plain(app, "#robot-controls")
         assert outcome.reason in plain(app, "#robot-controls")
-        assert not app.link.heart.holding  # the heartbeat stopped with the execution
+        assert not app.operator.link.heart.holding  # the heartbeat stopped with the execution
         await until(
             pilot,
             lambda: any(x.id == execution for x in app.candidates.views[cid].executions),
@@ -300,17 +302,17 @@ async def test_estop_from_another_view_stops_the_mock_robot(stack):
         assert still < max(0.05, 0.5 * moving), (
             f"a joint moved {still:.3f} rad in 0.5 s after the e-stop ({moving:.3f} before)"
         )
-        assert not robot.state.busy and not app.link.heart.holding
+        assert not robot.state.busy and not app.operator.link.heart.holding
         assert "E-STOP sent" in log_text(app)
         # Latched: the next execution is refused until the operator resets it (asked).
         await until(pilot, lambda: "E-STOP LATCHED" in plain(app, "#topbar"), "the latch shown")
         await select(pilot, app, cid)
         await pilot.press("e")
-        await until(pilot, lambda: "Refused by mock (estop)" in app.note, "the refusal")
+        await until(pilot, lambda: "Refused by mock (estop)" in app.operator.note, "the refusal")
         await pilot.press("3", "ctrl+r")
         await until(pilot, lambda: isinstance(app.screen, ConfirmNao), "the reset question")
         await pilot.press("y")
-        await until(pilot, lambda: "e-stop reset" in app.note, "the reset confirmed")
+        await until(pilot, lambda: "e-stop reset" in app.operator.note, "the reset confirmed")
         await until(pilot, lambda: not robot.state.estop, "the latch released")
         assert "E-STOP LATCHED" not in plain(app, "#topbar")
 
@@ -334,8 +336,10 @@ async def test_only_validated_speeds_within_the_bridge_are_offered_and_a_refusal
         app.speed = 0.3  # as if started with --speed 0.3: the gate validated no such speed
         await pilot.press("2")
         await pilot.press("e")
-        await until(pilot, lambda: "not validated at speed 0.3" in app.note, "the refusal")
-        assert not app.link.heart.holding and cid not in app.tickets  # nothing asked of the gate
+        await until(pilot, lambda: "not validated at speed 0.3" in app.operator.note, "the refusal")
+        assert (
+            not app.operator.link.heart.holding and cid not in app.operator.tickets
+        )  # nothing asked of the gate
         app.speed = within[0]
         with naoqi_service(stack, "ALMotion") as motion:
             motion.setStiffnesses("HeadYaw", 0.3)  # a weak joint: the bridge must refuse
@@ -345,14 +349,14 @@ async def test_only_validated_speeds_within_the_bridge_are_offered_and_a_refusal
                 await pilot.press("2")
                 await pilot.press("e")
                 reason = "HeadYaw has stiffness 0.30: wake the robot up first"
-                await until(pilot, lambda: reason in app.note, "the refusal")
+                await until(pilot, lambda: reason in app.operator.note, "the refusal")
             finally:
                 motion.setStiffnesses("HeadYaw", 1.0)
         await pilot.press("3")
         assert "Refused by mock (robot)" in plain(app, "#robot-controls")
         assert reason in plain(app, "#robot-controls")
         assert reason in log_text(app)
-        assert not app.link.heart.holding  # no heartbeat for a refused execution
+        assert not app.operator.link.heart.holding  # no heartbeat for a refused execution
 
 
 async def test_a_fall_is_shown_refused_and_one_key_stands_the_robot_up_for_the_next_run(stack):
@@ -372,15 +376,19 @@ async def test_a_fall_is_shown_refused_and_one_key_stands_the_robot_up_for_the_n
             assert "robot mock is down" in log_text(app)
             await select(pilot, app, cid)
             await pilot.press("e")
-            await until(pilot, lambda: "Refused by mock (robot)" in app.note, "the refusal")
-            assert "the robot is down" in app.note
+            await until(
+                pilot, lambda: "Refused by mock (robot)" in app.operator.note, "the refusal"
+            )
+            assert "the robot is down" in app.operator.note
         finally:
             naoqi.close()
         await pilot.press("u")
-        await until(pilot, lambda: "StandInit reached" in app.note, "the stand-up", timeout=40)
+        await until(
+            pilot, lambda: "StandInit reached" in app.operator.note, "the stand-up", timeout=40
+        )
         await until(pilot, lambda: not robot.state.fallen, "the robot up again", timeout=20)
         await until(pilot, lambda: "robot mock is up again" in log_text(app), "the log")
-        assert not app.link.heart.holding  # the heartbeat ended with the posture command
+        assert not app.operator.link.heart.holding  # the heartbeat ended with the posture command
         execution = await execute(pilot, app, cid)  # and the next validated run goes
         await until(pilot, lambda: ended(app, execution), "the end", timeout=60)
 
@@ -408,7 +416,7 @@ async def test_reject_and_revalidate_keys(stack):
         await pilot.press("x")
         await until(pilot, lambda: app.screen.__class__.__name__ == "RejectReason", "the dialog")
         await pilot.press("space")  # the e-stop works in a dialog too
-        await until(pilot, lambda: "E-STOP" in app.note, "the e-stop")
+        await until(pilot, lambda: "E-STOP" in app.operator.note, "the e-stop")
         await pilot.press("enter")
         views = app.candidates.views
         await until(pilot, lambda: views[cid].state == "rejected", "the rejection")
@@ -488,7 +496,9 @@ async def test_nothing_running_is_shown_not_crashed_on(endpoint):
         assert "No bridge" in plain(app, "#robot-summary")
         await pilot.press("e", "a", "x", "v")  # nothing selected: said, not done
         await pilot.press("space")
-        await until(pilot, lambda: "no bridge acknowledged" in app.note, "the unanswered e-stop")
+        await until(
+            pilot, lambda: "no bridge acknowledged" in app.operator.note, "the unanswered e-stop"
+        )
         assert "E-STOP sent" in log_text(app)
 
 
@@ -591,15 +601,15 @@ async def test_a_real_nao_target_asks_for_confirmation(stack, nao_bridge):
         await pilot.press("n")
         await until(pilot, lambda: not isinstance(app.screen, ConfirmNao), "the answer")
         await pilot.pause(0.5)
-        assert not app.ours and "approved for nao" not in log_text(app)
-        before = list(app.ours)
+        assert not app.operator.ours and "approved for nao" not in log_text(app)
+        before = list(app.operator.ours)
         await pilot.press("e")
         await until(pilot, lambda: isinstance(app.screen, ConfirmNao), "the question again")
         await pilot.press("y")
-        await until(pilot, lambda: "Hold h to run" in app.note, "the hold-to-run prompt")
+        await until(pilot, lambda: "Hold h to run" in app.operator.note, "the hold-to-run prompt")
         execution = await hold_h(
             pilot,
-            lambda: next((e for e in app.ours if e not in before), ""),
+            lambda: next((e for e in app.operator.ours if e not in before), ""),
             "the NAO bridge to accept",
         )
         assert f"nao1 runs {cid} at speed 0.25 as {execution}" in log_text(app)
@@ -661,6 +671,6 @@ async def test_falls_past_the_bridges_limit_refuse_executions_and_the_console_sa
         assert f"executions refused: the robot fell {state.state.falls_last_hour} times" in summary
         await select(pilot, app, cid)
         await pilot.press("e")
-        await until(pilot, lambda: "Refused by falls (health)" in app.note, "the refusal")
-        assert f"in the last hour (limit {FALL_LIMIT})" in app.note
+        await until(pilot, lambda: "Refused by falls (health)" in app.operator.note, "the refusal")
+        assert f"in the last hour (limit {FALL_LIMIT})" in app.operator.note
         assert "check it and its floor" in log_text(app)

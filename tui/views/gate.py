@@ -4,12 +4,12 @@ verdict and reality outcome, and the highlighted one's trials and executions."""
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import Any, ClassVar, Self
 
 from rich.markup import escape
 from rich.text import Text
 from textual.app import ComposeResult
-from textual.containers import Vertical
+from textual.binding import Binding, BindingType
 from textual.message import Message
 from textual.widgets import DataTable, Static
 
@@ -18,6 +18,7 @@ from models.wire.candidates import CandidateView
 from tui import fmt
 from tui.model import Candidates
 from tui.views import put
+from tui.views.acting import ActingView
 
 TRIAL_HEADER = (
     "stage speed trial engine    friction mass  latency  fitness upright  ball dx  tilt  result"
@@ -25,13 +26,31 @@ TRIAL_HEADER = (
 COLUMNS = ("candidate", "gen", "state", "fitness", "trials", "verdict", "speeds", "outcome")
 
 
-class GateView(Vertical):
+class GateView(ActingView, inherit_bindings=False):
+    """The candidates, and the keys that decide on the highlighted one; its execute, speed
+    and robot keys are the Robot view's too (:class:`ActingView`)."""
+
+    BINDINGS: ClassVar[list[BindingType]] = [
+        Binding("a", "verdict('approve')", "Approve"),
+        Binding("x", "verdict('reject')", "Reject"),
+        Binding("v", "verdict('revalidate')", "Revalidate"),
+        *ActingView.BINDINGS,
+    ]
+
     class Highlighted(Message):
         """The operator moved to another candidate."""
 
         def __init__(self, candidate: str) -> None:
             super().__init__()
             self.candidate = candidate
+
+    class Verdict(Message):
+        """The operator's word on ``candidate`` ("" none selected): ``verb`` is
+        ``approve`` (for the target robot), ``reject`` or ``revalidate``."""
+
+        def __init__(self, verb: str, candidate: str) -> None:
+            super().__init__()
+            self.verb, self.candidate = verb, candidate
 
     def __init__(self, **kw: Any) -> None:
         super().__init__(**kw)
@@ -49,8 +68,13 @@ class GateView(Vertical):
         yield self.table
         yield self.detail
 
-    def focus_table(self) -> None:
-        self.table.focus()
+    def focus(self, scroll_visible: bool = True) -> Self:
+        """The table takes the view's focus: its cursor keys pick the candidate."""
+        self.table.focus(scroll_visible)
+        return self
+
+    def action_verdict(self, verb: str) -> None:
+        self.post_message(self.Verdict(verb, self.selected))
 
     @property
     def selected(self) -> str:

@@ -10,7 +10,7 @@ from rich.markup import escape
 from rich.segment import Segment
 from rich.style import Style
 from textual.app import ComposeResult
-from textual.containers import Horizontal, Vertical
+from textual.containers import Horizontal
 from textual.geometry import Region
 from textual.strip import Strip
 from textual.widget import Widget
@@ -21,24 +21,14 @@ from models.wire.candidates import CandidateView
 from models.wire.robot_protocol import Outcome, RobotState
 from tui import figure, fmt
 from tui.model import RobotPicture
-from tui.presence import PRESENCE_KEY
+from tui.presence import PRESENCE_KEY, Deadman
 from tui.views import put
+from tui.views.acting import ActingView
 
 #: Smallest figure drawn (cells); it grows with the space it gets.
 FIGURE_W, FIGURE_H = 16, 8
 #: The joint table is rewritten at most this often (s): numbers at 20 Hz are a blur.
 JOINTS_EVERY_S = 0.25
-
-
-@dataclass(frozen=True)
-class Deadman:
-    """What holds the target robot's dead-man (see :mod:`tui.presence`)."""
-
-    #: Hold-to-run: the robot moves only while the operator holds the presence key;
-    #: else the heartbeat flows while the console runs (a mock's default).
-    presence: bool
-    present: bool = False  # the key is held now
-    waiting: bool = False  # a motion waits for the key to be held before it is sent
 
 
 @dataclass(frozen=True)
@@ -84,7 +74,10 @@ class Figure(Widget):
         return Strip([Segment(text[:width].ljust(width), self._style)], width)
 
 
-class RobotView(Vertical):
+class RobotView(ActingView, can_focus=True):
+    """The target robot, and the keys that act on it (:class:`ActingView`): the view
+    takes the focus itself, so its keys are live whenever it is shown."""
+
     def __init__(self, **kw: Any) -> None:
         super().__init__(**kw)
         # Held, not queried: updates may arrive while the app tears the screen down.
