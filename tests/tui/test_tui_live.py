@@ -433,11 +433,23 @@ async def test_reject_and_revalidate_keys(stack):
         assert views[cid].state == views[cid].verdict != "rejected"
 
 
+def run_status(session: zenoh.Session) -> Status | None:
+    replies = list(session.get(RUN_STATUS.build(run="demo"), timeout=10))
+    return Status.decode(replies[0].ok.payload.to_bytes()) if replies else None
+
+
 async def test_a_console_started_late_catches_up(stack, peer_session):
+    """The console starts once the run has ended (whatever ran before this test), and
+    shows its whole past: history, candidates and their transitions, outcomes."""
+    wait_for(
+        lambda: (s := run_status(peer_session)) is not None and s.state == "finished",
+        "the run's end",
+        300,
+    )
     app = console(stack)
     async with app.run_test(size=SIZE) as pilot:
         await ready(pilot, app)
-        await until(pilot, lambda: app.run_picture.state == "finished", "the run's end", 300)
+        await until(pilot, lambda: app.run_picture.state == "finished", "the run's state")
         (status,) = [
             Status.decode(r.ok.payload.to_bytes())
             for r in peer_session.get(RUN_STATUS.build(run="demo"), timeout=10)
