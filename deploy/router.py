@@ -42,7 +42,7 @@ def _on_link(event: zenoh.LinkEvent) -> None:
         log.info("link closed: %s (%s)", link.dst, who)
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog=PROG,
         description="Run the Zenoh router that every other role connects to as a client "
@@ -50,8 +50,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     add_zenoh_arguments(parser, listen=True)
     parser.set_defaults(mode="router")
-    parser.add_argument("-v", "--verbose", action="store_true")
-    args = parser.parse_args(argv)
+    parser.add_argument("-v", "--verbose", action="store_true", help="debug logging")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
     setup_logging("router", args.verbose)
     stop = stop_event()
     return run_command(PROG, lambda: route(args, stop))

@@ -26,7 +26,7 @@ from models.runconfig import RunConfig, differences
 from models.vocab import ENGINES
 from models.wire.keys import RUN_PROGRESS
 from models.wire.telemetry import Progress
-from runtime.cli import run_command
+from runtime.cli import renamed, run_command
 from runtime.logs import setup_logging
 from runtime.process import stop_event
 from runtime.sockets import announce
@@ -53,7 +53,12 @@ def build_parser() -> argparse.ArgumentParser:
         ),
     )
     run.add_argument("--db", type=Path, required=True, help="SQLite run store")
-    run.add_argument("--config", type=Path, help="run file (TOML)")
+    run.add_argument(
+        "--run-file",
+        type=Path,
+        metavar="FILE",
+        help="the run file (TOML): every number of the run; flags below override it",
+    )
     run.add_argument("--resume", action="store_true", help="continue the run in --db")
     run.add_argument("--population", type=int, help="population size (paper: 120)")
     run.add_argument("--generations", type=int, help="generations (paper: 500)")
@@ -98,13 +103,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="how long to wait for the last candidates' validation (default 600)",
     )
     run.add_argument("-v", "--verbose", action="store_true", help="debug logging")
-    add_zenoh_arguments(run, listen=True, config_flags=("--zenoh-config",))
+    add_zenoh_arguments(run, listen=True, old_config=False)
+    renamed(run, "--config", "--run-file", "the Zenoh config is -c/--zenoh-config")
     return parser
 
 
 def _config(args: argparse.Namespace, base: RunConfig | None = None) -> RunConfig:
     """The run file (or ``base``) with the flags given on the command line over it."""
-    base = RunConfig.load(args.config) if args.config else (base or RunConfig())
+    base = RunConfig.load(args.run_file) if args.run_file else (base or RunConfig())
     config = base.with_overrides(
         population=args.population, generations=args.generations, seed=args.seed, engine=args.engine
     )
@@ -130,7 +136,7 @@ def _physics_changes(store: RunStore, record: RunRecord, config: RunConfig) -> l
 
 def _open_run(args: argparse.Namespace, store: RunStore) -> tuple[str, RunConfig]:
     record = store.run()
-    given = args.config is not None or any(
+    given = args.run_file is not None or any(
         getattr(args, k) is not None
         for k in ("population", "generations", "seed", "engine", "gate_threshold")
     )

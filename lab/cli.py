@@ -81,10 +81,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     def command(name: str, text: str) -> argparse.ArgumentParser:
         """A verb that plays a run's candidates on local workers: the run store, and the
-        Zenoh flags its session takes (the workers reach it on -l)."""
+        Zenoh flags of the session it opens for them (they reach it on -l)."""
         p = sub.add_parser(name, help=SHORT[name], description=text)
         p.add_argument("--db", type=Path, required=True, help="the run store")
-        p.add_argument("-v", "--verbose", action="store_true")
+        p.add_argument("-v", "--verbose", action="store_true", help="debug logging")
         add_zenoh_arguments(p)
         return p
 
@@ -106,7 +106,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="a reality to judge the predictor on after training without it (repeatable)",
     )
     predictor.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    predictor.add_argument("-v", "--verbose", action="store_true")
+    predictor.add_argument("-v", "--verbose", action="store_true", help="debug logging")
     report = sub.add_parser(
         "report",
         help="a run's summary, figures and gate tables",

@@ -25,6 +25,7 @@ from models.gate.tickets import load_or_create_key
 from models.runconfig import RunConfig
 from models.task.ablation import ablations
 from models.task.reality import fleet, reality, reality_table, shipped
+from runtime.cli import was_positional
 
 log = logging.getLogger("lab")
 
@@ -40,7 +41,11 @@ def _play_arguments(p: argparse.ArgumentParser, repeats: int) -> None:
         help="a speed to play at (repeatable; default: the speeds the gate validates)",
     )
     p.add_argument(
-        "--repeats", type=int, default=repeats, help=f"seeded plays of each (default {repeats})"
+        "--repeats",
+        type=int,
+        default=repeats,
+        metavar="N",
+        help=f"seeded plays of each (default {repeats})",
     )
     _output_and_workers(p)
 
@@ -51,6 +56,7 @@ def _output_and_workers(p: argparse.ArgumentParser) -> None:
         "--local-workers",
         type=int,
         default=os.cpu_count() or 1,
+        metavar="N",
         help="local workers per engine family (default: one per core)",
     )
 
@@ -82,7 +88,13 @@ def add_play_commands(command: Command) -> None:
         "it is. The plays are printed, not stored: the study table and the "
         "predictor see only the realities themselves",
     )
-    ablate.add_argument("reality", metavar="FILE|NAME", help="a reality file or a shipped name")
+    ablate.add_argument(
+        "--reality",
+        required=True,
+        metavar="FILE|NAME",
+        help="the reality: a reality file, or a shipped one's name",
+    )
+    was_positional(ablate, "reality", "--reality FILE|NAME")
     _play_arguments(ablate, 1)
     rejudge = command(
         "rejudge",
@@ -92,15 +104,16 @@ def add_play_commands(command: Command) -> None:
         "the gate's settle changed; the candidates an operator rejected, or under "
         "execution, stay as they are. Prints validated candidates per speed before and "
         "after. The copy is a run of its own id; the original store is only read. An "
-        "interrupted rejudge is finished by dualsim-evolver run --db INTO --config RUN_FILE "
+        "interrupted rejudge is finished by dualsim-evolver run --db INTO --run-file FILE "
         "--resume --serve",
     )
     rejudge.add_argument(
         "--run-file",
         type=Path,
         required=True,
-        help="a run file (TOML, as dualsim-evolver run --config takes) that differs from the "
-        "run's config only in [gate]",
+        metavar="FILE",
+        help="a run file (TOML, as dualsim-evolver run --run-file takes) that differs from "
+        "the run's config only in [gate]",
     )
     rejudge.add_argument("--into", type=Path, required=True, help="the copy (a new file)")
     rejudge.add_argument(
@@ -164,7 +177,7 @@ def rejudge(gate: Gate, args: argparse.Namespace, pools_at: PoolsAt) -> int:
         except BaseException:
             log.error(
                 "rejudge stopped; %s keeps what is judged so far, the rest waits: finish it "
-                "with dualsim-evolver run --db %s --config %s --resume --serve",
+                "with dualsim-evolver run --db %s --run-file %s --resume --serve",
                 args.into,
                 args.into,
                 args.run_file,

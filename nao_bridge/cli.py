@@ -70,7 +70,12 @@ def build_parser() -> argparse.ArgumentParser:
         description="Publish a NAO's state on Zenoh and execute ticketed motions on it, "
         "slowed down and under the operator's dead-man.",
     )
-    p.add_argument("--naoqi", default="tcp://127.0.0.1:9559", help="NAOqi URL (%(default)s)")
+    p.add_argument(
+        "--naoqi",
+        default="tcp://127.0.0.1:9559",
+        metavar="URL",
+        help="the robot's NAOqi URL (%(default)s; a mock robot's --naoqi)",
+    )
     p.add_argument("--robot", required=True, help="robot name in the key space")
     p.add_argument("--target", choices=TARGETS, required=True, help="what this robot is")
     p.add_argument("--ticket-key", required=True, metavar="FILE", help="ticket key (hex)")

@@ -1,10 +1,10 @@
-"""The Zenoh flags every dualsim command takes, as Zenoh's own tools spell them.
+"""The Zenoh flags every networked dualsim command takes, as Zenoh's own tools spell them.
 
-``-c/--config FILE`` (``--zenoh-config`` on the evolver, whose ``--config`` is the run
-file; or ``ZENOH_CONFIG``), ``-m/--mode``, ``-e/--connect``,
-``-l/--listen``, ``--no-multicast-scouting`` and ``--cfg KEY:VALUE`` (a JSON5
-value). Pure: it builds the list of settings; the role that owns the session
-applies them to a ``zenoh.Config`` (so this kernel never imports Zenoh).
+``-c/--zenoh-config FILE`` (or ``ZENOH_CONFIG``; ``--config`` is refused, naming it: on
+the evolver ``--config`` was the run file, which is ``--run-file`` on every command),
+``-m/--mode``, ``-e/--connect``, ``-l/--listen``, ``--no-multicast-scouting`` and
+``--cfg KEY:VALUE`` (a JSON5 value). Pure: it builds the list of settings; the role that
+owns the session applies them to a ``zenoh.Config`` (so this kernel never imports Zenoh).
 
 On one machine the default is peers on loopback with multicast scouting off:
 the evolver listens on :data:`DEFAULT_ENDPOINT`, every other role connects
@@ -25,11 +25,18 @@ from dataclasses import dataclass
 from typing import Protocol, TypeVar
 
 from models.errors import InputError
+from runtime.cli import renamed
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 #: Where a peer that only connects listens (Zenoh's own default is ``tcp/[::]:0``).
 LOOPBACK_ANY = "tcp/127.0.0.1:0"
 MODES = ("peer", "client", "router")
+#: Every flag :func:`add_zenoh_arguments` takes (and the old ``--config``): what a
+#: command that opens no session refuses.
+ZENOH_FLAGS = (
+    *("-c", "--zenoh-config", "--config", "-m", "--mode", "-e", "--connect"),
+    *("-l", "--listen", "--no-multicast-scouting", "--cfg"),
+)
 
 
 class _Config(Protocol):
@@ -70,14 +77,20 @@ def add_zenoh_arguments(
     parser: argparse.ArgumentParser,
     *,
     listen: bool = False,
-    config_flags: tuple[str, ...] = ("-c", "--config"),
+    old_config: bool = True,
 ) -> None:
     """``listen=True`` for the role others connect to (the evolver) on one machine;
-    ``config_flags`` where ``--config`` already means something else (the evolver's run file)."""
+    ``old_config=False`` where the command refuses ``--config`` in words of its own (the
+    evolver's, whose ``--config`` was the run file)."""
     group = parser.add_argument_group("Zenoh")
     group.add_argument(
-        *config_flags, dest="zenoh_config", help="Zenoh JSON5 config file (default: $ZENOH_CONFIG)"
+        "-c",
+        "--zenoh-config",
+        metavar="FILE",
+        help="Zenoh JSON5 config file, e.g. a deployment bundle's (default: $ZENOH_CONFIG)",
     )
+    if old_config:
+        renamed(parser, "--config", "-c/--zenoh-config", "the run file is --run-file")
     group.add_argument("-m", "--mode", choices=MODES, help="Zenoh session mode (default: peer)")
     group.add_argument(
         "-e",

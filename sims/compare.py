@@ -31,11 +31,15 @@ def side_by_side(episodes: list[Episode]) -> str:
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> int:
-    argparse.ArgumentParser(
+def build_parser() -> argparse.ArgumentParser:
+    return argparse.ArgumentParser(
         prog="dualsim-demo",
         description="Evaluate the shipped sample kick in PyBullet and in MuJoCo and compare.",
-    ).parse_args(argv)
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    build_parser().parse_args(argv)
     motion = sample_kick()
     print(f"sample kick {motion.content_hash()[:12]}: one 5-s trial per engine", flush=True)
     episodes = []

@@ -46,7 +46,7 @@ def _evolve(db: Path) -> None:
     run_file = db.with_suffix(".toml")
     run_file.write_text(replace(DemoSettings(), seeds=()).run_file())
     cmd = [sys.executable, "-m", "evolver.cli", "run", "--db", str(db)]
-    cmd += ["--config", str(run_file), "-l", free_endpoint()]
+    cmd += ["--run-file", str(run_file), "-l", free_endpoint()]
     if subprocess.run(cmd).returncode != 0:
         raise InputError(f"the demo's run in {db} did not finish")
 

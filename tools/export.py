@@ -24,7 +24,7 @@ from models.errors import InputError
 from models.motion.keyframes import Motion
 from models.motion.timeline import Timeline
 from models.robot.joints import JOINT_NAMES
-from runtime.cli import run_command
+from runtime.cli import renamed, run_command
 
 PROG = "dualsim-export"
 FORMATS = ("naoqi-py", "json", "motion")
@@ -124,18 +124,35 @@ def render(
     )
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0])
     src = parser.add_mutually_exclusive_group(required=True)
-    src.add_argument("--candidate", help="candidate id (with --db)")
+    src.add_argument("--candidate", metavar="ID", help="a candidate, by its id (with --db)")
     src.add_argument("--motion", type=Path, help="a motion file instead of a candidate")
     parser.add_argument("--db", type=Path, help="the run store holding --candidate")
-    parser.add_argument("--format", choices=FORMATS, required=True)
+    parser.add_argument(
+        "--format",
+        choices=FORMATS,
+        required=True,
+        help="naoqi-py: a script for a NAO; json: angleInterpolation's arguments; motion: "
+        "the motion file",
+    )
     parser.add_argument("--speed", type=float, default=0.25, help="speed factor (default 0.25)")
-    parser.add_argument("--seconds", type=float, default=5.0, help="motion time played (T = 5)")
+    parser.add_argument(
+        "--episode",
+        type=float,
+        default=5.0,
+        metavar="S",
+        help="motion time played, s (default 5: the paper's T)",
+    )
+    renamed(parser, "--seconds", "--episode S", "the motion time, as the run file's episode_s")
     parser.add_argument("--knot-dt", type=float, default=0.05, help="knot spacing, s (0.05)")
     parser.add_argument("--out", type=Path, help="output file (default: standard output)")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
     return run_command(PROG, lambda: export(args))
 
 
@@ -150,7 +167,7 @@ def export(args: argparse.Namespace) -> int:
         motion,
         args.candidate or str(args.motion),
         args.speed,
-        args.seconds,
+        args.episode,
         args.knot_dt,
     )
     if args.out is None:

@@ -27,7 +27,7 @@ from models.motion import genome
 from models.motion.keyframes import Motion
 from models.task.scenario import Scenario
 from models.vocab import ENGINES
-from runtime.cli import fail, run_command
+from runtime.cli import fail, renamed, run_command
 from sims.task.evaluator import make_engine
 from sims.task.kick import run_episode
 
@@ -84,10 +84,10 @@ def compose(columns: list[tuple[list[np.ndarray], list[str]]], n: int) -> list[I
     return out
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0])
     src = parser.add_mutually_exclusive_group(required=True)
-    src.add_argument("--candidate", help="candidate id (with --db)")
+    src.add_argument("--candidate", metavar="ID", help="a candidate, by its id (with --db)")
     src.add_argument("--motion", type=Path, help="motion file")
     src.add_argument("--genome", help="genome as 104 hex digits")
     parser.add_argument("--db", type=Path, help="run store holding --candidate")
@@ -95,9 +95,26 @@ def main(argv: list[str] | None = None) -> int:
         "--out", type=Path, required=True, help="the animation: .gif, or .mp4 (H.264)"
     )
     parser.add_argument("--fps", type=int, default=10, help="frames per second (default 10)")
-    parser.add_argument("--size", type=int, nargs=2, default=(320, 240), metavar=("W", "H"))
-    parser.add_argument("--engines", nargs="+", choices=ENGINES, default=list(ENGINES))
-    args = parser.parse_args(argv)
+    parser.add_argument(
+        "--size",
+        type=int,
+        nargs=2,
+        default=(320, 240),
+        metavar=("W", "H"),
+        help="each engine's picture, pixels (default 320 240)",
+    )
+    parser.add_argument(
+        "--engine",
+        action="append",
+        choices=ENGINES,
+        help="an engine to draw (repeatable; default both, side by side)",
+    )
+    renamed(parser, "--engines", "--engine, repeated (--engine bullet --engine mujoco)")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
     return run_command(PROG, lambda: render(args))
 
 
@@ -115,7 +132,7 @@ def render(args: argparse.Namespace) -> int:
     else:
         motion = genome.decode(genome.from_hex(args.genome))
     columns, endings = [], []
-    for name in args.engines:
+    for name in dict.fromkeys(args.engine or ENGINES):
         try:
             frames, captions, ending = frames_of(name, motion, args.fps, tuple(args.size))
         except Exception as exc:  # a missing headless OpenGL shows up only when rendering

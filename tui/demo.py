@@ -143,7 +143,8 @@ class DemoStack:
         self._spawn(
             "evolver",
             [
-                *(py, "-m", "evolver.cli", "run", "--db", str(self.db), "--config", str(run_file)),
+                *(py, "-m", "evolver.cli", "run", "--db", str(self.db)),
+                *("--run-file", str(run_file)),
                 *("--local-workers", str(s.primary_workers), "--run-id", self.run_id, "--serve"),
                 *("-l", self.evolver_endpoint, "-e", self.console_endpoint),
             ],
@@ -151,7 +152,7 @@ class DemoStack:
         )
         self._spawn(
             "mock-robot",
-            [py, "-m", "sims.mock_robot.cli", "--listen", self.naoqi_url, "--exit-with-parent"],
+            [py, "-m", "sims.mock_robot.cli", "--naoqi", self.naoqi_url, "--exit-with-parent"],
         )
         self._spawn(
             "bridge",

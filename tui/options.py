@@ -13,6 +13,7 @@ from models.errors import InputError
 from models.identity import Identity
 from models.wire.keys import ROBOT_TOKEN, RUN_STATUS
 from runtime.certified import certified
+from runtime.cli import renamed
 from runtime.zenoh_cli import ZenohOptions, add_zenoh_arguments, zenoh_options
 from tui.presence import PRESENCE_KEY, PRESENCE_WINDOW_S
 
@@ -50,7 +51,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--demo", action="store_true", help="start the whole local stack and show it")
     p.add_argument("--demo-dir", type=Path, help="folder for the demo's files (default: new)")
-    p.add_argument("--run", default="", help="run id to follow (default: the newest answering)")
+    p.add_argument(
+        "--run-id",
+        dest="run",
+        default="",
+        help="the run to follow, by its id (default: the newest answering)",
+    )
+    renamed(p, "--run", "--run-id", "as dualsim-evolver run names a run")
     p.add_argument("--robot", default="", help="robot to target first (default: the first seen)")
     p.add_argument(
         "--operator",

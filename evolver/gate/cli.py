@@ -38,9 +38,9 @@ from models.vocab import TARGETS
 from models.wire.candidates import CandidateView, GateReply, GateRequest
 from models.wire.evaluation import decode_error
 from models.wire.keys import RUN_GATE
-from runtime.cli import ExitCode, fail, run_command
+from runtime.cli import ExitCode, dropped, fail, run_command, was_positional
 from runtime.logs import setup_logging
-from runtime.zenoh_cli import add_zenoh_arguments
+from runtime.zenoh_cli import ZENOH_FLAGS, add_zenoh_arguments
 
 PROG = "dualsim-gate"
 #: The research verbs this command once had, refused with their new spelling.
@@ -56,18 +56,36 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True)
 
-    def command(name: str, text: str, candidate: bool = True) -> argparse.ArgumentParser:
+    #: What list and ledger do not take: they only read the store.
+    reader = "it only reads the store: no Zenoh session, nothing recorded or signed"
+
+    def command(
+        name: str, text: str, candidate: bool = True, acts: bool = True
+    ) -> argparse.ArgumentParser:
+        """A verb; ``acts``: one that acts on a candidate, through the running evolver
+        over Zenoh (or on the store), recording its operator."""
         p = sub.add_parser(name, help=text, description=text)
         if candidate:
-            p.add_argument("candidate", help="candidate id (see list)")
+            p.add_argument(
+                "--candidate", required=True, metavar="ID", help="the candidate's id (see list)"
+            )
         p.add_argument("--db", type=Path, required=True, help="the run store")
-        p.add_argument("--operator", default="operator", help="who decides (recorded)")
-        p.add_argument("--ticket-key", type=Path, help="default: <db>.ticket-key")
-        p.add_argument("-v", "--verbose", action="store_true")
-        add_zenoh_arguments(p)
+        if acts:
+            p.add_argument("--operator", default="operator", help="who decides (recorded)")
+        p.add_argument("-v", "--verbose", action="store_true", help="debug logging")
+        if acts:
+            add_zenoh_arguments(p)
+        else:
+            dropped(p, ("--operator", "--ticket-key", *ZENOH_FLAGS), reader)
+        if name in ("reject", "revalidate"):
+            dropped(p, ("--ticket-key",), "only approve signs a ticket")
+        if candidate:
+            was_positional(p, "candidate", "--candidate ID")
         return p
 
-    listing = command("list", "every candidate with its state, verdict and trials", False)
+    listing = command(
+        "list", "every candidate with its state, verdict and trials", candidate=False, acts=False
+    )
     listing.add_argument("--json", action="store_true", help="one JSON array on stdout")
     listing.add_argument(
         "--robot",
@@ -75,7 +93,15 @@ def build_parser() -> argparse.ArgumentParser:
         "own outcomes in the store (its executions), as far as they say",
     )
     approve = command("approve", "approve a validated candidate and print its execution ticket")
-    approve.add_argument("--target", choices=TARGETS, required=True)
+    approve.add_argument(
+        "--ticket-key",
+        type=Path,
+        metavar="FILE",
+        help="the run's ticket key, that signs the ticket (default: <db>.ticket-key)",
+    )
+    approve.add_argument(
+        "--target", choices=TARGETS, required=True, help="what the robot is: a mock or a NAO"
+    )
     approve.add_argument("--speed", type=float, required=True, help="speed factor, e.g. 0.25")
     approve.add_argument(
         "--robot",
@@ -87,7 +113,8 @@ def build_parser() -> argparse.ArgumentParser:
         "ledger",
         "a robot's history: every execution (candidate, speed, operator, outcome, tracking "
         "error, tilt, hottest motor, largest current), falls per day, each joint's load",
-        False,
+        candidate=False,
+        acts=False,
     )
     ledger.add_argument(
         "--robot",
@@ -164,7 +191,7 @@ def _offline(
         ok, payload = GateAPI.handle_with(gate, request)
         return ok, GateReply.decode(payload) if ok else decode_error(payload)
     with pools_at(list(gate.config.gate.engines), 1, ".gate.log") as pools:
-        gate = offline_gate(store, args.db, args.ticket_key, pools)
+        gate = offline_gate(store, args.db, getattr(args, "ticket_key", None), pools)
         gate.revalidate(request.candidate, request.operator)
         validated = gate.validate(request.candidate, request.operator)
         return True, GateReply(candidate=gate.view(validated))
@@ -202,7 +229,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.db.exists():
         raise InputError(f"{args.db}: no such file")
     with RunStore(args.db) as store:
-        gate = offline_gate(store, args.db, args.ticket_key)
+        gate = offline_gate(store, args.db, getattr(args, "ticket_key", None))
         if args.command == "list":
             predicted = predictions(gate.candidates, args.robot or "")
             if args.robot and not args.json:

@@ -3,7 +3,7 @@ battery, printed as a table.
 
 Reference motions — StandInit held, a slow squat, the weight onto one leg and the other
 foot lifted and held, the sample kick — and 20 motions evolved in a stored run
-(``tests/data/evolved_motions.json``, or ``--db`` for another run's), each played in
+(``tests/data/evolved_motions.json``, or ``--evolved FILE`` for another run's), each played in
 PyBullet and in MuJoCo at speeds 0.25, 0.5 and 1 (the whole motion, slowed, then the
 settle; :mod:`models.motion.speed`). Per motion and speed: whether each engine fell, the
 RMS difference of the torso tilt (deg) and of the centre-of-mass path (mm) over the time
@@ -31,7 +31,7 @@ from models.motion.speed import SETTLE_S, Playback
 from models.robot.joints import JOINT_NAMES, STAND_INIT, couple
 from models.task.scenario import Scenario
 from models.vocab import Engine
-from runtime.cli import run_command
+from runtime.cli import renamed, run_command
 from sims.engines.base import Engine as SimEngine
 from sims.task.evaluator import make_engine
 from sims.task.kick import Trace, run_episode
@@ -175,22 +175,42 @@ def _line(rows: list[Row]) -> str:
     )
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="dualsim-lab bench agreement", description=__doc__)
-    parser.add_argument(
-        "--evolved", type=Path, default=EVOLVED, help="genomes (JSON list of hex) to add"
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="dualsim-lab bench agreement",
+        description=__doc__,
     )
-    parser.add_argument("--speeds", type=float, nargs="+", default=list(SPEEDS))
+    parser.add_argument(
+        "--evolved",
+        type=Path,
+        default=EVOLVED,
+        metavar="FILE",
+        help="the evolved genomes (a JSON list of hex) to play (default: the test data's)",
+    )
+    parser.add_argument(
+        "--speed",
+        type=float,
+        action="append",
+        metavar="S",
+        help=f"a speed to play at (repeatable; default {', '.join(map(str, SPEEDS))})",
+    )
+    renamed(parser, "--speeds", "--speed, repeated (--speed 0.25 --speed 0.5)")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
     args = parser.parse_args(argv)
     return run_command(parser.prog, lambda: run(args))
 
 
 def run(args: argparse.Namespace) -> int:
-    for speed in args.speeds:
+    speeds = tuple(args.speed or SPEEDS)
+    for speed in speeds:
         if not 0.0 < speed <= 1.0:
-            raise InputError(f"--speeds: {speed} is not in (0, 1]")
+            raise InputError(f"--speed: {speed} is not in (0, 1]")
     motions = reference_motions() | evolved_motions(args.evolved)
-    rows = battery(motions, tuple(args.speeds))
+    rows = battery(motions, speeds)
     print(table(rows))
     print(summary(rows))
     return 0

@@ -75,10 +75,14 @@ def switch_times(t: Tmux, n: int) -> list[float]:
     return out
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0])
-    parser.add_argument("--switches", type=int, default=20, help="view switches per console")
-    args = parser.parse_args(argv)
+    parser.add_argument("--switches", type=int, default=20, help="view switches per console (20)")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
 
     def body() -> int:
         if shutil.which("tmux") is None:

@@ -29,6 +29,7 @@ from models.motion.keyframes import Motion, sample_kick
 from models.robot.joints import STAND_INIT
 from models.task.scenario import Scenario
 from models.vocab import ENGINES
+from runtime.cli import renamed
 from sims.engines.base import Engine
 from sims.task.actuation import reference
 from sims.task.evaluator import Evaluator
@@ -158,29 +159,39 @@ def report(b: EngineBench, cores: int, populations: list[Population]) -> str:
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="dualsim-lab bench evaluators", description=__doc__.split("\n\n")[0]
     )
     parser.add_argument(
-        "--random", type=int, default=20, help="random genomes in the mix (default 20)"
+        "--random", type=int, default=20, metavar="N", help="random genomes in the mix (default 20)"
     )
     parser.add_argument(
-        "--repeats", type=int, default=3, help="runs of each motion, the fastest counts (3)"
+        "--repeats",
+        type=int,
+        default=3,
+        metavar="N",
+        help="runs of each motion, the fastest counts (3)",
     )
     parser.add_argument(
         "--cores", type=int, default=os.cpu_count() or 1, help="cores to project for"
     )
     parser.add_argument(
-        "--population",
+        "--upright-times",
         type=Path,
         default=EVOLVED_POPULATION,
+        metavar="FILE",
         help="upright times of a stored run's evaluations (default: the project's test data)",
     )
-    args = parser.parse_args(argv)
+    renamed(parser, "--population", "--upright-times FILE", "--population N is a population's size")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
     populations = [STANDING]
-    if args.population.exists():
-        populations.insert(0, Population.load(args.population))
+    if args.upright_times.exists():
+        populations.insert(0, Population.load(args.upright_times))
     motions = motion_mix(args.random)
     print(
         f"mix: StandInit held, sample kick, {args.random} random genomes (seed 0); "

@@ -34,6 +34,7 @@ from models.motion import genome
 from models.runconfig import RunConfig
 from models.task.settings import default_settings
 from models.wire.evaluation import EvalItem
+from runtime.cli import renamed
 
 ENDPOINT = "tcp/127.0.0.1:7460"
 
@@ -60,18 +61,29 @@ def _timed(pool: WorkerPool, items: list[EvalItem]) -> tuple[float, float]:
     return time.perf_counter() - t0, sim[0]
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="dualsim-lab bench pool", description=__doc__.split("\n\n")[0]
     )
-    parser.add_argument("--genomes", type=int, default=96, help="genomes per pass (default 96)")
-    parser.add_argument("--repeats", type=int, default=2, help="alternating passes (default 2)")
+    parser.add_argument(
+        "--random", type=int, default=96, metavar="N", help="random genomes per pass (default 96)"
+    )
+    renamed(parser, "--genomes", "--random N", "random genomes, as bench evaluators says")
+    parser.add_argument(
+        "--repeats", type=int, default=2, metavar="N", help="alternating passes (default 2)"
+    )
     parser.add_argument("--generations", type=int, default=3, help="short evolution (default 3)")
-    parser.add_argument("-l", "--listen", default=ENDPOINT, help=f"own endpoint ({ENDPOINT})")
-    args = parser.parse_args(argv)
+    parser.add_argument(
+        "-l", "--listen", default=ENDPOINT, metavar="ENDPOINT", help=f"own endpoint ({ENDPOINT})"
+    )
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
     rng = np.random.default_rng(0)
-    hexes = [genome.to_hex(rng.integers(0, 2, genome.N_BITS)) for _ in range(args.genomes)]
+    hexes = [genome.to_hex(rng.integers(0, 2, genome.N_BITS)) for _ in range(args.random)]
     items = [EvalItem(i, genome=h) for i, h in enumerate(hexes)]
     wall = {"pool, 1 worker": 0.0, "pool, 2 workers": 0.0}
     one_worker_sim = 0.0
@@ -92,8 +104,8 @@ def main(argv: list[str] | None = None) -> int:
                 deadline = time.monotonic() + 10
                 while pool.alive() > 1 and time.monotonic() < deadline:
                     time.sleep(0.05)
-        n = args.genomes * args.repeats
-        print(f"{args.genomes} random genomes x {args.repeats} passes, PyBullet, default settings")
+        n = args.random * args.repeats
+        print(f"{args.random} random genomes x {args.repeats} passes, PyBullet, default settings")
         for name, t in wall.items():
             print(f"  {name:<16} {n / t:6.2f} eval/s  ({t:6.2f} s)")
         print(

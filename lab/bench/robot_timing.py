@@ -117,13 +117,22 @@ def estop_trials(stack: RobotStack, n: int) -> tuple[list[float], list[float]]:
     return kills, stills
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="dualsim-lab bench robot", description=__doc__.split("\n\n")[0]
     )
     parser.add_argument("--trials", type=int, default=9, help="e-stop trials (default 9)")
-    parser.add_argument("--seconds", type=int, default=5, help="state rate windows of 1 s")
-    args = parser.parse_args(argv)
+    parser.add_argument(
+        "--seconds",
+        type=int,
+        default=5,
+        help="how long to measure the state and control rates, in 1-s windows (default 5)",
+    )
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
     qi.logging.setLevel(qi.logging.ERROR)  # libqi logs to stdout, where the report goes
     with tempfile.TemporaryDirectory() as tmp, RobotStack(Path(tmp)) as stack:
         stack.heartbeats(True)

@@ -34,6 +34,7 @@ from models.robot.joints import STAND_INIT
 from models.task.scenario import Scenario
 from models.task.settings import default_settings
 from models.wire.evaluation import EvalItem, EvalReply, EvalRequest
+from runtime.cli import renamed
 from runtime.zenoh_cli import free_endpoint
 from sims.task.evaluator import Evaluator
 from tools.doubles.zero_workers import synthetic_episode
@@ -175,14 +176,18 @@ def codec_us(batch_size: int) -> dict[str, float]:
     }
 
 
-def _sizes(text: str) -> list[int]:
+#: The batch sizes measured unless --batch-size says others.
+BATCH_SIZES = (0, 1, 100)
+
+
+def _size(text: str) -> int:
     try:
-        sizes = [int(s) for s in text.split(",")]
+        size = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list") from None
-    if any(s < 0 for s in sizes):
-        raise argparse.ArgumentTypeError("batch sizes must be 0 (automatic) or more")
-    return sizes
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if size < 0:
+        raise argparse.ArgumentTypeError("a batch size is 0 (automatic) or more")
+    return size
 
 
 def cluster_report(overhead_s: float) -> None:
@@ -200,23 +205,36 @@ def cluster_report(overhead_s: float) -> None:
         print(f"    {where:<24} {p.wall_s / 60:6.1f} min, workers busy {p.busy:.1%}")
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="dualsim-lab bench scale", description=__doc__.split("\n\n")[0]
     )
     parser.add_argument("--workers", type=int, default=64, help="zero-cost workers (64)")
     parser.add_argument("--evaluations", type=int, default=10_000, help="per pass (10000)")
     parser.add_argument(
-        "--batch-sizes",
-        type=_sizes,
-        default=[0, 1, 100],
-        metavar="N,N,...",
-        help="batch sizes to measure, 0 = the pool's automatic size (default 0,1,100)",
+        "--batch-size",
+        type=_size,
+        action="append",
+        dest="batch_sizes",
+        metavar="N",
+        help="a batch size to measure, 0 = the pool's automatic size (repeatable; default "
+        + ", ".join(map(str, BATCH_SIZES))
+        + ")",
     )
-    parser.add_argument("--repeats", type=int, default=2, help="passes per batch size (2)")
+    renamed(parser, "--batch-sizes", "--batch-size, repeated (--batch-size 0 --batch-size 100)")
+    parser.add_argument(
+        "--repeats", type=int, default=2, metavar="N", help="passes per batch size (2)"
+    )
     parser.add_argument("--hosts", type=int, default=1, help="helper processes (1)")
-    parser.add_argument("-l", "--listen", help="the pool's endpoint (default: a free port)")
-    args = parser.parse_args(argv)
+    parser.add_argument(
+        "-l", "--listen", metavar="ENDPOINT", help="the pool's endpoint (default: a free port)"
+    )
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    args.batch_sizes = args.batch_sizes or list(BATCH_SIZES)
     logging.basicConfig(level=logging.WARNING)
     endpoint = args.listen or free_endpoint()
     items = genome_items(args.evaluations)

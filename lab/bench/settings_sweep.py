@@ -34,6 +34,7 @@ from models.task.episode import Episode
 from models.task.scenario import Scenario
 from models.task.settings import SimSettings, default_settings
 from models.vocab import Engine
+from runtime.cli import renamed
 from sims.task.evaluator import make_engine
 from sims.task.kick import Trace, run_episode
 
@@ -179,12 +180,27 @@ def table(engine_name: str, verdicts: list[Verdict]) -> str:
     return "\n".join(lines)
 
 
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="dualsim-lab bench settings",
+        description=__doc__,
+    )
+    parser.add_argument(
+        "--engine",
+        action="append",
+        choices=list(Engine),
+        help="an engine to sweep (repeatable; default both)",
+    )
+    renamed(parser, "--engines", "--engine, repeated (--engine bullet --engine mujoco)")
+    parser.add_argument(
+        "--repeats", type=int, default=5, metavar="N", help="standing episodes timed (5)"
+    )
+    return parser
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="dualsim-lab bench settings", description=__doc__)
-    parser.add_argument("--engines", nargs="+", choices=list(Engine), default=list(Engine))
-    parser.add_argument("--repeats", type=int, default=5, help="standing episodes timed")
-    args = parser.parse_args(argv)
-    for name in args.engines:
+    args = build_parser().parse_args(argv)
+    for name in dict.fromkeys(args.engine or list(Engine)):
         print(table(name, sweep(name, args.repeats)), flush=True)
     return 0
 

@@ -18,7 +18,7 @@ import qi.logging
 from models.errors import InputError
 from models.task.reality import DEFAULT, reality, shipped
 from models.task.scenario import Scenario
-from runtime.cli import run_command
+from runtime.cli import renamed, run_command
 from runtime.logs import exit_now, setup_logging
 from runtime.process import add_exit_with_parent, stop_event
 from runtime.sockets import announce
@@ -36,8 +36,12 @@ def build_parser() -> argparse.ArgumentParser:
         "protocol, backed by a physics world running in real time.",
     )
     parser.add_argument(
-        "--listen", default="tcp://127.0.0.1:9559", help="qi endpoint (default %(default)s)"
+        "--naoqi",
+        default="tcp://127.0.0.1:9559",
+        metavar="URL",
+        help="the NAOqi URL to serve on, the one a bridge's --naoqi names (default %(default)s)",
     )
+    renamed(parser, "--listen", "--naoqi URL", "a mock robot serves NAOqi, not Zenoh")
     parser.add_argument(
         "--reality",
         default=DEFAULT,
@@ -92,9 +96,9 @@ def serve(args: argparse.Namespace) -> int:
             profile = dataclasses.replace(profile, **{flag: value})
     stop = stop_event(args.exit_with_parent)
     try:
-        robot = MockRobot(profile, args.listen, as_nao=args.as_nao)
+        robot = MockRobot(profile, args.naoqi, as_nao=args.as_nao)
     except RuntimeError as exc:
-        raise InputError(f"cannot listen on {args.listen}: {exc}") from None
+        raise InputError(f"cannot listen on {args.naoqi}: {exc}") from None
     with robot:
         announce(log, "the mock robot")
         while not stop.wait(args.status_every):

@@ -205,7 +205,7 @@ def test_a_secure_deployment_runs_an_evolution_through_the_router(secure, tmp_pa
             "run",
             "--db",
             str(db),
-            "--config",
+            "--run-file",
             str(run_file),
             "--zenoh-config",
             str(secure.config("evolver")),

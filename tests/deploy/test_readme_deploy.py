@@ -156,7 +156,7 @@ def test_the_readme_deploy_commands_alone_give_a_working_secure_deployment(tmp_p
                 wait_for(key.exists, "the evolver's ticket key", 60)
                 shutil.copy(key, dirs[machine] / key.name)  # "a copy of the evolver's key"
                 start(
-                    machine, ["dualsim-mock-robot", "--listen", naoqi, "--as-nao"], "serving NAOqi"
+                    machine, ["dualsim-mock-robot", "--naoqi", naoqi, "--as-nao"], "serving NAOqi"
                 )
                 start(machine, argv, "connected to NAOqi")
             elif tool == "dualsim-tui":

@@ -70,7 +70,7 @@ def test_same_seed_same_run_and_another_seed_another(tmp_path, endpoint):
         db = tmp_path / f"{name}.db"
         proc = evolver(
             db,
-            "--config",
+            "--run-file",
             str(run_file(tmp_path, seed=seed)),
             "--local-workers",
             "2",
@@ -92,7 +92,7 @@ def test_elitism_keeps_the_best_and_the_cache_skips_repeats(tmp_path, endpoint):
     code, err = finish(
         evolver(
             db,
-            "--config",
+            "--run-file",
             str(run_file(tmp_path, generations=6)),
             "--local-workers",
             "2",
@@ -120,7 +120,7 @@ def test_perturbed_trials_score_each_genome_over_the_runs_worlds(tmp_path, endpo
     )
     db = tmp_path / "r.db"
     code, err = finish(
-        evolver(db, "--config", str(path), "--local-workers", "2", endpoint=endpoint)
+        evolver(db, "--run-file", str(path), "--local-workers", "2", endpoint=endpoint)
     )
     assert code == 0, err
     gens = rows(db, "SELECT best, best_genome, evaluations, cached FROM generations")
@@ -138,11 +138,11 @@ def test_kill_9_mid_generation_then_resume_equals_the_uninterrupted_run(tmp_path
     config = run_file(tmp_path, population=10, generations=4, seed=3)
     whole = tmp_path / "whole.db"
     code, err = finish(
-        evolver(whole, "--config", str(config), "--local-workers", "2", endpoint=endpoint)
+        evolver(whole, "--run-file", str(config), "--local-workers", "2", endpoint=endpoint)
     )
     assert code == 0, err
     cut = tmp_path / "cut.db"
-    proc = evolver(cut, "--config", str(config), "--local-workers", "2", endpoint=endpoint)
+    proc = evolver(cut, "--run-file", str(config), "--local-workers", "2", endpoint=endpoint)
     deadline = time.monotonic() + 120
     # Kill once generation 2 is under way: some of its evaluations stored, the generation not.
     after_two = None
@@ -182,7 +182,7 @@ def test_progress_is_published_and_status_serves_late_joiners(
     db = tmp_path / "z.db"
     proc = evolver(
         db,
-        "--config",
+        "--run-file",
         str(run_file(tmp_path, generations=8)),
         "--local-workers",
         "2",
@@ -233,7 +233,7 @@ def test_a_bad_run_file_is_refused_at_start_with_the_key(tmp_path, endpoint, tex
     path = tmp_path / "bad.toml"
     path.write_text(text)
     db = tmp_path / "never.db"
-    code, err = finish(evolver(db, "--config", str(path), endpoint=endpoint), timeout=60)
+    code, err = finish(evolver(db, "--run-file", str(path), endpoint=endpoint), timeout=60)
     assert code == 2
     assert expected in err and "Traceback" not in err
     assert not db.exists()
@@ -245,7 +245,7 @@ def test_resume_refuses_a_different_config_and_a_missing_run(tmp_path, endpoint)
     code, err = finish(
         evolver(
             db,
-            "--config",
+            "--run-file",
             str(run_file(tmp_path, generations=2)),
             "--local-workers",
             "1",
@@ -257,7 +257,7 @@ def test_resume_refuses_a_different_config_and_a_missing_run(tmp_path, endpoint)
     assert code == 2 and "population = 30 (the database has 12)" in err
     code, err = finish(evolver(tmp_path / "none.db", "--resume", endpoint=endpoint))
     assert code == 2 and "no such file to resume" in err
-    code, err = finish(evolver(db, "--config", str(run_file(tmp_path)), endpoint=endpoint))
+    code, err = finish(evolver(db, "--run-file", str(run_file(tmp_path)), endpoint=endpoint))
     assert code == 2 and "already holds run" in err
 
 
@@ -270,7 +270,7 @@ def test_resume_refuses_a_run_begun_in_other_physics(tmp_path, endpoint):
     finished without playing a generation again."""
     db = tmp_path / "old.db"
     code, err = finish(
-        evolver(db, "--config", str(run_file(tmp_path, generations=2)), endpoint=endpoint)
+        evolver(db, "--run-file", str(run_file(tmp_path, generations=2)), endpoint=endpoint)
     )
     assert code == 0, err
     (settings_id,) = rows(db, "SELECT settings_id FROM run")[0]
@@ -299,7 +299,7 @@ def test_report_json_matches_the_store(tmp_path, endpoint):
     code, err = finish(
         evolver(
             db,
-            "--config",
+            "--run-file",
             str(run_file(tmp_path, generations=3)),
             "--local-workers",
             "2",
@@ -342,7 +342,7 @@ def test_a_second_evolver_on_the_same_store_is_refused(tmp_path, endpoint, endpo
     db = tmp_path / "one.db"
     first = evolver(
         db,
-        "--config",
+        "--run-file",
         str(run_file(tmp_path, generations=30)),
         "--local-workers",
         "1",
@@ -376,7 +376,7 @@ def test_seeds_open_generation_0_and_each_that_reaches_the_threshold_is_a_candid
     config.write_text(text + "threshold = 0.0\ntrials = 1\nspeeds = [1.0]\nramp = [1.0]\n")
     db = tmp_path / "seeded.db"
     code, err = finish(
-        evolver(db, "--config", str(config), "--local-workers", "2", endpoint=endpoint)
+        evolver(db, "--run-file", str(config), "--local-workers", "2", endpoint=endpoint)
     )
     assert code == 0, err
 

@@ -69,12 +69,12 @@ def test_one_seed_one_run_whatever_the_batches_and_a_late_kill_resumes_exactly(t
     generations and populations (batches and a resume each would show a difference)."""
     whole = tmp_path / "whole.db"
     finished(
-        evolver(whole, endpoint, "--config", str(run_file(tmp_path, 1)), "--local-workers", "2")
+        evolver(whole, endpoint, "--run-file", str(run_file(tmp_path, 1)), "--local-workers", "2")
     )
     assert len(rows(whole, STATS)) == 8
 
     cut = tmp_path / "cut.db"
-    proc = evolver(cut, endpoint, "--config", str(run_file(tmp_path, 3)), "--local-workers", "2")
+    proc = evolver(cut, endpoint, "--run-file", str(run_file(tmp_path, 3)), "--local-workers", "2")
     deadline = time.monotonic() + 300
     while time.monotonic() < deadline:  # kill inside generation 6, some of it stored
         try:

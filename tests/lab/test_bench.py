@@ -37,7 +37,7 @@ def test_the_evaluator_benchmark_prints_its_overhead_and_the_reset_cost():
 
 def test_the_agreement_battery_prints_a_row_per_motion_and_speed(tmp_path):
     none = tmp_path / "none.json"
-    out = run("bench", "agreement", "--speeds", "1", "--evolved", str(none))
+    out = run("bench", "agreement", "--speed", "1", "--evolved", str(none))
     for motion in ("StandInit held", "slow squat", "one leg, held", "sample kick"):
         assert re.search(rf"^{motion}\s+1\.00\s+-/-", out, re.M), out
     assert "reference at 1.00: falls agree 4/4" in out

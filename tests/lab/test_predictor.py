@@ -427,7 +427,14 @@ def test_a_run_gated_by_the_predictor_waits_for_a_model_and_then_heeds_it(
     (tmp_path / "run.toml").write_text(PREDICTED_RUN)
     db = str(tmp_path / "p.db")
     here = ("-e", endpoint)  # the test's session, never a stack that happens to run here
-    run = [str(BIN / "dualsim-evolver"), "run", "--db", db, "--config", str(tmp_path / "run.toml")]
+    run = [
+        str(BIN / "dualsim-evolver"),
+        "run",
+        "--db",
+        db,
+        "--run-file",
+        str(tmp_path / "run.toml"),
+    ]
     done = subprocess.run(
         [*run, "--local-workers", "2", *here, "-l", free_endpoint()],
         capture_output=True,
@@ -444,7 +451,9 @@ def test_a_run_gated_by_the_predictor_waits_for_a_model_and_then_heeds_it(
     lab_cli(*study, *here, "-l", free_endpoint())
     lab_cli("predictor", "--db", db)
     cid = engine_passed[0]["id"]
-    again = json.loads(gate_cli("revalidate", cid, "--db", db, *here, "-l", free_endpoint()))
+    again = json.loads(
+        gate_cli("revalidate", "--candidate", cid, "--db", db, *here, "-l", free_endpoint())
+    )
     (speed,) = again["candidate"]["speeds"]
     assert "stage 2 (predictor): P(transfer) " in speed["reason"], speed
     assert "(predictor model v1)" in speed["reason"]

@@ -92,11 +92,11 @@ def test_an_ablation_plays_each_difference_left_out_as_a_study_of_that_file_woul
     bare = tmp_path / "bare.toml"  # what "without [servo]" should be, written by hand
     bare.write_text(head.format("bare") + contacts)
 
-    refused = lab_cli("ablate", str(own), "--db", str(db), "--speed", "0.4")
+    refused = lab_cli("ablate", "--reality", str(own), "--db", str(db), "--speed", "0.4")
     assert refused.returncode == 2
     assert "--speed 0.4: the gate judges only 0.25, 0.3, 0.5, 1" in refused.stderr
 
-    done = lab_cli("ablate", str(own), "--db", str(db), "--speed", "0.25", "--json")
+    done = lab_cli("ablate", "--reality", str(own), "--db", str(db), "--speed", "0.25", "--json")
     assert done.returncode == 0, done.stderr
     result = json.loads(done.stdout)
     assert (result["reality"], result["repeats"]) == ("my-nao", 1)

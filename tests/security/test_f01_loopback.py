@@ -156,12 +156,12 @@ def test_every_role_started_with_its_defaults_listens_on_loopback_only(tmp_path)
             procs.append(spawn("dualsim-router", "-l", free_endpoint()))
             procs.append(
                 spawn(
-                    *("dualsim-evolver", "run", "--db", "kick.db", "--config", "run.toml"),
+                    *("dualsim-evolver", "run", "--db", "kick.db", "--run-file", "run.toml"),
                     *("--local-workers", "1", "--serve", "-l", evolver_at),
                 )
             )
             procs.append(spawn("dualsim-worker", "--engine", "mujoco", "-e", evolver_at))
-            procs.append(spawn("dualsim-mock-robot", "--listen", naoqi))
+            procs.append(spawn("dualsim-mock-robot", "--naoqi", naoqi))
             procs.append(
                 spawn(
                     *("dualsim-bridge", "--naoqi", naoqi, "--robot", "r1", "--target", "mock"),

@@ -96,7 +96,14 @@ def test_the_gate_cli_refuses_to_write_a_store_an_evolver_holds(store):
     with exclusive(store.path):  # what dualsim-evolver run holds from start to end
         done = subprocess.run(
             [
-                *(str(BIN / "dualsim-gate"), "reject", "c1", "--db", str(store.path)),
+                *(
+                    str(BIN / "dualsim-gate"),
+                    "reject",
+                    "--candidate",
+                    "c1",
+                    "--db",
+                    str(store.path),
+                ),
                 *("-e", free_endpoint(), "-l", free_endpoint()),
             ],
             capture_output=True,

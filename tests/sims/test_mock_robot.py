@@ -343,7 +343,7 @@ def test_the_pybullet_reality_serves_too():
 def test_the_command_serves_naoqi_and_refuses_bad_options(tmp_path):
     url = f"tcp://127.0.0.1:{free_port()}"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "sims.mock_robot.cli", "--listen", url],
+        [sys.executable, "-m", "sims.mock_robot.cli", "--naoqi", url],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
@@ -369,7 +369,7 @@ def test_the_command_serves_naoqi_and_refuses_bad_options(tmp_path):
     for args, message in [
         (["--scenario", str(bad)], "scenario friction"),
         (["--joint-noise", "2"], "--joint-noise must be in"),
-        (["--listen", "tcp://256.1.1.1:1"], "cannot listen"),
+        (["--naoqi", "tcp://256.1.1.1:1"], "cannot listen"),
     ]:
         done = subprocess.run(
             [sys.executable, "-m", "sims.mock_robot.cli", *args], capture_output=True, text=True

@@ -87,7 +87,7 @@ def judged_run(tmp_path_factory: pytest.TempPathFactory) -> JudgedRun:
         sub = session.declare_subscriber(RUN_CANDIDATE.wildcard(run="grun"), on_candidate)
         db = folder / "gate.db"
         proc = start_evolver(
-            db, endpoint, free_endpoint(), "--config", str(config), "--run-id", "grun"
+            db, endpoint, free_endpoint(), "--run-file", str(config), "--run-id", "grun"
         )
         try:
             with judged:

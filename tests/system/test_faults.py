@@ -161,7 +161,7 @@ def survive(
     """Run the evolution, inject the fault after generation 2, finish, record the row.
     ``interrupted``: the fault kills the evolver, so results of the generation it was
     in may be stored beyond those the generations count (at most one population)."""
-    proc = d.evolver("--config", str(d.run_file))
+    proc = d.evolver("--run-file", str(d.run_file))
     d.wait_for_generation(2, proc)
     proc = inject(proc)
     _, err = proc.communicate(timeout=300)

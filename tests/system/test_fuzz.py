@@ -469,7 +469,7 @@ def evolver(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Evolver]:
     db = tmp / "fuzz.db"
     ours, theirs = f"tcp/127.0.0.1:{free_port()}", f"tcp/127.0.0.1:{free_port()}"
     with open_peer(ours) as session:
-        cmd = [str(BIN / "dualsim-evolver"), "run", "--db", str(db), "--config"]
+        cmd = [str(BIN / "dualsim-evolver"), "run", "--db", str(db), "--run-file"]
         cmd += [str(tmp / "run.toml"), "--local-workers", "1", "--run-id", "fz", "--serve"]
         proc = subprocess.Popen(
             [*cmd, "-e", ours, "-l", theirs], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE

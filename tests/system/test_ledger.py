@@ -38,7 +38,7 @@ class Served:
 
     def start(self, resume: bool = False) -> None:
         cmd = [str(BIN / "dualsim-evolver"), "run", "--db", str(self.db)]
-        cmd += ["--resume"] if resume else ["--config", str(self.config)]
+        cmd += ["--resume"] if resume else ["--run-file", str(self.config)]
         cmd += ["--local-workers", "2", "--run-id", "lrun", "--serve"]
         cmd += ["--ticket-key", str(self.stack.key_file), "-e", self.stack.endpoint]
         cmd += ["-l", self.listen]

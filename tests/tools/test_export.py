@@ -46,7 +46,7 @@ def test_export_json_is_the_timeline_sampled_for_angle_interpolation(store_with_
         "json",
         "--speed",
         "0.5",
-        "--seconds",
+        "--episode",
         "2",
     )
     assert proc.returncode == 0, proc.stderr
@@ -96,7 +96,7 @@ def test_an_exported_script_moves_the_mock_robot_through_the_motion(
 ):
     url = f"tcp://127.0.0.1:{free_port()}"
     mock = subprocess.Popen(
-        [str(BIN / "dualsim-mock-robot"), "--listen", url],
+        [str(BIN / "dualsim-mock-robot"), "--naoqi", url],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
@@ -124,7 +124,7 @@ def test_an_exported_script_moves_the_mock_robot_through_the_motion(
                 "naoqi-py",
                 "--speed",
                 "1.0",
-                "--seconds",
+                "--episode",
                 "3.2",
                 "--out",
                 str(script),

@@ -71,7 +71,7 @@ def test_render_writes_an_mp4_every_player_takes(tmp_path):
     proc = subprocess.run(
         [
             *(str(BIN / "dualsim-render"), "--motion", str(motion), "--out", str(out)),
-            *("--fps", "4", "--size", "161", "121", "--engines", "bullet"),
+            *("--fps", "4", "--size", "161", "121", "--engine", "bullet"),
         ],
         capture_output=True,
         text=True,

@@ -541,7 +541,7 @@ def another_mock(*args: str) -> Iterator[str]:
     its NAOqi URL."""
     naoqi = f"tcp://127.0.0.1:{free_port()}"
     mock = subprocess.Popen(
-        [sys.executable, "-m", "sims.mock_robot.cli", "--listen", naoqi, *args],
+        [sys.executable, "-m", "sims.mock_robot.cli", "--naoqi", naoqi, *args],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )

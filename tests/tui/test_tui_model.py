@@ -148,7 +148,7 @@ def test_the_figure_follows_the_joints():
 
 
 def test_command_line():
-    options = parse(["--speed", "0.3", "--run", "r1", "--robot", "nao1", "--operator", "ann"])
+    options = parse(["--speed", "0.3", "--run-id", "r1", "--robot", "nao1", "--operator", "ann"])
     assert (options.speed, options.run, options.robot, options.operator) == (
         0.3,
         "r1",

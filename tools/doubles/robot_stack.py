@@ -188,7 +188,7 @@ class RobotStack:
             self.state = None
 
     def start_mock_process(self) -> None:
-        cmd = [sys.executable, "-m", "sims.mock_robot.cli", "--listen", self.naoqi_url]
+        cmd = [sys.executable, "-m", "sims.mock_robot.cli", "--naoqi", self.naoqi_url]
         cmd += ["--as-nao"] if self.as_nao else []
         self.mock_proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL)
         wait_for(self._reachable, "the mock robot to listen")
