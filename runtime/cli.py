@@ -62,10 +62,11 @@ class Refused(argparse.Action):
     exit 2, as argparse refuses any bad flag. Never silently accepted."""
 
     def __init__(
-        self, option_strings: list[str], dest: str, *, message: str, **kwargs: object
+        self, option_strings: list[str], dest: str, *, message: str, old: str = "", **_: object
     ) -> None:
-        kwargs.pop("nargs", None)
         super().__init__(option_strings, dest=argparse.SUPPRESS, nargs="?", help=argparse.SUPPRESS)
+        #: What is refused: the option (its first spelling), or the positional's name.
+        self.old = old or option_strings[0]
         self.message = message
 
     def __call__(
@@ -97,5 +98,8 @@ def was_positional(parser: argparse.ArgumentParser, name: str, new: str) -> None
     """Refuse the positional ``name`` that is now the option ``new`` (a hidden optional
     positional: so add it after the command's own positionals)."""
     parser.add_argument(
-        f"_old_{name}", action=Refused, message=f"the {name} is now {new} (not a positional)"
+        f"_old_{name}",
+        action=Refused,
+        old=name,
+        message=f"the {name} is now {new} (not a positional)",
     )

@@ -37,7 +37,7 @@ def build_parser() -> argparse.ArgumentParser:
     src.add_argument("--motion", type=Path, help="motion file (format dualsim.motion/1)")
     src.add_argument("--genome", help="416-bit genome as 104 hex digits")
     parser.add_argument(
-        "--scenario", type=Path, help="perturbation file (JSON; see models/scenario.py)"
+        "--scenario", type=Path, help="perturbation file (JSON; see models/task/scenario.py)"
     )
     parser.add_argument(
         "--speed", type=float, default=1.0, help="play slower: 0.5 = half speed (default 1)"
