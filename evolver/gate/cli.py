@@ -1,15 +1,16 @@
 """``dualsim-gate``: the gate from a shell, what an operator does at the robot.
 
-``list`` and ``ledger`` (a robot's executions, falls and joint load) read the run
-store. ``approve``, ``reject`` and ``revalidate`` go to the running evolver over
-Zenoh when it answers, so it stays the only writer; with no evolver running they act
-on the store directly (``revalidate`` then starts local validator workers), holding
-its owner lock, and refuse if an evolver holds it but does not answer. A ticket
-approved without an evolver is honoured only once one serves the run (a bridge asks
-it whether the ticket still stands). ``list --robot NAME`` predicts transfer on that
-robot with the store's predictor, shifted by the robot's own outcomes. Research (the
-study, the ablation, rejudge, the predictor's fitting) is ``dualsim-lab``: those verbs
-here are refused with their new spelling.
+``list`` and ``ledger`` (a robot's executions, falls and joint load) only read the run
+store, so they take no Zenoh flags. ``approve``, ``reject`` and ``revalidate`` (each
+given ``--candidate ID``) go to the running evolver over Zenoh when it answers, so it
+stays the only writer; with no evolver running they act on the store directly
+(``revalidate`` then starts local validator workers), holding its owner lock, and
+refuse if an evolver holds it but does not answer. A ticket approved without an
+evolver is honoured only once one serves the run (a bridge asks it whether the ticket
+still stands). ``list --robot NAME`` predicts transfer on that robot with the store's
+predictor, shifted by the robot's own outcomes. Research (the study, the ablation,
+rejudge, the predictor's fitting) is ``dualsim-lab``: those verbs here are refused
+with their new spelling.
 """
 
 from __future__ import annotations
