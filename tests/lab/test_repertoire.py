@@ -75,7 +75,7 @@ def test_the_repertoire_of_a_real_run_from_the_command_line(tmp_path, endpoint):
     db = tmp_path / "r.db"
     evolved = subprocess.run(
         [
-            *(str(BIN / "dualsim-evolver"), "run", "--db", str(db), "--config", str(run)),
+            *(str(BIN / "dualsim-evolver"), "run", "--db", str(db), "--run-file", str(run)),
             *("--local-workers", "2", "-l", endpoint),
         ],
         capture_output=True,
