@@ -23,7 +23,7 @@ from evolver.store import RunRecord, RunStore, exclusive
 from models.errors import InputError
 from models.gate.tickets import load_or_create_key
 from models.runconfig import RunConfig, differences
-from models.vocab import ENGINES
+from models.vocab import ENGINES, RunState
 from models.wire.keys import RUN_PROGRESS
 from models.wire.telemetry import Progress
 from runtime.cli import run_command
@@ -139,7 +139,7 @@ def _open_run(args: argparse.Namespace, store: RunStore) -> tuple[str, RunConfig
             raise InputError(f"{args.db} holds no run to resume")
         stored = RunConfig.from_dict(record.config)
         changed = _physics_changes(store, record, stored)
-        if changed and record.state != "finished":
+        if changed and record.state != RunState.FINISHED:
             raise InputError(
                 f"{args.db} holds run {record.id}, begun by a dualsim whose physics differ from "
                 f"this one's: {'; '.join(changed)}. Resumed here, it would go on in other worlds "
@@ -185,7 +185,7 @@ def run(args: argparse.Namespace) -> int:
     with exclusive(args.db), RunStore(args.db) as store:
         run_id, config = _open_run(args, store)
         record = store.run()  # _open_run made sure there is one
-        finished = record is not None and record.state == "finished"
+        finished = record is not None and record.state == RunState.FINISHED
         if finished and not args.serve:
             log.info("run %s in %s is already finished", run_id, args.db)
             return 0
@@ -220,7 +220,7 @@ def run(args: argparse.Namespace) -> int:
                 config.generations,
                 args.db,
             )
-            state = "finished"
+            state = RunState.FINISHED
             if not finished:
                 hooks: list[Callable[[Progress], None]] = [
                     daemon.telemetry.publish,
@@ -230,17 +230,19 @@ def run(args: argparse.Namespace) -> int:
                 try:
                     state = Evolution(config, store, daemon.pool, run_id, hooks, stop).run()
                 except PoolError:
-                    store.set_state("failed")
-                    daemon.telemetry.set_state("failed")
+                    store.set_state(RunState.FAILED)
+                    daemon.telemetry.set_state(RunState.FAILED)
                     raise
                 store.set_state(state)
                 daemon.telemetry.set_state(state)
                 log.info("run %s %s", run_id, state)
-                if state == "finished" and not daemon.gate.drain(timeout=args.validation_timeout):
+                if state == RunState.FINISHED and not daemon.gate.drain(
+                    timeout=args.validation_timeout
+                ):
                     log.warning(
                         "validation still running after %.0f s; stopping", args.validation_timeout
                     )
-            if args.serve and state == "finished":
+            if args.serve and state == RunState.FINISHED:
                 log.info("serving status and the gate until interrupted")
                 stop.wait()
     return 0

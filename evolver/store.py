@@ -27,6 +27,7 @@ import numpy as np
 from models.errors import InputError
 from models.motion.genome import N_BITS
 from models.task.episode import Episode
+from models.vocab import RunState
 from models.wire.telemetry import GenerationStats
 
 SCHEMA = """
@@ -181,7 +182,7 @@ class RunStore:
             if db.execute("SELECT COUNT(*) FROM run").fetchone()[0]:
                 raise InputError(f"{self.path} already holds a run")
             db.execute(
-                "INSERT INTO run VALUES (?, ?, ?, ?, ?, ?, 'running')",
+                "INSERT INTO run VALUES (?, ?, ?, ?, ?, ?, ?)",
                 (
                     run_id,
                     time.time(),
@@ -189,6 +190,7 @@ class RunStore:
                     config_id,
                     json.dumps(settings),
                     settings_id,
+                    RunState.RUNNING,
                 ),
             )
             db.execute(

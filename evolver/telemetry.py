@@ -9,6 +9,7 @@ from typing import Any
 
 import zenoh
 
+from models.vocab import RunState
 from models.wire.keys import RUN_PROGRESS, RUN_STATUS
 from models.wire.telemetry import Progress, Status
 from runtime.inbox import answer
@@ -29,7 +30,7 @@ class Telemetry:
         self.run = run
         self._config, self._settings, self._workers = config, settings, workers
         self._history = list(history)
-        self._state = "running"
+        self._state: str = RunState.RUNNING
         self._lock = threading.Lock()
         self._publisher = session.declare_publisher(
             RUN_PROGRESS.build(run=run), congestion_control=zenoh.CongestionControl.BLOCK

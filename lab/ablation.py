@@ -14,7 +14,7 @@ from lab.study import Play, Rate, definition, judge, play
 from models.errors import InputError
 from models.gate.speeds import speed_text
 from models.task.ablation import Ablation
-from models.vocab import Verdict
+from models.vocab import KickOutcome, Verdict
 
 
 def check(gate: Gate, speeds: Sequence[float]) -> None:
@@ -58,7 +58,7 @@ def run_ablation(
 
 
 def _rate(plays: list[Play]) -> Rate:
-    return Rate(sum(p.outcome == "transferred" for p in plays), len(plays))
+    return Rate(sum(p.outcome == KickOutcome.TRANSFERRED for p in plays), len(plays))
 
 
 def _variant(a: Ablation, speed: float, plays: list[Play]) -> dict[str, Any]:

@@ -9,6 +9,8 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import Any
 
+from models.vocab import KickOutcome
+
 #: The validated transfer rate the ceiling is reported for (the issue's must-reach).
 TARGET = 0.9
 
@@ -21,7 +23,7 @@ def candidate_rates(
     out: dict[float, dict[str, tuple[int, int]]] = {}
     for candidate, speed, result in plays:
         h, n = out.setdefault(speed, {}).get(candidate, (0, 0))
-        out[speed][candidate] = (h + (result == "transferred"), n + 1)
+        out[speed][candidate] = (h + (result == KickOutcome.TRANSFERRED), n + 1)
     return out
 
 

@@ -19,7 +19,7 @@ from models.errors import InputError
 from models.gate.lifecycle import PENDING
 from models.gate.speeds import speed_text
 from models.runconfig import RunConfig, differences
-from models.vocab import CandidateState, Verdict
+from models.vocab import CandidateState, RunState, Verdict
 from models.wire.keys import RUN_PROGRESS
 
 #: States a rejudge leaves as they are: an operator's rejection stands, and an execution
@@ -46,7 +46,7 @@ def copy_for(source: RunStore, into: Path, config: RunConfig, actor: str) -> Cop
     record = source.run()
     if record is None:
         raise InputError(f"{source.path} holds no run")
-    if record.state != "finished":
+    if record.state != RunState.FINISHED:
         raise InputError(
             f"run {record.id} in {source.path} is {record.state}, not finished: rejudge its "
             "candidates when its evolution has ended (a copy would go on evolving if resumed)"
@@ -78,7 +78,9 @@ def copy_for(source: RunStore, into: Path, config: RunConfig, actor: str) -> Cop
             if c.state in KEPT:
                 continue
             if c.state not in PENDING:
-                gate.transition(c.id, "validating", REJUDGED, actor, clear_verdict=True)
+                gate.transition(
+                    c.id, CandidateState.VALIDATING, REJUDGED, actor, clear_verdict=True
+                )
             gate.clear_trials(c.id)
     return Copied(run_id, changes, dropped)
 

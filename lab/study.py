@@ -20,10 +20,9 @@ from lab.predictor import by_reality, figures_text
 from models.gate.rules import MIN_KICK_M, TRANSFER_SHARE, outcome
 from models.gate.speeds import SpeedVerdict, speed_text
 from models.task.reality import Reality
-from models.vocab import Verdict
+from models.vocab import KICK_OUTCOMES, KickOutcome, Verdict
 from models.wire.evaluation import EvalItem
 
-OUTCOMES = ("transferred", "no_kick", "fell")
 GROUPS = (Verdict.VALIDATED, Verdict.MARGINAL, Verdict.UNSTABLE)
 
 
@@ -156,7 +155,7 @@ def study_rows(plays: list[Play]) -> list[dict[str, Any]]:
     """Counts per (reality, speed, verdict at that speed) of each outcome."""
     counts: dict[tuple[str, float, str], dict[str, int]] = {}
     for p in plays:
-        cell = counts.setdefault((p.reality, p.speed, p.verdict), dict.fromkeys(OUTCOMES, 0))
+        cell = counts.setdefault((p.reality, p.speed, p.verdict), dict.fromkeys(KICK_OUTCOMES, 0))
         cell[p.outcome] += 1
     return [
         {"reality": r, "speed": s, "verdict": g, **cell}
@@ -170,10 +169,12 @@ def _rates(rows: list[dict[str, Any]]) -> dict[str, Any]:
     def rate(groups: tuple[str, ...]) -> Rate:
         picked = [r for r in rows if r["verdict"] in groups]
         return Rate(
-            sum(r["transferred"] for r in picked), sum(sum(r[o] for o in OUTCOMES) for r in picked)
+            sum(r[KickOutcome.TRANSFERRED] for r in picked),
+            sum(sum(r[o] for o in KICK_OUTCOMES) for r in picked),
         )
 
-    passed, refused = rate(("validated",)), rate(("marginal", "unstable"))
+    passed = rate((Verdict.VALIDATED,))
+    refused = rate((Verdict.MARGINAL, Verdict.UNSTABLE))
     lift = passed.rate / refused.rate if passed.rate is not None and refused.rate else None
     return {"validated": passed.to_dict(), "rejected": refused.to_dict(), "lift": lift}
 
@@ -254,12 +255,13 @@ def format_table(result: dict[str, Any]) -> str:
     lines += [line(p["reality"], speed_text(p["speed"]), p) for p in result["per_reality"]]
     lines += ["", "outcomes per reality, speed and verdict"]
     lines.append(
-        f"  {'reality':<36}{'speed':>6}  {'verdict':<10}" + "".join(f"{o:>12}" for o in OUTCOMES)
+        f"  {'reality':<36}{'speed':>6}  {'verdict':<10}"
+        + "".join(f"{o:>12}" for o in KICK_OUTCOMES)
     )
     for r in result["rows"]:
         lines.append(
             f"  {r['reality']:<36}{speed_text(r['speed']):>6}  {r['verdict']:<10}"
-            + "".join(f"{r[o]:>12}" for o in OUTCOMES)
+            + "".join(f"{r[o]:>12}" for o in KICK_OUTCOMES)
         )
     if result["unjudged_episodes"]:
         lines.append(

@@ -88,7 +88,7 @@ from models.motion.genome import GenomeCoding, from_hex
 from models.tables import table, typed
 from models.task.scenario import Scenario
 from models.task.settings import SimSettings, default_settings
-from models.vocab import ENGINES
+from models.vocab import ENGINES, Engine, StageKind
 from models.wire.evaluation import MAX_REQUEST_STEPS, EvalItem, request_steps
 
 #: The ``[run]`` section's keys.
@@ -121,7 +121,7 @@ class RunConfig:
     seed: int = 0
     population: int = 120
     generations: int = 500
-    engine: str = "bullet"
+    engine: str = Engine.BULLET
     speed: float = 1.0
     settle_s: float = 0.0
     #: Worlds of the gate's envelope each genome also plays in.
@@ -185,7 +185,7 @@ class RunConfig:
         drawn once per run seed from the first gate stage's envelope (centres of mass
         held where the primary engine cannot move them)."""
         envelope = self.gate.stages[0].perturb
-        if self.engine == "bullet":
+        if self.engine == Engine.BULLET:
             envelope = replace(envelope, com_jitter=0.0)
         drawn = (
             envelope.trial(f"evolution/{self.seed}", 0, k)
@@ -311,7 +311,7 @@ def gate_from_dict(section: dict[str, Any]) -> GateConfig:
             {"engine": "str", "kind": "str", "threshold": "float"},
         )
         perturb = dict(table(s.get("perturb", {}), "gate.stages.perturb"))
-        if entry.get("engine") == "bullet":  # PyBullet cannot move centres of mass
+        if entry.get("engine") == Engine.BULLET:  # PyBullet cannot move centres of mass
             perturb.setdefault("com_jitter", 0.0)
         known = _types(Perturbation)
         for key in perturb:
@@ -320,7 +320,7 @@ def gate_from_dict(section: dict[str, Any]) -> GateConfig:
                     f"gate.stages.perturb.{key}: unknown key (known: {', '.join(sorted(known))})"
                 )
         envelope = Perturbation(**perturb)
-        if entry.get("kind") == "predictor" and envelope != Perturbation():
+        if entry.get("kind") == StageKind.PREDICTOR and envelope != Perturbation():
             raise InputError("gate.stages.perturb: a predictor stage plays nothing to perturb")
         stages.append(Stage(**entry, perturb=envelope))
     return GateConfig(**top, thresholds=thresholds, stages=tuple(stages))

@@ -1,5 +1,6 @@
-"""The project's words, each declared once: engines, robot targets, the candidate states of
-the gate's life cycle, the verdicts and the execution states.
+"""The project's words, each declared once: engines, robot targets, the kinds of a gate
+stage, the candidate states of the gate's life cycle, the verdicts, the execution states,
+the outcomes of a kick and the states of an evolution run.
 
 They are ``StrEnum`` s, so a member is its own wire and database form (``Verdict.VALIDATED
 == "validated"``) and messages, tables and the console need no translation.
@@ -23,6 +24,14 @@ class Target(StrEnum):
 
     MOCK = "mock"
     NAO = "nao"
+
+
+class StageKind(StrEnum):
+    """What a gate stage after the primary is: an engine that plays the motion, or the
+    transfer predictor (the store's latest model)."""
+
+    ENGINE = "engine"
+    PREDICTOR = "predictor"
 
 
 class Verdict(StrEnum):
@@ -58,11 +67,37 @@ class CandidateState(StrEnum):
     REJECTED = "rejected"
 
 
+class KickOutcome(StrEnum):
+    """What a kick did where it was played (a study's reality, a robot): it stayed up and
+    moved the ball as far as predicted, it did not, or the robot fell. The one definition
+    is :func:`models.gate.rules.outcome`."""
+
+    TRANSFERRED = "transferred"
+    NO_KICK = "no_kick"
+    FELL = "fell"
+
+
+class RunState(StrEnum):
+    """An evolution run, in its store and in its status: running, then how it ended
+    (``stopped`` early on request, ``finished`` its last generation, or ``failed``)."""
+
+    RUNNING = "running"
+    STOPPED = "stopped"
+    FINISHED = "finished"
+    FAILED = "failed"
+
+
 #: How people write the engines' names.
 ENGINE_NAMES: dict[str, str] = {Engine.BULLET: "PyBullet", Engine.MUJOCO: "MuJoCo"}
-ENGINES: tuple[str, ...] = tuple(Engine)
-TARGETS: tuple[str, ...] = tuple(Target)
-VERDICTS: tuple[str, ...] = tuple(Verdict)
-EXECUTION_STATES: tuple[str, ...] = tuple(ExecutionState)
-FINAL_EXECUTION_STATES: tuple[str, ...] = tuple(s for s in ExecutionState if s != "running")
-CANDIDATE_STATES: tuple[str, ...] = tuple(CandidateState)
+#: Each word set as plain strings, for membership, argparse's choices and messages (a
+#: member's repr would name its class: ``<Engine.BULLET: 'bullet'>``).
+ENGINES: tuple[str, ...] = tuple(e.value for e in Engine)
+TARGETS: tuple[str, ...] = tuple(t.value for t in Target)
+VERDICTS: tuple[str, ...] = tuple(v.value for v in Verdict)
+EXECUTION_STATES: tuple[str, ...] = tuple(s.value for s in ExecutionState)
+FINAL_EXECUTION_STATES: tuple[str, ...] = tuple(
+    s.value for s in ExecutionState if s != ExecutionState.RUNNING
+)
+CANDIDATE_STATES: tuple[str, ...] = tuple(s.value for s in CandidateState)
+KICK_OUTCOMES: tuple[str, ...] = tuple(o.value for o in KickOutcome)
+STAGE_KINDS: tuple[str, ...] = tuple(k.value for k in StageKind)

@@ -36,6 +36,7 @@ from models.errors import InputError
 from models.gate.tickets import PostureTicket, TicketError, UsedNonces, verify
 from models.motion.timeline import Timeline
 from models.robot.joints import JOINT_NAMES
+from models.vocab import ExecutionState
 from models.wire.codec import MessageError
 from models.wire.keys import (
     ROBOT_ESTOP,
@@ -148,7 +149,7 @@ class Bridge(Stopping):
         with self._lock:
             ex, thread = self._current, self._player_thread
         if ex is not None:
-            self._stop(ex, "aborted", "the bridge is shutting down")
+            self._stop(ex, ExecutionState.ABORTED, "the bridge is shutting down")
         if thread is not None:
             thread.join(10)
         self._closed.set()
@@ -315,8 +316,8 @@ class Bridge(Stopping):
         """The execution's thread: play it, stop the robot unless it transferred, wait
         for every stop under way, then report the final outcome."""
         self.player.run(ex)
-        if ex.state != "transferred":
-            self.player.halt(ex.state == "aborted" and self.config.play.relax_on_stop)
+        if ex.state != ExecutionState.TRANSFERRED:
+            self.player.halt(ex.state == ExecutionState.ABORTED and self.config.play.relax_on_stop)
         self.stopper.wait_idle(timeout=5.0)
         self._report(ex, final=True)
         log.info("execution %s: %s %s", ex.id, ex.state, ex.reason)
@@ -341,7 +342,9 @@ class Bridge(Stopping):
                 ex = self._current
             if ex is not None and not ex.finished:
                 if reading is None:
-                    self._stop(ex, "aborted", f"lost the NAOqi link to {self.link.url}")
+                    self._stop(
+                        ex, ExecutionState.ABORTED, f"lost the NAOqi link to {self.link.url}"
+                    )
                 else:
                     ex.record(
                         reading.time,
@@ -352,7 +355,9 @@ class Bridge(Stopping):
                     )
                     if reading.fallen:
                         self._stop(
-                            ex, "fell", f"the robot fell (torso tilt {reading.tilt:.0f} deg)"
+                            ex,
+                            ExecutionState.FELL,
+                            f"the robot fell (torso tilt {reading.tilt:.0f} deg)",
                         )
             self._state_pub.put(self._state(reading, ex, seq))
             seq += 1

@@ -15,6 +15,7 @@ from typing import TypedDict
 import numpy as np
 
 from models.motion.timeline import Timeline
+from models.vocab import ExecutionState
 from models.wire.robot_protocol import Outcome, Summary, Trajectory
 from nao_bridge.safety import clamp
 
@@ -50,7 +51,7 @@ class Execution:
     ticket: str = ""
     #: Monotonic time the motion starts (after any lead-in to StandInit); None before.
     t0: float | None = None
-    state: str = "running"
+    state: str = ExecutionState.RUNNING
     reason: str = ""
     ended_at: float | None = None
     ended: threading.Event = field(default_factory=threading.Event)
@@ -71,7 +72,7 @@ class Execution:
     def finish(self, state: str, reason: str = "") -> bool:
         """Settle the result once: the first cause wins. True if this call settled it."""
         with self._lock:
-            if self.state != "running":
+            if self.state != ExecutionState.RUNNING:
                 return False
             self.state, self.reason = state, reason
             self.ended_at = time.monotonic()
@@ -80,7 +81,7 @@ class Execution:
 
     @property
     def finished(self) -> bool:
-        return self.state != "running"
+        return self.state != ExecutionState.RUNNING
 
     def progress(self, now: float | None = None) -> float:
         if self.t0 is None:
@@ -167,7 +168,7 @@ class Execution:
             motion_hash=self.motion_hash,
             target=self.target,
             speed=self.speed,
-            state=self.state if final else "running",
+            state=self.state if final else ExecutionState.RUNNING,
             progress=self.progress(),
             reason=self.reason if final else "",
             time=time.time(),

@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 from models.files import write_atomic
+from models.vocab import ExecutionState
 from models.wire.codec import MessageError
 from models.wire.robot_protocol import Outcome, Summary
 from nao_bridge.execution import Execution
@@ -66,7 +67,7 @@ class Journal:
                     motion_hash=str(record["motion_hash"]),
                     target=str(record["target"]),
                     speed=float(record["speed"]),
-                    state="aborted",
+                    state=ExecutionState.ABORTED,
                     progress=0.0,
                     reason=f"the bridge stopped during this execution (started {started}); "
                     "reported when it restarted",

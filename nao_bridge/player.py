@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from models.robot.joints import JOINT_NAMES, MAX_VELOCITY, STAND_INIT
+from models.vocab import ExecutionState
 from nao_bridge.execution import Execution
 from nao_bridge.naoqi import LinkDown, NaoqiError, NaoqiLink
 from nao_bridge.reader import Reading
@@ -89,12 +90,12 @@ class Player:
             if not ex.finished:
                 self._settle(ex)
         except LinkDown as exc:
-            ex.finish("aborted", str(exc))
+            ex.finish(ExecutionState.ABORTED, str(exc))
         except NaoqiError as exc:
-            ex.finish("aborted", f"NAOqi refused a call: {exc}")
+            ex.finish(ExecutionState.ABORTED, f"NAOqi refused a call: {exc}")
         except Exception as exc:  # a bridge bug must still stop the robot
             log.exception("execution %s failed", ex.id)
-            ex.finish("aborted", f"bridge error: {type(exc).__name__}: {exc}")
+            ex.finish(ExecutionState.ABORTED, f"bridge error: {type(exc).__name__}: {exc}")
 
     def halt(self, relax: bool = False) -> None:
         """Stop every motion now: killAll (and stopMove, for a posture move), then again
@@ -216,4 +217,4 @@ class Player:
         while not ex.finished and time.monotonic() < until:
             self.watch(ex)
             ex.ended.wait(LOOP_S)
-        ex.finish("transferred")
+        ex.finish(ExecutionState.TRANSFERRED)

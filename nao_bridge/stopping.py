@@ -15,6 +15,7 @@ from collections.abc import Callable
 
 import zenoh
 
+from models.vocab import ExecutionState
 from models.wire.codec import MessageError
 from models.wire.reset import EstopReset, ResetDone
 from models.wire.robot_protocol import EstopAck, Heartbeat, Refused
@@ -46,7 +47,7 @@ class Stopping:
         with self._lock:
             pressed = self.latch.press(reason)
             ex = self._current
-            aborted = ex is not None and ex.finish("aborted", f"e-stop: {reason}")
+            aborted = ex is not None and ex.finish(ExecutionState.ABORTED, f"e-stop: {reason}")
         ack = EstopAck(self.config.robot, aborted, ex.id if aborted and ex is not None else "")
         relax = aborted and self.config.play.relax_on_stop
         self.stopper.request(relax, None if stopped is None else lambda: stopped(ack))
@@ -69,7 +70,7 @@ class Stopping:
         """Finish ``ex`` and have the stopper halt the robot at once."""
         if not ex.finish(state, reason):
             return False
-        self.stopper.request(state == "aborted" and self.config.play.relax_on_stop)
+        self.stopper.request(state == ExecutionState.ABORTED and self.config.play.relax_on_stop)
         return True
 
     def _posture_stop(self) -> Refusal | None:
@@ -91,4 +92,4 @@ class Stopping:
         """The dead-man: no heartbeat for longer than the timeout ends the execution."""
         lost = self.deadman.lost()
         if lost:
-            self._stop(ex, "aborted", lost)
+            self._stop(ex, ExecutionState.ABORTED, lost)

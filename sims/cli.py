@@ -14,7 +14,7 @@ from models.task.episode import Episode
 from models.task.path import min_margin
 from models.task.scenario import Scenario
 from models.task.settings import default_settings
-from models.vocab import ENGINES
+from models.vocab import ENGINES, Engine
 from runtime.cli import run_command
 from sims.task.evaluator import Evaluator
 
@@ -31,7 +31,7 @@ def build_parser() -> argparse.ArgumentParser:
         ),
     )
     parser.add_argument(
-        "--engine", choices=ENGINES, default="bullet", help="physics engine (default: bullet)"
+        "--engine", choices=ENGINES, default=Engine.BULLET, help="physics engine (default: bullet)"
     )
     src = parser.add_mutually_exclusive_group(required=True)
     src.add_argument("--motion", type=Path, help="motion file (format dualsim.motion/1)")

@@ -30,7 +30,7 @@ from models.gate.rules import GateConfig
 from models.gate.speeds import speed_text
 from models.gate.tickets import load_or_create_key
 from models.motion.seeds import shipped_seeds
-from models.vocab import ENGINE_NAMES
+from models.vocab import ENGINE_NAMES, Engine
 from runtime.process import child_env, die_with_parent
 from runtime.zenoh_cli import LOOPBACK_ANY, ZenohOptions, free_port
 
@@ -42,11 +42,11 @@ class DemoSettings:
     population: int = 24
     generations: int = 80
     seed: int = 1
-    engine: str = "bullet"
+    engine: str = Engine.BULLET
     #: Evolve at the speed the robot plays, with a settle second after the motion.
     speed: float = 0.5
     settle_s: float = 1.0
-    validator: str = "mujoco"
+    validator: str = Engine.MUJOCO
     #: Standing still scores 500; 800 needs the ball 0.6 m forward without a fall.
     threshold: float = 800.0
     trials: int = 5

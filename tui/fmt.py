@@ -4,21 +4,21 @@ from __future__ import annotations
 
 from rich.markup import escape
 
-from models.vocab import ENGINE_NAMES
+from models.vocab import ENGINE_NAMES, CandidateState
 from models.wire.candidates import CandidateView
 
-STATE_STYLES = {
-    "validated": "bold green",
-    "approved": "bold cyan",
-    "executing": "bold yellow",
-    "transferred": "green",
-    "marginal": "yellow",
-    "unstable": "red",
-    "fell": "bold red",
-    "aborted": "magenta",
-    "rejected": "dim",
-    "validating": "italic",
-    "evolved": "",
+STATE_STYLES: dict[str, str] = {
+    CandidateState.VALIDATED: "bold green",
+    CandidateState.APPROVED: "bold cyan",
+    CandidateState.EXECUTING: "bold yellow",
+    CandidateState.TRANSFERRED: "green",
+    CandidateState.MARGINAL: "yellow",
+    CandidateState.UNSTABLE: "red",
+    CandidateState.FELL: "bold red",
+    CandidateState.ABORTED: "magenta",
+    CandidateState.REJECTED: "dim",
+    CandidateState.VALIDATING: "italic",
+    CandidateState.EVOLVED: "",
 }
 
 

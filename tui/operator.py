@@ -13,6 +13,7 @@ from textual import work
 
 from models.gate.tickets import Ticket
 from models.motion.keyframes import Motion
+from models.vocab import Target
 from models.wire.candidates import GateRequest
 from models.wire.posture import PostureRequest, PostureTicketRequest
 from models.wire.robot_protocol import ExecuteRequest
@@ -162,7 +163,7 @@ class OperatorActions(_Host):
 
     def _asked_on_a_nao(self, kind: str, question: str, act: Callable[[], object]) -> None:
         """``act`` at once on a mock; on a real NAO only once the operator says yes."""
-        if kind != "nao":
+        if kind != Target.NAO:
             act()
             return
 

@@ -26,6 +26,8 @@ import threading
 import time
 from collections.abc import Callable
 
+from models.vocab import Target
+
 #: A confirmation (a key press or one of its auto-repeats) counts for this long (s).
 PRESENCE_WINDOW_S = 1.0
 #: The key the operator holds (bound in :mod:`tui.app`; said on screen).
@@ -37,7 +39,7 @@ START_WAIT_S = 10.0
 def needs_presence(target: str, hold_on_mock: bool) -> bool:
     """A real NAO always needs a person holding; a mock only when asked (the demo runs
     on one key press, the console-alive dead-man is said on screen)."""
-    return target != "mock" or hold_on_mock
+    return target != Target.MOCK or hold_on_mock
 
 
 class Presence:

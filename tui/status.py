@@ -3,17 +3,18 @@ severe each state looks in the log."""
 
 from __future__ import annotations
 
+from models.vocab import CandidateState
 from tui.model import RobotPicture, RunPicture
 
-_SEVERITY = {
-    "validated": "good",
-    "transferred": "good",
-    "approved": "good",
-    "marginal": "warning",
-    "aborted": "warning",
-    "rejected": "warning",
-    "unstable": "error",
-    "fell": "error",
+_SEVERITY: dict[str, str] = {
+    CandidateState.VALIDATED: "good",
+    CandidateState.TRANSFERRED: "good",
+    CandidateState.APPROVED: "good",
+    CandidateState.MARGINAL: "warning",
+    CandidateState.ABORTED: "warning",
+    CandidateState.REJECTED: "warning",
+    CandidateState.UNSTABLE: "error",
+    CandidateState.FELL: "error",
 }
 
 

@@ -21,7 +21,7 @@ from models.gate.rules import MIN_KICK_M, outcome
 from models.runconfig import RunConfig
 from models.task.episode import Episode
 from models.task.path import disagreement, min_margin
-from models.vocab import ExecutionState, Verdict
+from models.vocab import ExecutionState, KickOutcome, Verdict
 from models.wire.candidates import Trial
 
 #: The features, in the order of a feature vector. ``nan`` where one is not measured
@@ -94,7 +94,7 @@ def speed_features(
     ball = np.array([e.ball_dx for e in perturbed])
     q25, q75 = np.percentile(ball, [25, 75])
     tilts = [e.max_tilt for e in episodes]
-    kicked = [outcome(e, predicted_ball_dx) == "transferred" for e in perturbed]
+    kicked = [outcome(e, predicted_ball_dx) == KickOutcome.TRANSFERRED for e in perturbed]
     nominal = [t.episode for t in trials if t.trial == 0] or episodes
     return (
         speed,
@@ -207,7 +207,7 @@ def samples(
     for row in store.studies(reality):
         v = verdicts.get((row.candidate, row.speed))
         if v is not None:
-            won = outcome(row.episode, v.predicted_ball_dx) == "transferred"
+            won = outcome(row.episode, v.predicted_ball_dx) == KickOutcome.TRANSFERRED
             labelled.append((row.candidate, row.speed, row.reality, won))
     for cid in hashes:
         for x in store.executions(cid):

@@ -15,7 +15,7 @@ from typing import Any
 
 from evolver.gate.tables import GateStore
 from models.robot.joints import JOINT_NAMES
-from models.vocab import FINAL_EXECUTION_STATES
+from models.vocab import FINAL_EXECUTION_STATES, ExecutionState
 
 
 def _peak(values: list[float]) -> tuple[str, float] | None:
@@ -60,7 +60,7 @@ def ledger(store: GateStore, robot: str) -> dict[str, Any]:
                 "peak_current": None if current is None else current[1],
             }
         )
-    falls = Counter(_day(e["started"]) for e in entries if e["outcome"] == "fell")
+    falls = Counter(_day(e["started"]) for e in entries if e["outcome"] == ExecutionState.FELL)
     return {
         "robot": robot,
         "executions": entries,

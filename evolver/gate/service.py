@@ -30,7 +30,7 @@ from models.runconfig import RunConfig
 from models.task.episode import Episode
 from models.task.scenario import Scenario
 from models.task.settings import default_settings
-from models.vocab import CandidateState, Verdict
+from models.vocab import CandidateState, ExecutionState, StageKind, Verdict
 from models.wire.attested import OutcomeAck, TicketCheck, TicketStanding
 from models.wire.candidates import ApproveRequest, CandidateView, robot_ramp
 from models.wire.evaluation import EvalItem
@@ -123,7 +123,7 @@ class Gate:
     def start(self) -> None:
         """Validate, in the background, every candidate not yet through the gate."""
         for c in self.candidates.all():
-            if c.state in ("evolved", "validating"):
+            if c.state in (CandidateState.EVOLVED, CandidateState.VALIDATING):
                 self._queue.put(c.id)
         self._thread = threading.Thread(target=self._run, name="gate-validation", daemon=True)
         self._thread.start()
@@ -148,7 +148,8 @@ class Gate:
         try:
             while not deadline.is_set():
                 if self._queue.empty() and not any(
-                    c.state in ("evolved", "validating") for c in self.candidates.all()
+                    c.state in (CandidateState.EVOLVED, CandidateState.VALIDATING)
+                    for c in self.candidates.all()
                 ):
                     return True
                 deadline.wait(0.1)
@@ -164,9 +165,9 @@ class Gate:
         c = self.candidates.get(cid)
         if c is None:
             raise GateError(f"no candidate {cid!r}")
-        if c.state == "evolved":
-            c = self._move(cid, "validating", "validation started", actor)
-        elif c.state != "validating":
+        if c.state == CandidateState.EVOLVED:
+            c = self._move(cid, CandidateState.VALIDATING, "validation started", actor)
+        elif c.state != CandidateState.VALIDATING:
             return c
         motion, gate = self.motion_of(c.genome), self.config.gate
         primary = self._primary_kick(c)
@@ -177,7 +178,7 @@ class Gate:
             speeds = [s for s in gate.speeds if s not in decided]
             if not speeds:
                 break
-            if stage.kind == "predictor":
+            if stage.kind == StageKind.PREDICTOR:
                 for speed in speeds:
                     decided[speed] = predictor_verdict(
                         self.candidates,
@@ -278,7 +279,7 @@ class Gate:
             raise GateError(why)
         c = self._move(
             c.id,
-            "approved",
+            CandidateState.APPROVED,
             f"approved for {request.target} ({request.robot}) at speed {request.speed}",
             request.operator,
         )
@@ -323,11 +324,13 @@ class Gate:
         """Reject ``cid``; its outstanding tickets are taken back first (even if the
         rejection itself is refused: the operator meant it not to run)."""
         self._revoke(cid, f"{actor} rejected {cid}")
-        return self._move(cid, "rejected", reason or "rejected by the operator", actor)
+        return self._move(cid, CandidateState.REJECTED, reason or "rejected by the operator", actor)
 
     def revalidate(self, cid: str, actor: str) -> Candidate:
         self._revoke(cid, f"{actor} sent {cid} back to validation")
-        c = self._move(cid, "validating", "re-validation requested", actor, clear_verdict=True)
+        c = self._move(
+            cid, CandidateState.VALIDATING, "re-validation requested", actor, clear_verdict=True
+        )
         self.candidates.clear_trials(cid)
         self._queue.put(cid)
         return c
@@ -374,17 +377,19 @@ class Gate:
         candidate, state = o.candidate, o.state
         c = self.candidates.get(candidate)
         cause = f"{robot} {o.execution}: {state}"
-        if state == "fell":
+        if state == ExecutionState.FELL:
             self._revoke(candidate, f"{candidate} fell on {robot} at speed {o.speed:g}")
         if c is None:
             return stored
-        if state == "running" and c.state == "approved":
-            self._move(candidate, "executing", cause, "bridge")
+        if state == ExecutionState.RUNNING and c.state == CandidateState.APPROVED:
+            self._move(candidate, CandidateState.EXECUTING, cause, "bridge")
         elif state in OUTCOMES:
-            if c.state == "approved":
-                self._move(candidate, "executing", f"{robot} {o.execution}: started", "bridge")
+            if c.state == CandidateState.APPROVED:
+                self._move(
+                    candidate, CandidateState.EXECUTING, f"{robot} {o.execution}: started", "bridge"
+                )
             now = self.candidates.get(candidate)
-            if now is not None and now.state == "executing":
+            if now is not None and now.state == CandidateState.EXECUTING:
                 self._move(candidate, state, cause, "bridge")
         return stored
 

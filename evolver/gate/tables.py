@@ -158,14 +158,21 @@ class GateStore(ExecutionTable):
         now = time.time()
         with self.store._tx() as db:
             cur = db.execute(
-                "INSERT OR IGNORE INTO candidates VALUES (?,?,?,?,?,'evolved',NULL,NULL,?,?)",
-                (cid, genome, motion_hash, generation, fitness, now, now),
+                "INSERT OR IGNORE INTO candidates VALUES (?,?,?,?,?,?,NULL,NULL,?,?)",
+                (cid, genome, motion_hash, generation, fitness, CandidateState.EVOLVED, now, now),
             )
             if cur.rowcount:
                 db.execute(
                     "INSERT INTO transitions (candidate, time, from_state, to_state, cause, actor)"
                     " VALUES (?,?,?,?,?,?)",
-                    (cid, now, "", "evolved", f"best of generation {generation}", "evolver"),
+                    (
+                        cid,
+                        now,
+                        "",
+                        CandidateState.EVOLVED,
+                        f"best of generation {generation}",
+                        "evolver",
+                    ),
                 )
             return bool(cur.rowcount)
 

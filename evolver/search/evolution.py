@@ -23,6 +23,7 @@ from models.motion import genome
 from models.runconfig import RunConfig
 from models.task.episode import Episode
 from models.task.scenario import Scenario
+from models.vocab import RunState
 from models.wire.evaluation import EvalItem
 from models.wire.telemetry import GenerationStats, Progress
 
@@ -64,8 +65,8 @@ class Evolution:
         self._scenario_ids = [sc.scenario_id() for sc in self._scenarios]
         self._walls: list[float] = []
 
-    def run(self) -> str:
-        """Run to the last generation; returns "finished" or "stopped"."""
+    def run(self) -> RunState:
+        """Run to the last generation; returns how it ended (finished, or stopped early)."""
         rng = np.random.Generator(np.random.PCG64(self.config.seed))
         checkpoint = self.store.latest_checkpoint()
         if checkpoint is None:
@@ -81,13 +82,13 @@ class Evolution:
             if stored is not None:  # stopped after the last generation, before "finished"
                 log.info("all %d generations are stored", start + 1)
                 self._tell(stored)
-                return "finished"
+                return RunState.FINISHED
             log.info("resuming at generation %d", start)
         for g in range(start, self.config.generations):
             t0 = time.monotonic()
             outcome = self._evaluate(population)
             if outcome is None:
-                return "stopped"
+                return RunState.STOPPED
             fitness, simulated, cached = outcome
             last = g + 1 == self.config.generations
             nxt = None if last else next_generation(population, fitness, self.config.ga, rng)
@@ -109,7 +110,7 @@ class Evolution:
             self._tell(stats)
             if nxt is not None:
                 population = nxt
-        return "finished"
+        return RunState.FINISHED
 
     def _tell(self, stats: GenerationStats) -> None:
         progress = self._progress(stats)

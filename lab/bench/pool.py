@@ -33,6 +33,7 @@ from evolver.store import RunStore
 from models.motion import genome
 from models.runconfig import RunConfig
 from models.task.settings import default_settings
+from models.vocab import Engine
 from models.wire.evaluation import EvalItem
 
 ENDPOINT = "tcp/127.0.0.1:7460"
@@ -52,7 +53,7 @@ def _timed(pool: WorkerPool, items: list[EvalItem]) -> tuple[float, float]:
     t0 = time.perf_counter()
     pool.evaluate(
         items,
-        default_settings("bullet"),
+        default_settings(Engine.BULLET),
         NOMINAL,
         0,
         lambda b: sim.__setitem__(0, sim[0] + sum(e.wall_s for _, e in b.episodes)),
@@ -77,15 +78,15 @@ def main(argv: list[str] | None = None) -> int:
     one_worker_sim = 0.0
     with TemporaryDirectory() as tmp, _session(args.listen) as session:
         log = Path(tmp) / "workers.log"
-        pool = WorkerPool(session, "bullet", timeout_s=120)
-        with LocalWorkers(1, "bullet", args.listen, log, "bench-a"):
+        pool = WorkerPool(session, Engine.BULLET, timeout_s=120)
+        with LocalWorkers(1, Engine.BULLET, args.listen, log, "bench-a"):
             pool.wait_for_workers(1, 60)
             _timed(pool, items[:2])  # warm up
             for rep in range(args.repeats):
                 w, s = _timed(pool, items)
                 wall["pool, 1 worker"] += w
                 one_worker_sim += s
-                with LocalWorkers(1, "bullet", args.listen, log, f"bench-b{rep}"):
+                with LocalWorkers(1, Engine.BULLET, args.listen, log, f"bench-b{rep}"):
                     pool.wait_for_workers(2, 60)
                     _timed(pool, items[:2])
                     wall["pool, 2 workers"] += _timed(pool, items)[0]
@@ -102,10 +103,10 @@ def main(argv: list[str] | None = None) -> int:
         )
         print(f"  2 workers vs 1: {wall['pool, 1 worker'] / wall['pool, 2 workers']:.2f}x")
 
-        config = RunConfig(population=120, generations=args.generations, engine="bullet")
+        config = RunConfig(population=120, generations=args.generations, engine=Engine.BULLET)
         with (
             RunStore(Path(tmp) / "bench.db") as store,
-            LocalWorkers(2, "bullet", args.listen, log, "bench-run"),
+            LocalWorkers(2, Engine.BULLET, args.listen, log, "bench-run"),
         ):
             pool.wait_for_workers(2, 60)
             t0 = time.perf_counter()
@@ -129,17 +130,19 @@ def validation_cost(
     """Primary eval/s of a short evolution with the gate off, then on, twice each."""
     rates: dict[str, list[float]] = {"gate off": [], "gate on": []}
     with (
-        LocalWorkers(2, "bullet", endpoint, log, "cost-p"),
-        LocalWorkers(1, "mujoco", endpoint, log, "cost-v"),
+        LocalWorkers(2, Engine.BULLET, endpoint, log, "cost-p"),
+        LocalWorkers(1, Engine.MUJOCO, endpoint, log, "cost-v"),
     ):
-        pool = WorkerPool(session, "bullet", timeout_s=120)
-        validators = {"mujoco": WorkerPool(session, "mujoco", timeout_s=120)}
+        pool = WorkerPool(session, Engine.BULLET, timeout_s=120)
+        validators: dict[str, WorkerPool] = {
+            Engine.MUJOCO: WorkerPool(session, Engine.MUJOCO, timeout_s=120)
+        }
         pool.wait_for_workers(2, 60)
-        validators["mujoco"].wait_for_workers(1, 60)
+        validators[Engine.MUJOCO].wait_for_workers(1, 60)
         for rep in range(2):
             for name, threshold in (("gate off", 1e9), ("gate on", 0.0)):
                 config = RunConfig(
-                    population=120, generations=generations, engine="bullet", seed=rep
+                    population=120, generations=generations, engine=Engine.BULLET, seed=rep
                 )
                 config = config.with_overrides(gate=replace(config.gate, threshold=threshold))
                 with RunStore(tmp / f"cost-{name[-3:].strip()}-{rep}.db") as store:

@@ -33,12 +33,15 @@ from models.motion.keyframes import Motion
 from models.robot.joints import STAND_INIT
 from models.task.scenario import Scenario
 from models.task.settings import default_settings
+from models.vocab import Engine
 from models.wire.evaluation import EvalItem, EvalReply, EvalRequest
 from runtime.zenoh_cli import free_endpoint
 from sims.task.evaluator import Evaluator
 from tools.doubles.zero_workers import synthetic_episode
 
-ENGINE = "mujoco"  # what the zero-cost workers claim; the protocol needs a real engine's name
+ENGINE: str = (
+    Engine.MUJOCO
+)  # what the zero-cost workers claim; the protocol needs a real engine's name
 SETTINGS = default_settings(ENGINE)
 
 
@@ -187,7 +190,7 @@ def _sizes(text: str) -> list[int]:
 
 def cluster_report(overhead_s: float) -> None:
     """The paper-scale run on 2 cores here and on a lab cluster, with this overhead."""
-    with Evaluator("bullet") as ev:
+    with Evaluator(Engine.BULLET) as ev:
         stand = Motion(np.tile(STAND_INIT, (4, 1)), np.ones(4))
         ev.evaluate(stand)
         standing = min(ev.evaluate(stand).wall_s for _ in range(3))

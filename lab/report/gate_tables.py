@@ -7,8 +7,8 @@ from __future__ import annotations
 from collections import Counter
 
 from evolver.gate.tables import Candidate, GateStore
-from lab.study import OUTCOMES, study_table
-from models.vocab import FINAL_EXECUTION_STATES, VERDICTS
+from lab.study import study_table
+from models.vocab import FINAL_EXECUTION_STATES, KICK_OUTCOMES, VERDICTS, ExecutionState, Target
 
 #: Best first, as the paper's table lists them.
 VERDICTS_BEST_FIRST = tuple(reversed(VERDICTS))
@@ -46,15 +46,15 @@ def gate_table(store: GateStore) -> str:
                     + ("-" if p["lift"] is None else f"{p['lift']:.1f}x")
                     + " |"
                 )
-        lines += ["", "| reality | speed | verdict | " + " | ".join(OUTCOMES) + " |"]
-        lines.append("|---|---|---|" + "---|" * len(OUTCOMES))
+        lines += ["", "| reality | speed | verdict | " + " | ".join(KICK_OUTCOMES) + " |"]
+        lines.append("|---|---|---|" + "---|" * len(KICK_OUTCOMES))
         lines += [
             f"| {r['reality']} | {r['speed']:g} | {r['verdict']} | "
-            + " | ".join(str(r[o]) for o in OUTCOMES)
+            + " | ".join(str(r[o]) for o in KICK_OUTCOMES)
             + " |"
             for r in study["rows"]
         ]
-    for target, name in (("mock", "mock robot"), ("nao", "NAO")):
+    for target, name in ((Target.MOCK, "mock robot"), (Target.NAO, "NAO")):
         rows = [
             (by_id[cid], str(e.state))
             for cid in by_id
@@ -69,7 +69,7 @@ def gate_table(store: GateStore) -> str:
             "| verdict | " + " | ".join(FINAL_EXECUTION_STATES) + " | transfer rate |",
             "|---|" + "---|" * (len(FINAL_EXECUTION_STATES) + 1),
         ]
-        lines += _rows(rows, FINAL_EXECUTION_STATES, "transferred")
+        lines += _rows(rows, FINAL_EXECUTION_STATES, ExecutionState.TRANSFERRED)
     return "\n".join(lines) + "\n"
 
 

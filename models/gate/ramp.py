@@ -15,6 +15,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 from models.gate.speeds import speed_text
+from models.vocab import ExecutionState
 
 _EPS = 1e-9
 
@@ -86,9 +87,9 @@ def position(
         i = _step_of(steps, speed)
         if i < 0:
             continue
-        if state == "transferred" and i == at:
+        if state == ExecutionState.TRANSFERRED and i == at:
             at, why = i + 1, f"transferred at {speed_text(speed)}"
-        elif state == "fell":
+        elif state == ExecutionState.FELL:
             at, why = max(0, min(at, i) - 1), f"fell at {speed_text(speed)}"
     return RampPosition(steps, at, why, tuple(sorted(ramp)))
 

@@ -29,7 +29,7 @@ from models.motion.speed import SETTLE_S
 from models.task.episode import Episode
 from models.task.scenario import MIN_FLOOR_STIFFNESS, Scenario
 from models.task.settings import CONE_MODELS
-from models.vocab import ENGINES, Verdict
+from models.vocab import ENGINES, STAGE_KINDS, Engine, KickOutcome, StageKind, Verdict
 
 
 @dataclass(frozen=True)
@@ -128,12 +128,12 @@ TRANSFER_SHARE = 0.5
 MIN_KICK_M = 0.01
 
 
-def outcome(e: Episode, predicted_ball_dx: float) -> str:
+def outcome(e: Episode, predicted_ball_dx: float) -> KickOutcome:
     """``fell``, ``transferred`` or ``no_kick``: the one definition of a transfer."""
     if e.fell:
-        return "fell"
+        return KickOutcome.FELL
     wanted = max(TRANSFER_SHARE * predicted_ball_dx, MIN_KICK_M)
-    return "transferred" if e.ball_dx >= wanted else "no_kick"
+    return KickOutcome.TRANSFERRED if e.ball_dx >= wanted else KickOutcome.NO_KICK
 
 
 @dataclass(frozen=True)
@@ -152,19 +152,15 @@ class Thresholds:
         number("gate.kick_share", self.kick_share, 0.0, 1.0)
 
 
-#: What a gate stage is: an engine that plays the motion, or the transfer predictor.
-STAGE_KINDS = ("engine", "predictor")
-
-
 @dataclass(frozen=True)
 class Stage:
     """One stage a candidate must pass after the primary: an engine (and its
     perturbations), or, after the engines, the transfer predictor (``kind = "predictor"``:
     the store's latest model must give P(transfer) of at least ``threshold``)."""
 
-    engine: str = "mujoco"
+    engine: str = Engine.MUJOCO
     perturb: Perturbation = field(default_factory=Perturbation)
-    kind: str = "engine"
+    kind: str = StageKind.ENGINE
     threshold: float = 0.5
 
     def __post_init__(self) -> None:
@@ -173,7 +169,7 @@ class Stage:
         number("gate.stages.threshold", self.threshold, 0.0, 1.0)
         if self.engine not in ENGINES:
             raise InputError(f"gate.stages.engine: {self.engine!r} is not one of {ENGINES}")
-        if self.engine == "bullet" and self.perturb.com_jitter:
+        if self.engine == Engine.BULLET and self.perturb.com_jitter:
             raise InputError(
                 "gate.stages.perturb.com_jitter: a PyBullet stage cannot move centres of mass "
                 "(set it to 0 there)"
@@ -210,14 +206,14 @@ class GateConfig:
         integer("gate.validator_workers", self.validator_workers, 0, 256)
         number("gate.ticket_ttl_s", self.ticket_ttl_s, 1.0, MAX_TTL_S)
         number("gate.max_speed", self.max_speed, 0.01, 1.0)
-        if not self.stages or self.stages[0].kind != "engine":
+        if not self.stages or self.stages[0].kind != StageKind.ENGINE:
             raise InputError("gate.stages: the first validation stage must be an engine")
         object.__setattr__(self, "stages", tuple(self.stages))
 
     @property
     def engines(self) -> tuple[str, ...]:
         """The engines the stages play on, each once, in order (the pools to start)."""
-        return tuple(dict.fromkeys(s.engine for s in self.stages if s.kind == "engine"))
+        return tuple(dict.fromkeys(s.engine for s in self.stages if s.kind == StageKind.ENGINE))
 
 
 @dataclass(frozen=True)

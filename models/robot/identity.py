@@ -12,21 +12,22 @@ from __future__ import annotations
 from typing import Any
 
 from models.errors import InputError
+from models.vocab import Target
 
 #: The ALMemory key the mock robot answers "mock" on.
 MOCK_MARK = "Dualsim/Robot"
-MOCK_MARK_VALUE = "mock"
+MOCK_MARK_VALUE: str = Target.MOCK.value  # a plain str: NAOqi carries it
 
 
 class WrongRobot(InputError):
     """The robot on the NAOqi URL is not what the bridge was told it drives."""
 
 
-def kind_of(mark: Any, robot_config: Any) -> str:
+def kind_of(mark: Any, robot_config: Any) -> Target:
     """ "mock" or "nao" from the robot's mark (None: it has none) and its
     getRobotConfig answer (``[keys, values]``); WrongRobot if it is neither."""
     if mark == MOCK_MARK_VALUE:
-        return "mock"
+        return Target.MOCK
     model = ""
     try:
         keys, values = robot_config
@@ -34,7 +35,7 @@ def kind_of(mark: Any, robot_config: Any) -> str:
     except (TypeError, ValueError):
         pass
     if model.lower().startswith("nao"):
-        return "nao"
+        return Target.NAO
     raise WrongRobot(f"the robot is neither the mock robot nor a NAO (model type {model!r})")
 
 

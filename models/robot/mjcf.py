@@ -21,6 +21,7 @@ from models.robot.joints import JOINT_NAMES
 from models.robot.kinematics import rotation_to_quat_wxyz, rpy_to_rotation
 from models.robot.xmlgen import fmt, to_text
 from models.task.settings import SimSettings, default_settings
+from models.vocab import Engine
 
 #: Contact softness (time constant, damping ratio) and impedance of every contact.
 SOLREF = (0.005, 1.0)
@@ -129,7 +130,7 @@ def _defaults(root: ET.Element, settings: SimSettings) -> None:
 
 
 def mjcf(world: World, start: StartPose, settings: SimSettings | None = None) -> str:
-    settings = settings or default_settings("mujoco")
+    settings = settings or default_settings(Engine.MUJOCO)
     body: Body = world.body
     contacts: Contacts = world.contacts
     root = ET.Element("mujoco", model="nao")

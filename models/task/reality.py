@@ -58,18 +58,18 @@ from models.files import load_toml
 from models.tables import typed
 from models.task.scenario import Scenario
 from models.task.settings import SimSettings, default_settings
-from models.vocab import ENGINES
+from models.vocab import ENGINES, Engine
 
 FORMAT = "dualsim.reality/1"
 #: A reality's physics unless its file says otherwise: finer than the evaluators'.
 PHYSICS = {
-    "mujoco": {
+    Engine.MUJOCO: {
         "timestep": 0.001,
         "solver_iterations": 40,
         "friction_cone": "pyramidal",
         "integrator": "implicitfast",
     },
-    "bullet": {"timestep": 0.0025, "solver_iterations": 40, "friction_cone": "pyramidal"},
+    Engine.BULLET: {"timestep": 0.0025, "solver_iterations": 40, "friction_cone": "pyramidal"},
 }
 SECTIONS: dict[str, dict[str, str]] = {
     "servo": {
@@ -162,7 +162,7 @@ class Reality:
             floor_tilt_dir=floor.get("tilt_dir", 0.0),
             seed=top.get("seed", 0),
         )
-        if engine == "bullet" and scenario.com_jitter:
+        if engine == Engine.BULLET and scenario.com_jitter:
             raise InputError("mass.com_jitter: a PyBullet reality cannot move centres of mass")
         noise = {k: sensors.get(k, 0.0) for k in ("joint_noise", "imu_noise")}
         for k, v in noise.items():

@@ -10,7 +10,7 @@ from models.checks import integer, number
 from models.errors import InputError
 from models.ids import content_id
 from models.robot.body import Contacts
-from models.vocab import ENGINES
+from models.vocab import ENGINES, Engine
 
 #: The two friction models every engine has (a pyramid of facets, Coulomb's cone).
 CONE_MODELS = ("pyramidal", "elliptic")
@@ -140,12 +140,12 @@ def _only(data: Any, cls: type, where: str) -> dict[str, Any]:
 def default_settings(engine: str) -> SimSettings:
     """The settings a run uses unless told otherwise: the fastest whose physics stays
     within the documented tolerances of a fine reference (``dualsim-lab bench settings``)."""
-    if engine == "bullet":
-        return SimSettings("bullet", timestep=0.005, solver_iterations=10)
-    if engine == "mujoco":
+    if engine == Engine.BULLET:
+        return SimSettings(Engine.BULLET, timestep=0.005, solver_iterations=10)
+    if engine == Engine.MUJOCO:
         # The elliptic cone is Coulomb's, as PyBullet's implicit cone friction is.
         return SimSettings(
-            "mujoco",
+            Engine.MUJOCO,
             timestep=0.005,
             solver_iterations=20,
             integrator="euler",

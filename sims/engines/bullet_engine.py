@@ -26,6 +26,7 @@ from models.robot.joints import JOINT_NAMES
 from models.robot.urdf import world_urdfs
 from models.task.scenario import Scenario
 from models.task.settings import SimSettings
+from models.vocab import Engine
 from sims.engines.base import CAMERA, Applied, setup
 
 #: Height (m) the bodies are parked at between episodes, far from each other and the floor.
@@ -38,7 +39,7 @@ _ANGLE, _SPEED = operator.itemgetter(0), operator.itemgetter(1)
 
 
 class BulletEngine:
-    name = "bullet"
+    name: str = Engine.BULLET
 
     def __init__(
         self,

@@ -18,13 +18,14 @@ from models.robot.mjcf import (
 )
 from models.task.scenario import Scenario
 from models.task.settings import SimSettings
+from models.vocab import Engine
 from sims.engines.base import CAMERA, Applied, setup
 
 CONES = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}
 
 
 class MujocoEngine:
-    name = "mujoco"
+    name: str = Engine.MUJOCO
 
     def __init__(
         self,

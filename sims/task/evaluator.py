@@ -3,6 +3,7 @@ the worker, the gate and the tools use."""
 
 from __future__ import annotations
 
+from models import vocab
 from models.errors import InputError
 from models.motion.keyframes import Motion
 from models.motion.speed import Playback
@@ -19,13 +20,13 @@ def make_engine(name: str, settings: SimSettings | None = None) -> Engine:
     """Load the world into the named engine (``bullet`` or ``mujoco``)."""
     settings = settings or default_settings(name)
     if settings.engine != name:
-        raise InputError(f"settings are for {settings.engine!r}, not {name!r}")
-    if name == "bullet":
+        raise InputError(f"settings are for '{settings.engine}', not '{name}'")
+    if name == vocab.Engine.BULLET:
         with stdout_to_stderr():
             from sims.engines.bullet_engine import BulletEngine
 
             return BulletEngine(settings)
-    if name == "mujoco":
+    if name == vocab.Engine.MUJOCO:
         from sims.engines.mujoco_engine import MujocoEngine
 
         return MujocoEngine(settings)

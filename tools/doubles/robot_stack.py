@@ -31,6 +31,7 @@ from models.motion.keyframes import Motion
 from models.motion.speed import SETTLE_S, Playback
 from models.robot.joints import JOINT_NAMES, STAND_INIT
 from models.task.reality import reality
+from models.vocab import Target
 from models.wire.attested import OutcomeAck, TicketCheck, TicketStanding
 from models.wire.codec import MessageError
 from models.wire.keys import (
@@ -277,7 +278,7 @@ class RobotStack:
             self.key,
             motion.content_hash(),
             "cand-1",
-            override.pop("target", "mock"),
+            override.pop("target", Target.MOCK),
             playback,
             robot=override.pop("robot", self.robot),
             run=override.pop("run", RUN),
@@ -313,7 +314,7 @@ class RobotStack:
         return Accepted.decode(reply) if ok else Refused.decode(reply)
 
     def execute(
-        self, motion: Motion, speed: float, ticket: Ticket | None = None, target: str = "mock"
+        self, motion: Motion, speed: float, ticket: Ticket | None = None, target: str = Target.MOCK
     ) -> Accepted | Refused:
         ticket = ticket or self.ticket(motion, speed)
         return self.execute_raw(ExecuteRequest(motion, ticket, target, speed).encode())

@@ -21,7 +21,7 @@ import zenoh
 
 from models.errors import InputError
 from models.task.episode import Episode
-from models.vocab import ENGINES
+from models.vocab import ENGINES, Engine
 from models.wire.evaluation import EvalReply, EvalRequest, encode_error
 from models.wire.keys import WORKER_EVAL, WORKER_TOKEN
 from runtime.inbox import answer
@@ -86,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("-n", "--workers", type=int, required=True, help="workers to start")
     parser.add_argument("-e", "--connect", required=True, metavar="ENDPOINT", help="the pool's")
-    parser.add_argument("--engine", choices=ENGINES, default="mujoco", help="engine to claim")
+    parser.add_argument("--engine", choices=ENGINES, default=Engine.MUJOCO, help="engine to claim")
     parser.add_argument("--prefix", default="zero", help="worker ids are <prefix>-<n>")
     args = parser.parse_args(argv)
     workers: list[ZeroCostWorker] = []

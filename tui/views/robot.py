@@ -17,6 +17,7 @@ from textual.widget import Widget
 from textual.widgets import Static
 
 from models.robot.joints import JOINT_NAMES
+from models.vocab import Target
 from models.wire.candidates import CandidateView
 from models.wire.robot_protocol import Outcome, RobotState
 from tui import figure, fmt
@@ -145,7 +146,7 @@ def summary(robot: RobotPicture | None, now: float) -> str:
     if s is None:
         return f"{head} · bridge up · waiting for its state ..."
     silent = robot.silent_for(now)
-    kind = "mock robot" if s.target == "mock" else "[b]real NAO[/]"
+    kind = "mock robot" if s.target == Target.MOCK else "[b]real NAO[/]"
     parts = [f"{head} ({kind}) · bridge up"]
     if silent is not None:
         parts.append(f"[b red]no state for {silent:.0f} s[/]")
@@ -177,7 +178,7 @@ def health(s: RobotState) -> str:
 def controls(robot: RobotPicture | None, running: Outcome | None, c: Controls) -> str:
     target = c.target or "[red]none[/]"
     kind = robot.state.target if robot is not None and robot.state is not None else ""
-    if kind == "nao":
+    if kind == Target.NAO:
         target += " [b red](REAL NAO: asks to confirm)[/]"
     cand = c.candidate
     picked = (

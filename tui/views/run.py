@@ -10,6 +10,7 @@ from textual.containers import Vertical
 from textual.widgets import DataTable, Static
 from textual_plotext import PlotextPlot
 
+from models.vocab import RunState
 from tui import fmt
 from tui.model import RunPicture
 from tui.views import put
@@ -119,5 +120,5 @@ def summary(run: RunPicture, now: float) -> str:
         f"[b green]{p.best:.0f}[/] · mean {p.mean:.0f} · worst {p.worst:.0f} · "
         f"{p.evals_per_s:.1f} eval/s · "
         f"{p.evaluations} evaluated, {p.cached} cached · {p.workers} workers · "
-        f"ETA {fmt.duration(p.eta_s) if run.state == 'running' else '-'}"
+        f"ETA {fmt.duration(p.eta_s) if run.state == RunState.RUNNING else '-'}"
     )
