@@ -3,7 +3,9 @@ stage, the candidate states of the gate's life cycle, the verdicts, the executio
 the outcomes of a kick and the states of an evolution run.
 
 They are ``StrEnum`` s, so a member is its own wire and database form (``Verdict.VALIDATED
-== "validated"``) and messages, tables and the console need no translation.
+== "validated"``) and messages, tables and the console need no translation; its repr is
+its string's too (``'validated'``), so a message that quotes one with ``!r`` reads the
+same whether it was given the member or the string read from a store or a message.
 """
 
 from __future__ import annotations
@@ -11,7 +13,14 @@ from __future__ import annotations
 from enum import StrEnum
 
 
-class Engine(StrEnum):
+class Word(StrEnum):
+    """A word of the vocabulary: the base of every enum below."""
+
+    def __repr__(self) -> str:
+        return repr(self.value)
+
+
+class Engine(Word):
     """Physics engines: PyBullet (primary, as the paper's V-REP/Bullet) and MuJoCo
     (validator, as the paper's Webots/ODE)."""
 
@@ -19,14 +28,14 @@ class Engine(StrEnum):
     MUJOCO = "mujoco"
 
 
-class Target(StrEnum):
+class Target(Word):
     """What a bridge drives: the mock robot or a real NAO."""
 
     MOCK = "mock"
     NAO = "nao"
 
 
-class StageKind(StrEnum):
+class StageKind(Word):
     """What a gate stage after the primary is: an engine that plays the motion, or the
     transfer predictor (the store's latest model)."""
 
@@ -34,7 +43,7 @@ class StageKind(StrEnum):
     PREDICTOR = "predictor"
 
 
-class Verdict(StrEnum):
+class Verdict(Word):
     """The paper's three outcome classes of validation."""
 
     UNSTABLE = "unstable"
@@ -42,7 +51,7 @@ class Verdict(StrEnum):
     VALIDATED = "validated"
 
 
-class ExecutionState(StrEnum):
+class ExecutionState(Word):
     """An execution on a robot: running, then one final state."""
 
     RUNNING = "running"
@@ -51,7 +60,7 @@ class ExecutionState(StrEnum):
     ABORTED = "aborted"
 
 
-class CandidateState(StrEnum):
+class CandidateState(Word):
     """A candidate's place in the gate's life cycle (:mod:`models.gate.lifecycle`)."""
 
     EVOLVED = "evolved"
@@ -67,7 +76,7 @@ class CandidateState(StrEnum):
     REJECTED = "rejected"
 
 
-class KickOutcome(StrEnum):
+class KickOutcome(Word):
     """What a kick did where it was played (a study's reality, a robot): it stayed up and
     moved the ball as far as predicted, it did not, or the robot fell. The one definition
     is :func:`models.gate.rules.outcome`."""
@@ -77,7 +86,7 @@ class KickOutcome(StrEnum):
     FELL = "fell"
 
 
-class RunState(StrEnum):
+class RunState(Word):
     """An evolution run, in its store and in its status: running, then how it ended
     (``stopped`` early on request, ``finished`` its last generation, or ``failed``)."""
 

@@ -20,7 +20,7 @@ def make_engine(name: str, settings: SimSettings | None = None) -> Engine:
     """Load the world into the named engine (``bullet`` or ``mujoco``)."""
     settings = settings or default_settings(name)
     if settings.engine != name:
-        raise InputError(f"settings are for '{settings.engine}', not '{name}'")
+        raise InputError(f"settings are for {settings.engine!r}, not {name!r}")
     if name == vocab.Engine.BULLET:
         with stdout_to_stderr():
             from sims.engines.bullet_engine import BulletEngine
