@@ -19,7 +19,8 @@ from evolver.daemon import Daemon
 from evolver.pool.scheduler import PoolError
 from evolver.progress_bar import ConsoleProgress
 from evolver.search.evolution import Evolution
-from evolver.store import RunRecord, RunStore, exclusive
+from evolver.store import RunRecord, RunStore
+from evolver.store_access import exclusive
 from models.errors import InputError
 from models.gate.tickets import load_or_create_key
 from models.runconfig import RunConfig, differences

@@ -5,25 +5,26 @@ Tables: ``run`` (id, config, engine settings), ``generations`` (statistics),
 produced the next), ``evaluations`` (every episode, keyed by motion content
 hash + engine + settings id + scenario id, which doubles as the cache so no
 motion is simulated twice), and ``audit``. Every write is one transaction, so
-a kill at any moment leaves the file consistent.
+a kill at any moment leaves the file consistent. Other modules keep their tables in
+the same file (the gate's, the predictor's) through :meth:`RunStore.transaction` and
+:meth:`RunStore.snapshot`, never the connection itself.
 """
 
 from __future__ import annotations
 
-import contextlib
-import fcntl
 import json
 import os
 import sqlite3
 import threading
 import time
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import astuple, dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from evolver.store_access import Transaction
 from models.errors import InputError
 from models.motion.genome import N_BITS
 from models.task.episode import Episode
@@ -89,29 +90,6 @@ def unpack_population(blob: bytes) -> np.ndarray:
     return np.unpackbits(rows, axis=1)
 
 
-class StoreLocked(InputError):
-    """Another evolver holds this run store."""
-
-
-@contextlib.contextmanager
-def exclusive(path: Path) -> Iterator[None]:
-    """Hold ``<db>.lock`` for as long as this evolver runs: the store has one writer.
-    The kernel drops the lock when the process ends, however it ends (kill -9 too)."""
-    lock_path = path.with_name(path.name + ".lock")
-    fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o644)
-    try:
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
-            raise StoreLocked(f"{path} is in use by another evolver (pid {holder})") from None
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, str(os.getpid()).encode(), 0)
-        yield
-    finally:
-        os.close(fd)
-
-
 class RunStore:
     """Thread-safe: the pool's threads and the main loop share one connection under a lock."""
 
@@ -124,10 +102,10 @@ class RunStore:
             self._db.execute("PRAGMA synchronous=FULL")
             self._db.execute("PRAGMA busy_timeout=5000")
             self._db.executescript(SCHEMA)  # no write (nor write lock) if the tables exist
-            with self._read() as db:
+            with self.snapshot() as db:
                 row = db.execute("SELECT value FROM meta WHERE key='schema'").fetchone()
             if row is None:
-                with self._tx() as db:
+                with self.transaction() as db:
                     db.execute("INSERT OR IGNORE INTO meta VALUES ('schema', ?)", (SCHEMA_VERSION,))
         except sqlite3.DatabaseError as exc:
             self._db.close()
@@ -138,14 +116,19 @@ class RunStore:
                 f"{self.path}: store schema {row[0]}, this dualsim reads {SCHEMA_VERSION}"
             )
 
-    def _tx(self) -> _Transaction:
-        """A write transaction: SQLite's write lock from its start (BEGIN IMMEDIATE)."""
-        return _Transaction(self._db, self._lock, "BEGIN IMMEDIATE", self.path)
+    def transaction(self) -> Transaction:
+        """A write transaction, ``with store.transaction() as db: db.execute(...)``: all
+        of it or none, with SQLite's write lock from its start (BEGIN IMMEDIATE). For this
+        class and the tables other modules keep in the store (the gate's, the
+        predictor's); StoreBusy if another process holds the lock past the timeout."""
+        return Transaction(self._db, self._lock, "BEGIN IMMEDIATE", self.path)
 
-    def _read(self) -> _Transaction:
-        """A read transaction (BEGIN DEFERRED): one snapshot, without SQLite's write lock,
-        so a reader never waits for a writer (WAL) nor holds one up."""
-        return _Transaction(self._db, self._lock, "BEGIN", self.path)
+    def snapshot(self) -> Transaction:
+        """A read transaction (BEGIN DEFERRED), used as :meth:`transaction` is: one
+        consistent snapshot without SQLite's write lock, so a reader never waits for a
+        writer (WAL) nor holds one up. A statement that writes (CREATE TABLE IF NOT
+        EXISTS of a table not there yet) takes the lock then."""
+        return Transaction(self._db, self._lock, "BEGIN", self.path)
 
     def close(self) -> None:
         self._db.close()
@@ -159,7 +142,7 @@ class RunStore:
     # --- the run ---------------------------------------------------------------
 
     def run(self) -> RunRecord | None:
-        with self._read() as db:
+        with self.snapshot() as db:
             row = db.execute(
                 "SELECT id, config, config_id, settings, settings_id, state FROM run"
             ).fetchone()
@@ -178,7 +161,7 @@ class RunStore:
     ) -> None:
         """``worlds``: the scenario ids evolution plays every genome in, kept so that a
         resume can tell whether this dualsim would go on in the same worlds."""
-        with self._tx() as db:
+        with self.transaction() as db:
             if db.execute("SELECT COUNT(*) FROM run").fetchone()[0]:
                 raise InputError(f"{self.path} already holds a run")
             db.execute(
@@ -202,12 +185,12 @@ class RunStore:
     def evolution_worlds(self) -> list[str] | None:
         """The scenario ids the run's evolution began in (None: a store from before they
         were kept)."""
-        with self._read() as db:
+        with self.snapshot() as db:
             row = db.execute("SELECT value FROM meta WHERE key='evolution_worlds'").fetchone()
         return None if row is None else list(json.loads(row[0]))
 
     def set_state(self, state: str) -> None:
-        with self._tx() as db:
+        with self.transaction() as db:
             db.execute("UPDATE run SET state = ?", (state,))
             _audit(db, "evolver", f"run.{state}", {})
 
@@ -235,7 +218,7 @@ class RunStore:
     def replace_run(self, run_id: str, config: dict, config_id: str, actor: str, why: dict) -> None:
         """Give the run another id and config (a copy re-judged under another gate: its own
         id, so that it and the original can be served at once)."""
-        with self._tx() as db:
+        with self.transaction() as db:
             old = db.execute("SELECT id FROM run").fetchone()
             db.execute(
                 "UPDATE run SET id = ?, config = ?, config_id = ?",
@@ -249,7 +232,7 @@ class RunStore:
     def save_checkpoint(
         self, generation: int, population: np.ndarray, rng_state: Mapping[str, Any]
     ) -> None:
-        with self._tx() as db:
+        with self.transaction() as db:
             _put_checkpoint(db, generation, population, rng_state)
 
     def finish_generation(
@@ -263,7 +246,7 @@ class RunStore:
         Returns the statistics as stored (with the time they were)."""
         g = stats.generation
         stats = replace(stats, finished=time.time())
-        with self._tx() as db:
+        with self.transaction() as db:
             db.execute(
                 f"INSERT INTO generations ({_GENERATION_COLUMNS}) VALUES (?,?,?,?,?,?,?,?,?,?)",
                 astuple(stats),
@@ -277,7 +260,7 @@ class RunStore:
         return stats
 
     def latest_checkpoint(self) -> Checkpoint | None:
-        with self._read() as db:
+        with self.snapshot() as db:
             row = db.execute(
                 "SELECT generation, population, rng_state FROM checkpoints"
                 " ORDER BY generation DESC LIMIT 1"
@@ -287,7 +270,7 @@ class RunStore:
         return Checkpoint(row[0], unpack_population(row[1]), json.loads(row[2]))
 
     def checkpoint_fitness(self, generation: int) -> tuple[np.ndarray, np.ndarray | None]:
-        with self._read() as db:
+        with self.snapshot() as db:
             row = db.execute(
                 "SELECT population, fitness FROM checkpoints WHERE generation = ?", (generation,)
             ).fetchone()
@@ -297,7 +280,7 @@ class RunStore:
         return unpack_population(row[0]), fitness
 
     def generations(self) -> list[GenerationStats]:
-        with self._read() as db:
+        with self.snapshot() as db:
             rows = db.execute(
                 f"SELECT {_GENERATION_COLUMNS} FROM generations ORDER BY generation"
             ).fetchall()
@@ -308,7 +291,7 @@ class RunStore:
     def cached(self, keys: Iterable[EvalKey]) -> dict[EvalKey, Episode]:
         keys = list(keys)
         out = {}
-        with self._read() as db:
+        with self.snapshot() as db:
             for k in keys:
                 row = db.execute(
                     "SELECT episode FROM evaluations"
@@ -323,7 +306,7 @@ class RunStore:
         """Store (key, genome hex, episode, worker) rows; an existing key is kept as it is
         (evaluations are deterministic, so a repeat is the same episode). Returns rows added."""
         added = 0
-        with self._tx() as db:
+        with self.transaction() as db:
             for key, genome_hex, episode, worker in rows:
                 cur = db.execute(
                     "INSERT OR IGNORE INTO evaluations VALUES (?,?,?,?,?,?,?,?)",
@@ -342,14 +325,14 @@ class RunStore:
         return added
 
     def count_evaluations(self) -> int:
-        with self._read() as db:
+        with self.snapshot() as db:
             return db.execute("SELECT COUNT(*) FROM evaluations").fetchone()[0]
 
     def worker_busy(self) -> dict[str, float]:
         """Each worker's share of the run's evaluating time it spent simulating: the wall
         time of its episodes over the span from the first episode's start to the last
         one's storing (how well the pool kept it fed)."""
-        with self._read() as db:
+        with self.snapshot() as db:
             rows = db.execute(
                 "SELECT worker, json_extract(episode, '$.wall_s'), created FROM evaluations"
             ).fetchall()
@@ -362,45 +345,13 @@ class RunStore:
         return {w: b / span for w, b in sorted(busy.items())}
 
     def audit(self, actor: str, event: str, detail: dict[str, Any]) -> None:
-        with self._tx() as db:
+        with self.transaction() as db:
             _audit(db, actor, event, detail)
 
     def audit_log(self) -> list[dict[str, Any]]:
-        with self._read() as db:
+        with self.snapshot() as db:
             rows = db.execute("SELECT time, actor, event, detail FROM audit ORDER BY id").fetchall()
         return [{"time": t, "actor": a, "event": e, "detail": json.loads(d)} for t, a, e, d in rows]
-
-
-class StoreBusy(InputError):
-    """Another connection held the store's write lock longer than the busy timeout."""
-
-
-class _Transaction:
-    """The connection's thread lock and one SQLite transaction; a transaction that cannot
-    begin releases the lock again (else every later store call would wait for ever)."""
-
-    def __init__(
-        self, db: sqlite3.Connection, lock: threading.Lock, begin: str, path: Path
-    ) -> None:
-        self._db, self._lock, self._begin, self._path = db, lock, begin, path
-
-    def __enter__(self) -> sqlite3.Connection:
-        self._lock.acquire()
-        try:
-            self._db.execute(self._begin)
-        except sqlite3.OperationalError as exc:
-            self._lock.release()
-            raise StoreBusy(f"{self._path}: {exc} (another process writes it)") from None
-        except BaseException:
-            self._lock.release()
-            raise
-        return self._db
-
-    def __exit__(self, exc_type, exc, tb) -> None:
-        try:
-            self._db.execute("COMMIT" if exc_type is None else "ROLLBACK")
-        finally:
-            self._lock.release()
 
 
 def _put_checkpoint(

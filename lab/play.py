@@ -16,7 +16,8 @@ from evolver.gate.offline import PoolsAt
 from evolver.gate.service import Gate
 from evolver.gate.tables import GateStore
 from evolver.progress_bar import StudyProgress
-from evolver.store import RunStore, exclusive
+from evolver.store import RunStore
+from evolver.store_access import exclusive
 from lab.ablation import check, format_ablation, run_ablation
 from lab.rejudge import comparison, comparison_text, copy_for, rejudge_all, validated_per_speed
 from lab.study import format_table, play, study_table

@@ -72,7 +72,7 @@ class ExecutionTable:
         final one: a final state is never overwritten (a late "running" must not reopen a
         ramp step a fall closed)."""
         now = time.time()
-        with self.store._tx() as db:
+        with self.store.transaction() as db:
             row = db.execute("SELECT state FROM executions WHERE id = ?", (eid,)).fetchone()
             if row is not None and (row[0] == state or row[0] in FINAL_EXECUTION_STATES):
                 return False
@@ -90,13 +90,13 @@ class ExecutionTable:
 
     def execution_state(self, eid: str) -> str | None:
         """The stored state of execution ``eid`` (None: not stored)."""
-        with self.store._read() as db:
+        with self.store.snapshot() as db:
             row = db.execute("SELECT state FROM executions WHERE id = ?", (eid,)).fetchone()
         return None if row is None else str(row[0])
 
     def execution_of_ticket(self, nonce: str) -> str | None:
         """The execution stored as run on ticket ``nonce`` (None: none)."""
-        with self.store._read() as db:
+        with self.store.snapshot() as db:
             row = db.execute(
                 "SELECT id FROM executions WHERE json_extract(summary, '$.ticket') = ?"
                 " ORDER BY started LIMIT 1",
@@ -106,7 +106,7 @@ class ExecutionTable:
 
     def _rows(self, column: str, value: str) -> list[tuple[Any, ...]]:
         """The executions whose ``column`` (candidate or robot) is ``value``, oldest first."""
-        with self.store._read() as db:
+        with self.store.snapshot() as db:
             return db.execute(
                 f"SELECT {COLUMNS} FROM executions WHERE {column} = ? ORDER BY started, id",
                 (value,),
@@ -119,7 +119,7 @@ class ExecutionTable:
     def robot_executions(self, robot: str) -> list[RobotExecution]:
         """Every execution on ``robot``, oldest first, with its ticket's operator."""
         rows = self._rows("robot", robot)
-        with self.store._read() as db:
+        with self.store.snapshot() as db:
             operators = dict(db.execute("SELECT nonce, operator FROM tickets").fetchall())
         out = []
         for row in rows:
@@ -129,5 +129,5 @@ class ExecutionTable:
 
     def robots(self) -> list[str]:
         """The robots with executions stored."""
-        with self.store._read() as db:
+        with self.store.snapshot() as db:
             return [r[0] for r in db.execute("SELECT DISTINCT robot FROM executions ORDER BY 1")]

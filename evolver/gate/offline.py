@@ -18,7 +18,8 @@ import zenoh
 from evolver.gate.service import Gate
 from evolver.pool.local import local_pools
 from evolver.pool.scheduler import WorkerPool
-from evolver.store import RunStore, StoreLocked, exclusive
+from evolver.store import RunStore
+from evolver.store_access import StoreLocked, exclusive
 from models.errors import InputError
 from models.gate.tickets import load_or_create_key
 from models.runconfig import RunConfig
@@ -51,7 +52,7 @@ def offline_gate(
 @contextlib.contextmanager
 def owned(db: Path, why: str) -> Iterator[None]:
     """Hold the store's owner lock (the one a running evolver holds, see
-    :func:`evolver.store.exclusive`) while this command writes it; refuse if an evolver
+    :func:`evolver.store_access.exclusive`) while this command writes it; refuse if an evolver
     holds it: the store has one writer."""
     try:
         with exclusive(db):

@@ -39,12 +39,12 @@ class StoredModel:
 class ModelStore:
     def __init__(self, store: RunStore) -> None:
         self.store = store
-        with store._read() as db:  # a write only if the table is not there yet
+        with store.snapshot() as db:  # a write only if the table is not there yet
             db.execute(SCHEMA)
 
     def put(self, model: Model, trained_on: dict[str, Any], metrics: dict[str, Any]) -> int:
         """Store a new version; returns its number."""
-        with self.store._tx() as db:
+        with self.store.transaction() as db:
             cur = db.execute(
                 "INSERT INTO predictor_models (created, feature_names, model, trained_on, metrics)"
                 " VALUES (?,?,?,?,?)",
@@ -59,7 +59,7 @@ class ModelStore:
             return int(cur.lastrowid or 0)
 
     def latest(self) -> StoredModel | None:
-        with self.store._read() as db:
+        with self.store.snapshot() as db:
             row = db.execute(
                 "SELECT version, created, model, trained_on, metrics FROM predictor_models"
                 " ORDER BY version DESC LIMIT 1"

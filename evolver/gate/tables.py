@@ -135,10 +135,10 @@ class GateStore(ExecutionTable):
         them; a store already so is only read (a reader must not write a store an
         evolver holds)."""
         self.store = store
-        with store._read() as db:
+        with store.snapshot() as db:
             if _current(db):
                 return
-        with store._tx() as db:
+        with store.transaction() as db:
             for table, column, _ in MIGRATIONS:
                 columns = [r[1] for r in db.execute(f"PRAGMA table_info({table})")]
                 if columns and column not in columns:
@@ -156,7 +156,7 @@ class GateStore(ExecutionTable):
     def add(self, cid: str, genome: str, motion_hash: str, generation: int, fitness: float) -> bool:
         """A new candidate in state ``evolved``; False if this genome already is one."""
         now = time.time()
-        with self.store._tx() as db:
+        with self.store.transaction() as db:
             cur = db.execute(
                 "INSERT OR IGNORE INTO candidates VALUES (?,?,?,?,?,?,NULL,NULL,?,?)",
                 (cid, genome, motion_hash, generation, fitness, CandidateState.EVOLVED, now, now),
@@ -177,7 +177,7 @@ class GateStore(ExecutionTable):
             return bool(cur.rowcount)
 
     def get(self, cid: str) -> Candidate | None:
-        with self.store._read() as db:
+        with self.store.snapshot() as db:
             row = db.execute(
                 "SELECT id, genome, motion_hash, generation, fitness, state, verdict,"
                 " reason FROM candidates WHERE id = ?",
@@ -186,7 +186,7 @@ class GateStore(ExecutionTable):
         return None if row is None else Candidate(*row)
 
     def all(self) -> list[Candidate]:
-        with self.store._read() as db:
+        with self.store.snapshot() as db:
             rows = db.execute(
                 "SELECT id, genome, motion_hash, generation, fitness, state, verdict,"
                 " reason FROM candidates ORDER BY generation, id"
@@ -205,7 +205,7 @@ class GateStore(ExecutionTable):
         """Move a candidate, checked against the state machine, recorded with time, cause
         and actor, in one transaction (a refused transition changes nothing)."""
         now = time.time()
-        with self.store._tx() as db:
+        with self.store.transaction() as db:
             row = db.execute(
                 "SELECT state, verdict FROM candidates WHERE id = ?", (cid,)
             ).fetchone()
@@ -238,7 +238,7 @@ class GateStore(ExecutionTable):
         engine: str,
         trials: list[tuple[dict[str, Any], Episode]],
     ) -> None:
-        with self.store._tx() as db:
+        with self.store.transaction() as db:
             db.execute(
                 "DELETE FROM trials WHERE candidate = ? AND stage = ? AND speed = ?",
                 (cid, stage, speed),
@@ -253,12 +253,12 @@ class GateStore(ExecutionTable):
 
     def clear_trials(self, cid: str) -> None:
         """Forget a candidate's trials and verdicts per speed (before validating again)."""
-        with self.store._tx() as db:
+        with self.store.transaction() as db:
             db.execute("DELETE FROM trials WHERE candidate = ?", (cid,))
             db.execute("DELETE FROM speed_verdicts WHERE candidate = ?", (cid,))
 
     def trials(self, cid: str) -> tuple[Trial, ...]:
-        with self.store._read() as db:
+        with self.store.snapshot() as db:
             rows = db.execute(
                 "SELECT stage, trial, engine, scenario, episode, speed FROM trials"
                 " WHERE candidate = ? ORDER BY stage, speed, trial",
@@ -277,14 +277,14 @@ class GateStore(ExecutionTable):
         )
 
     def put_speed(self, cid: str, v: SpeedVerdict) -> None:
-        with self.store._tx() as db:
+        with self.store.transaction() as db:
             db.execute(
                 "INSERT OR REPLACE INTO speed_verdicts VALUES (?,?,?,?,?,?)",
                 (cid, v.speed, v.verdict, v.reason, v.reference_fitness, v.predicted_ball_dx),
             )
 
     def speeds(self, cid: str) -> tuple[SpeedVerdict, ...]:
-        with self.store._read() as db:
+        with self.store.snapshot() as db:
             rows = db.execute(
                 "SELECT speed, verdict, reason, reference_fitness, predicted_ball_dx"
                 " FROM speed_verdicts WHERE candidate = ? ORDER BY speed",
@@ -293,7 +293,7 @@ class GateStore(ExecutionTable):
         return tuple(SpeedVerdict(s, Verdict(v), r, f, b) for s, v, r, f, b in rows)
 
     def history(self, cid: str) -> tuple[Transition, ...]:
-        with self.store._read() as db:
+        with self.store.snapshot() as db:
             rows = db.execute(
                 "SELECT time, from_state, to_state, cause, actor FROM transitions"
                 " WHERE candidate = ? ORDER BY id",
@@ -302,7 +302,7 @@ class GateStore(ExecutionTable):
         return tuple(Transition(t, f, CandidateState(to), c, a) for t, f, to, c, a in rows)
 
     def put_ticket(self, ticket: Ticket, operator: str) -> None:
-        with self.store._tx() as db:
+        with self.store.transaction() as db:
             db.execute(
                 "INSERT INTO tickets VALUES (?,?,?,?,?,?,?,?,NULL)",
                 (
@@ -319,7 +319,7 @@ class GateStore(ExecutionTable):
 
     def revoke_tickets(self, cid: str, why: str) -> int:
         """Take back every ticket of ``cid`` still outstanding; returns how many."""
-        with self.store._tx() as db:
+        with self.store.transaction() as db:
             return db.execute(
                 "UPDATE tickets SET revoked = ? WHERE candidate = ? AND revoked IS NULL"
                 " AND expires > ?",
@@ -327,7 +327,7 @@ class GateStore(ExecutionTable):
             ).rowcount
 
     def ticket(self, nonce: str) -> IssuedTicket | None:
-        with self.store._read() as db:
+        with self.store.snapshot() as db:
             row = db.execute(
                 "SELECT nonce, candidate, target, robot, speed, expires, revoked FROM tickets"
                 " WHERE nonce = ?",
@@ -339,7 +339,7 @@ class GateStore(ExecutionTable):
         """Store a study's plays; they replace every earlier play of the same candidate on
         the same reality at the same speed (a study run again with fewer repeats leaves
         none of the old ones behind)."""
-        with self.store._tx() as db:
+        with self.store.transaction() as db:
             db.executemany(
                 "DELETE FROM studies WHERE candidate = ? AND reality = ? AND speed = ?",
                 sorted({(r.candidate, r.reality, r.speed) for r in rows}),
@@ -362,13 +362,13 @@ class GateStore(ExecutionTable):
     def clear_studies(self) -> int:
         """Forget every study play (they were played under another gate's settle);
         returns how many there were."""
-        with self.store._tx() as db:
+        with self.store.transaction() as db:
             return db.execute("DELETE FROM studies").rowcount
 
     def studies(self, reality: str | None = None) -> list[StudyRow]:
         """Every study play, or only those on ``reality``."""
         where, args = ("WHERE reality = ?", (reality,)) if reality is not None else ("", ())
-        with self.store._read() as db:
+        with self.store.snapshot() as db:
             rows = db.execute(
                 f"SELECT candidate, reality, speed, repeat, episode FROM studies {where}"
                 " ORDER BY reality, speed, candidate, repeat",

@@ -28,7 +28,8 @@ from evolver.gate.predictor_stage import predictor_verdict
 from evolver.gate.predictor_store import ModelStore, predictions
 from evolver.gate.tables import GateStore, StudyRow
 from evolver.search.evolution import nominal_key
-from evolver.store import RunStore, exclusive
+from evolver.store import RunStore
+from evolver.store_access import exclusive
 from lab.cli import main as lab_main
 from lab.predictor import by_reality, by_run, fit, reality_blind_ceiling
 from lab.robot_offset import by_reality_after

@@ -20,7 +20,8 @@ from typing import Any
 import pytest
 
 from evolver.gate.tables import GateStore
-from evolver.store import RunStore, exclusive
+from evolver.store import RunStore
+from evolver.store_access import exclusive
 from models.motion import genome
 from models.runconfig import RunConfig
 from runtime.zenoh_cli import free_endpoint
