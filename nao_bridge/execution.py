@@ -16,7 +16,8 @@ import numpy as np
 
 from models.motion.timeline import Timeline
 from models.vocab import ExecutionState
-from models.wire.robot_protocol import Outcome, Summary, Trajectory
+from models.wire.robot_protocol import Outcome
+from models.wire.tracking import Summary, Trajectory
 from nao_bridge.safety import clamp
 
 #: The outcome's trajectory is decimated to about this rate (Hz).

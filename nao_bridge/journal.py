@@ -16,7 +16,8 @@ from pathlib import Path
 from models.files import write_atomic
 from models.vocab import ExecutionState
 from models.wire.codec import MessageError
-from models.wire.robot_protocol import Outcome, Summary
+from models.wire.robot_protocol import Outcome
+from models.wire.tracking import Summary
 from nao_bridge.execution import Execution
 
 log = logging.getLogger("bridge")

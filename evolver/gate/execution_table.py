@@ -10,9 +10,9 @@ from typing import Any
 
 from evolver.store import RunStore
 from models.vocab import FINAL_EXECUTION_STATES, ExecutionState, Target
-from models.wire.candidates import ExecutionRecord, summary_parts
+from models.wire.candidate_records import ExecutionRecord, summary_parts
 from models.wire.codec import Fields, MessageError
-from models.wire.robot_protocol import Summary
+from models.wire.tracking import Summary
 
 COLUMNS = "id, candidate, robot, target, speed, state, summary, started"
 

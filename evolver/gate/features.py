@@ -22,7 +22,7 @@ from models.runconfig import RunConfig
 from models.task.episode import Episode
 from models.task.path import disagreement, min_margin
 from models.vocab import ExecutionState, KickOutcome, Verdict
-from models.wire.candidates import Trial
+from models.wire.candidate_records import Trial
 
 #: The features, in the order of a feature vector. ``nan`` where one is not measured
 #: (the primary's play is stored only at the speed evolution played); the model fills
@@ -72,7 +72,7 @@ def _ratio(top: float, bottom: float) -> float:
 
 def _primary_nominal(store: GateStore, config: RunConfig | None, c: Candidate) -> Episode | None:
     """The primary engine's unperturbed play of the candidate, when evolution stored one
-    with the gate's settle (as :meth:`evolver.gate.service.Gate._primary_kick` reads it)."""
+    with the gate's settle (as :meth:`evolver.gate.validation.Validation.primary_kick` reads it)."""
     if config is None or config.settle_s != config.gate.settle_s:
         return None
     key = nominal_key(config, c.motion_hash)

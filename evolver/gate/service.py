@@ -13,27 +13,21 @@ from collections.abc import Callable
 from typing import Any
 
 from evolver.gate.posture_grant import grant_posture
-from evolver.gate.predictor_stage import predictor_verdict
 from evolver.gate.tables import Candidate, GateStore
+from evolver.gate.validation import Validation
 from evolver.pool.scheduler import PoolStopped, WorkerPool
-from evolver.search.evolution import nominal_key
 from evolver.store import RunStore
 from models.gate import ramp
 from models.gate.lifecycle import OUTCOMES, GateError
-from models.gate.rules import classify
-from models.gate.speeds import SpeedVerdict, refuse_speed, summary
+from models.gate.speeds import refuse_speed
 from models.gate.tickets import PostureTicket, Ticket, sign
 from models.motion import genome
 from models.motion.keyframes import Motion
 from models.motion.speed import Playback
 from models.runconfig import RunConfig
-from models.task.episode import Episode
-from models.task.scenario import Scenario
-from models.task.settings import default_settings
-from models.vocab import CandidateState, ExecutionState, StageKind, Verdict
+from models.vocab import CandidateState, ExecutionState, Verdict
 from models.wire.attested import OutcomeAck, TicketCheck, TicketStanding
 from models.wire.candidates import ApproveRequest, CandidateView, robot_ramp
-from models.wire.evaluation import EvalItem
 from models.wire.posture import PostureTicketRequest
 from models.wire.robot_protocol import Outcome
 from models.wire.telemetry import Progress
@@ -60,6 +54,7 @@ class Gate:
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._episode_s = config.sim_settings().episode_s
+        self._validation = Validation(self.candidates, store, config, pools, self._stop)
 
     # --- candidates ----------------------------------------------------------------
 
@@ -158,10 +153,8 @@ class Gate:
             timer.cancel()
 
     def validate(self, cid: str, actor: str = "evolver") -> Candidate:
-        """Every stage plays the motion at each speed still open: unperturbed (trial 0),
-        then under K perturbations. A speed's verdict is the first stage's that is not
-        ``validated`` (or ``validated`` after the last); the candidate's is the best over
-        its speeds, so it can be approved only where it passed."""
+        """Validate ``cid`` (:meth:`evolver.gate.validation.Validation.judge`): evolved,
+        then validating, then its verdict; a candidate past validation is left as it is."""
         c = self.candidates.get(cid)
         if c is None:
             raise GateError(f"no candidate {cid!r}")
@@ -169,99 +162,8 @@ class Gate:
             c = self._move(cid, CandidateState.VALIDATING, "validation started", actor)
         elif c.state != CandidateState.VALIDATING:
             return c
-        motion, gate = self.motion_of(c.genome), self.config.gate
-        primary = self._primary_kick(c)
-        reference: dict[float, float] = {}
-        nominal_dx: dict[float, float] = {}
-        decided: dict[float, SpeedVerdict] = {}
-        for index, stage in enumerate(gate.stages):
-            speeds = [s for s in gate.speeds if s not in decided]
-            if not speeds:
-                break
-            if stage.kind == StageKind.PREDICTOR:
-                for speed in speeds:
-                    decided[speed] = predictor_verdict(
-                        self.candidates,
-                        c,
-                        speed,
-                        stage,
-                        f"stage {index + 1} (predictor)",
-                        reference[speed],
-                        nominal_dx[speed],
-                    )
-                    self.candidates.put_speed(cid, decided[speed])
-                continue
-            where = f"stage {index + 1} ({stage.engine})"
-            scenarios = [Scenario()] + [
-                stage.perturb.trial(cid, index, k) for k in range(1, gate.thresholds.trials + 1)
-            ]
-            played = self._trials(stage.engine, motion, scenarios, speeds)
-            last = index + 1 == len(gate.stages)
-            for speed, episodes in zip(speeds, played, strict=True):
-                self.candidates.put_trials(
-                    cid,
-                    index,
-                    speed,
-                    stage.engine,
-                    [(sc.to_dict(), e) for sc, e in zip(scenarios, episodes, strict=True)],
-                )
-                reference.setdefault(speed, self._reference(c, speed, episodes[0]))
-                nominal_dx[speed] = episodes[0].ball_dx
-                v = classify(
-                    reference[speed],
-                    episodes,
-                    gate.thresholds,
-                    episodes[0].ball_dx,
-                    primary.get(speed),
-                )
-                if v.verdict != Verdict.VALIDATED or last:
-                    decided[speed] = SpeedVerdict(
-                        speed,
-                        v.verdict,
-                        f"{where}: {v.reason}",
-                        reference[speed],
-                        episodes[0].ball_dx,
-                    )
-                    self.candidates.put_speed(cid, decided[speed])
-        verdict, reason = summary(list(decided.values()))
-        log.info("%s: %s (%s)", cid, verdict, reason)
+        verdict, reason = self._validation.judge(c, self.motion_of(c.genome))
         return self._move(cid, verdict, reason, actor, verdict=verdict)
-
-    def _primary_kick(self, c: Candidate) -> dict[float, float]:
-        """The primary engine's ball travel per speed, where evolution played the motion:
-        its stored nominal episode at the run's own speed (when the settle matches)."""
-        if self.config.settle_s != self.config.gate.settle_s:
-            return {}
-        key = nominal_key(self.config, c.motion_hash)
-        played = self._store.cached({key}).get(key)
-        return {} if played is None else {self.config.speed: played.ball_dx}
-
-    def _reference(self, c: Candidate, speed: float, nominal: Episode) -> float:
-        """The fitness trials at ``speed`` must hold: the primary's own where evolution
-        played at that speed, else the first stage's unperturbed play."""
-        if (speed, self.config.gate.settle_s) == (self.config.speed, self.config.settle_s):
-            return c.fitness
-        return nominal.fitness
-
-    def _trials(
-        self, engine: str, motion: Motion, scenarios: list[Scenario], speeds: list[float]
-    ) -> list[list[Episode]]:
-        """Each scenario at each speed, one item per worker request; per speed, in order."""
-        pool = self._pools.get(engine)
-        if pool is None:
-            raise GateError(f"no {engine} workers for validation")
-        settings = default_settings(engine).with_(episode_s=self._episode_s)
-        settle = self.config.gate.settle_s
-        items = [
-            EvalItem(len(scenarios) * i + k, motion=motion, scenario=sc, speed=s, settle_s=settle)
-            for i, s in enumerate(speeds)
-            for k, sc in enumerate(scenarios)
-        ]
-        results = pool.evaluate(items, settings, Scenario(), batch_size=1, stop=self._stop)
-        return [
-            [results[len(scenarios) * i + k][0] for k in range(len(scenarios))]
-            for i in range(len(speeds))
-        ]
 
     # --- operator decisions --------------------------------------------------------
 

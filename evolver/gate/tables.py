@@ -27,7 +27,7 @@ from models.runconfig import RunConfig
 from models.task.episode import Episode
 from models.task.scenario import Scenario
 from models.vocab import CandidateState, Engine, Verdict
-from models.wire.candidates import Transition, Trial
+from models.wire.candidate_records import Transition, Trial
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS candidates (

@@ -25,7 +25,8 @@ import qi.logging
 from models.motion.keyframes import sample_kick
 from models.wire.robot_protocol import Accepted
 from sims.mock_robot.cli import exit_now
-from tools.doubles.robot_stack import RobotStack, arm_swing, wait_for
+from tools.doubles.motions import arm_swing
+from tools.doubles.robot_stack import RobotStack, wait_for
 from tools.doubles.stop_timing import STANDSTILL, stop_timing
 
 MOVING = 0.5

@@ -17,13 +17,14 @@ A :class:`CandidateView` is::
                      "summary": Summary + {"reason", "progress"}}],
      "history": [{"time", "from" ("" for the first), "to", "cause", "actor"}]}
 
-Decoding checks every field and names the one that is wrong.
+Decoding checks every field and names the one that is wrong. The view's parts (trials,
+executions, transitions) are in :mod:`models.wire.candidate_records`.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from typing import Any, TypeVar
 
 from models.checks import number, text
@@ -33,22 +34,15 @@ from models.gate.ramp import position as ramp_position
 from models.gate.speeds import SpeedVerdict
 from models.gate.tickets import Ticket
 from models.motion.keyframes import Motion
-from models.task.episode import Episode
-from models.task.scenario import Scenario
 from models.vocab import (
     CANDIDATE_STATES,
-    ENGINES,
-    EXECUTION_STATES,
     TARGETS,
     VERDICTS,
     CandidateState,
-    Engine,
-    ExecutionState,
-    Target,
     Verdict,
 )
+from models.wire.candidate_records import ExecutionRecord, Transition, Trial, built, choice, nested
 from models.wire.codec import Fields, MessageError, brief, pack, unpack
-from models.wire.robot_protocol import Summary
 
 GATE_VERBS = ("list", "approve", "reject", "revalidate")
 #: The most candidates, trials, executions or transitions one view or listing carries.
@@ -126,148 +120,6 @@ class GateRequest:
         if verb == "approve":
             request.approval()
         return request
-
-
-def _choice(f: Fields, name: str, options: tuple[str, ...], kind: Callable[[str], T]) -> T:
-    value = f.str(name, 50)
-    if value not in options:
-        raise MessageError(f"{f.where}: field {name!r} = {brief(value)} is not one of {options}")
-    return kind(value)
-
-
-def _nested(f: Fields, name: str, build: Callable[[Any], T]) -> T:
-    """A map field turned into a kernel value whose own checks raise InputError."""
-    return _build(f"{f.where}.{name}", f.map(name).data, build)
-
-
-def _build(where: str, data: Any, build: Callable[[Any], T]) -> T:
-    try:
-        return build(data)
-    except MessageError:
-        raise
-    except InputError as exc:
-        raise MessageError(f"{where}: {exc}") from None
-    except Exception as exc:  # whatever a foreign map makes a parser trip on
-        raise MessageError(f"{where}: unreadable ({type(exc).__name__})") from None
-
-
-@dataclass(frozen=True)
-class Trial:
-    """One validation trial: the stage (0 = first after the primary), the speed it was
-    played at, its scenario (trial 0 is the stage's unperturbed one) and the episode the
-    stage's engine played."""
-
-    stage: int
-    trial: int
-    engine: Engine
-    scenario: Scenario
-    episode: Episode
-    speed: float = 1.0
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "stage": self.stage,
-            "trial": self.trial,
-            "speed": self.speed,
-            "engine": self.engine,
-            "scenario": self.scenario.to_dict(),
-            "episode": self.episode.to_dict(),
-        }
-
-    @classmethod
-    def from_fields(cls, f: Fields) -> Trial:
-        return cls(
-            stage=f.int("stage", 0, 1000),
-            trial=f.int("trial", 0, 10_000),
-            speed=f.float("speed", 1e-3, 1.0) if f.optional("speed") else 1.0,
-            engine=_choice(f, "engine", ENGINES, Engine),
-            scenario=_nested(f, "scenario", Scenario.from_dict),
-            episode=_nested(f, "episode", Episode.from_dict),
-        )
-
-
-@dataclass(frozen=True)
-class ExecutionRecord:
-    """One execution of the candidate on a robot, as the evolver stored its outcome."""
-
-    id: str
-    robot: str
-    target: Target
-    speed: float
-    state: ExecutionState
-    started: float
-    #: Why it fell or was aborted ("" otherwise), and how far it got (0..1).
-    reason: str = ""
-    progress: float = 0.0
-    summary: Summary = field(default_factory=Summary)
-
-    def to_dict(self) -> dict[str, Any]:
-        summary = self.summary.to_dict() | {"reason": self.reason, "progress": self.progress}
-        return {
-            "id": self.id,
-            "robot": self.robot,
-            "target": self.target,
-            "speed": self.speed,
-            "state": self.state,
-            "started": self.started,
-            "summary": summary,
-        }
-
-    @classmethod
-    def from_fields(cls, f: Fields) -> ExecutionRecord:
-        return cls(
-            id=f.str("id", 200),
-            robot=f.str("robot", 200),
-            target=_choice(f, "target", TARGETS, Target),
-            speed=f.float("speed", 0.0, 1.0),
-            state=_choice(f, "state", EXECUTION_STATES, ExecutionState),
-            started=f.float("started", 0.0),
-            **summary_parts(f.map("summary")),
-        )
-
-
-def summary_parts(s: Fields) -> dict[str, Any]:
-    """An execution's ``reason``, ``progress`` and ``summary`` from its summary map (the
-    first two optional), as :class:`ExecutionRecord` takes them."""
-    return {
-        "reason": s.str("reason") if s.optional("reason") else "",
-        "progress": s.float("progress", 0.0, 1.0) if s.optional("progress") else 0.0,
-        "summary": Summary.from_fields(s),
-    }
-
-
-@dataclass(frozen=True)
-class Transition:
-    """One step of the candidate's life cycle, with its time, cause and actor."""
-
-    time: float
-    #: The state before ("" for the first, when the candidate was made).
-    source: str
-    to: CandidateState
-    cause: str
-    actor: str
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "time": self.time,
-            "from": self.source,
-            "to": self.to,
-            "cause": self.cause,
-            "actor": self.actor,
-        }
-
-    @classmethod
-    def from_fields(cls, f: Fields) -> Transition:
-        source = f.str("from", 50)
-        if source and source not in CANDIDATE_STATES:
-            raise MessageError(f"{f.where}: field 'from' = {brief(source)} is not a state")
-        return cls(
-            time=f.float("time", 0.0),
-            source=source,
-            to=_choice(f, "to", CANDIDATE_STATES, CandidateState),
-            cause=f.str("cause"),
-            actor=f.str("actor", 200),
-        )
 
 
 def validated_speeds(speeds: Sequence[SpeedVerdict]) -> tuple[float, ...]:
@@ -359,15 +211,15 @@ class CandidateView:
         reason = f.data.get("reason")
         return cls(
             id=f.str("id", 200),
-            state=_choice(f, "state", CANDIDATE_STATES, CandidateState),
-            verdict=None if verdict is None else _choice(f, "verdict", VERDICTS, Verdict),
+            state=choice(f, "state", CANDIDATE_STATES, CandidateState),
+            verdict=None if verdict is None else choice(f, "verdict", VERDICTS, Verdict),
             reason="" if reason is None else f.str("reason"),
             generation=f.int("generation", 0),
             fitness=f.float("fitness"),
             genome=f.str("genome", 200),
             motion_hash=f.str("motion_hash", 64),
             speeds=tuple(
-                _build(v.where, v.data, SpeedVerdict.from_dict)
+                built(v.where, v.data, SpeedVerdict.from_dict)
                 for v in (f.maps("speeds", MAX_ITEMS) if f.optional("speeds") else [])
             ),
             trials=_items(f, "trials", Trial.from_fields),
@@ -412,6 +264,6 @@ class GateReply:
             candidate=CandidateView.from_fields(f.map("candidate"))
             if f.optional("candidate")
             else None,
-            ticket=_nested(f, "ticket", Ticket.from_dict) if f.optional("ticket") else None,
-            motion=_nested(f, "motion", Motion.from_dict) if f.optional("motion") else None,
+            ticket=nested(f, "ticket", Ticket.from_dict) if f.optional("ticket") else None,
+            motion=nested(f, "motion", Motion.from_dict) if f.optional("motion") else None,
         )

@@ -39,9 +39,10 @@ on that key with the latest one::
 ``transferred``: the motion played to its end and the robot stayed up through the
 settling time after it; ``fell``: the robot fell (NAOqi's fall report or the torso past
 the fall tilt); ``aborted``: e-stop, lost heartbeat, lost NAOqi link, a NAOqi error or
-the bridge shutting down. :class:`Summary` compares what was commanded (the slowed
-timeline) with what the joint sensors measured; the final outcome carries the
-trajectory itself, decimated to about 10 Hz.
+the bridge shutting down. :class:`~models.wire.tracking.Summary`
+(:mod:`models.wire.tracking`) compares what was commanded (the slowed timeline) with what
+the joint sensors measured; the final outcome carries the trajectory itself, decimated to
+about 10 Hz.
 
 ``estop`` — on ``.../estop``, a put (express, top priority) or a query::
 
@@ -59,15 +60,14 @@ The e-stop latches (ISO 13850): every execution and posture command is refused
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
-from typing import Any
+from dataclasses import asdict, dataclass
 
 from models.errors import InputError
 from models.gate.tickets import Ticket
 from models.motion.keyframes import Motion
-from models.robot.joints import N_JOINTS
 from models.vocab import EXECUTION_STATES, FINAL_EXECUTION_STATES, TARGETS
 from models.wire.codec import Fields, MessageError, pack, unpack
+from models.wire.tracking import Summary, joint_angles, numbers
 
 REFUSAL_CODES = (
     "malformed",  # the request does not decode; the reason names the field
@@ -83,34 +83,8 @@ REFUSAL_CODES = (
     "estop",  # an e-stop is latched: a console must reset it first
     "internal",  # the bridge failed; nothing moved
 )
-MAX_TRAJECTORY = 100_000
 #: Longer refusal reasons are cut (a reason may quote the offending input).
 MAX_REASON = 2000
-
-
-def _angles(f: Fields, name: str, allow_empty: bool = False) -> list[float]:
-    """A list of 24 finite numbers (or, if allowed, an empty list)."""
-    values = f.list(name, N_JOINTS)
-    if allow_empty and not values:
-        return []
-    if len(values) != N_JOINTS:
-        raise MessageError(f"{f.where}: field {name!r} must have {N_JOINTS} numbers")
-    probe = Fields({str(i): v for i, v in enumerate(values)}, f"{f.where}.{name}")
-    return [probe.float(str(i)) for i in range(N_JOINTS)]
-
-
-def _rows(f: Fields, name: str, n: int) -> list[list[float]]:
-    rows = f.list(name, MAX_TRAJECTORY)
-    if len(rows) != n:
-        raise MessageError(f"{f.where}: field {name!r} must have {n} rows")
-    holder = Fields({str(i): r for i, r in enumerate(rows)}, f"{f.where}.{name}")
-    return [_angles(holder, str(i)) for i in range(n)]
-
-
-def _numbers(f: Fields, name: str, max_len: int = MAX_TRAJECTORY) -> list[float]:
-    values = f.list(name, max_len)
-    probe = Fields({str(i): v for i, v in enumerate(values)}, f"{f.where}.{name}")
-    return [probe.float(str(i)) for i in range(len(values))]
 
 
 def _choice(f: Fields, name: str, options: tuple[str, ...]) -> str:
@@ -152,7 +126,7 @@ class RobotState:
     @classmethod
     def decode(cls, payload: bytes | None) -> RobotState:
         f = unpack(payload, "state")
-        imu = _numbers(f, "imu", 2)
+        imu = numbers(f, "imu", 2)
         if len(imu) not in (0, 2):
             raise MessageError("state: field 'imu' must be [AngleX, AngleY] or empty")
         return cls(
@@ -161,8 +135,8 @@ class RobotState:
             time=f.float("time", 0.0),
             seq=f.int("seq", 0),
             connected=f.bool("connected"),
-            joints=_angles(f, "joints", allow_empty=True),
-            stiffness=_angles(f, "stiffness", allow_empty=True),
+            joints=joint_angles(f, "joints", allow_empty=True),
+            stiffness=joint_angles(f, "stiffness", allow_empty=True),
             imu=imu,
             tilt=f.float("tilt", 0.0, 180.0),
             fallen=f.bool("fallen"),
@@ -266,69 +240,6 @@ class Refused:
     def decode(cls, payload: bytes | None) -> Refused:
         f = unpack(payload, "refused")
         return cls(code=_choice(f, "code", REFUSAL_CODES), reason=f.str("reason", MAX_REASON))
-
-
-@dataclass(frozen=True)
-class Trajectory:
-    """Sampled execution: times (s from the start), commanded and measured angles, tilt (deg)."""
-
-    t: list[float]
-    commanded: list[list[float]]
-    measured: list[list[float]]
-    tilt: list[float]
-
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
-
-    @classmethod
-    def from_fields(cls, f: Fields) -> Trajectory:
-        t = _numbers(f, "t")
-        tilt = _numbers(f, "tilt")
-        if len(tilt) != len(t):
-            raise MessageError(f"{f.where}: field 'tilt' must have one value per time")
-        return cls(t, _rows(f, "commanded", len(t)), _rows(f, "measured", len(t)), tilt)
-
-
-@dataclass(frozen=True)
-class Summary:
-    """How well the robot followed the motion: RMS and largest tracking error (rad) over
-    every joint and sample, each joint's RMS, the wall time played, the largest tilt; and
-    what it cost the robot, per joint: the hottest its motor got (deg C), its largest
-    motor current (A: NAOqi measures currents, not torques) and the current's integral
-    (A s, the joint's load, which the ledger sums). Empty lists: not measured."""
-
-    duration_s: float = 0.0
-    samples: int = 0
-    rms_error: float = 0.0
-    max_error: float = 0.0
-    joint_rms: list[float] = field(default_factory=list)
-    max_tilt_deg: float = 0.0
-    trajectory: Trajectory | None = None
-    peak_temperature: list[float] = field(default_factory=list)
-    peak_current: list[float] = field(default_factory=list)
-    joint_load: list[float] = field(default_factory=list)
-
-    def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["trajectory"] = None if self.trajectory is None else self.trajectory.to_dict()
-        return d
-
-    @classmethod
-    def from_fields(cls, f: Fields) -> Summary:
-        trajectory = f.data.get("trajectory", None)
-        return cls(
-            duration_s=f.float("duration_s", 0.0),
-            samples=f.int("samples", 0),
-            rms_error=f.float("rms_error", 0.0),
-            max_error=f.float("max_error", 0.0),
-            joint_rms=_angles(f, "joint_rms", allow_empty=True),
-            max_tilt_deg=f.float("max_tilt_deg", 0.0, 180.0),
-            trajectory=None if trajectory is None else Trajectory.from_fields(f.map("trajectory")),
-            **{
-                name: _angles(f, name, allow_empty=True) if f.optional(name) else []
-                for name in ("peak_temperature", "peak_current", "joint_load")
-            },
-        )
 
 
 @dataclass(frozen=True)

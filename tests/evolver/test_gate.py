@@ -111,7 +111,8 @@ def test_garbage_to_a_gate_verb_is_refused_and_the_gate_keeps_serving(served_run
 
 def test_outcomes_from_a_bridge_are_stored_with_the_candidate(served_run):
     from models.wire.keys import ROBOT_OUTCOME
-    from models.wire.robot_protocol import Outcome, Summary
+    from models.wire.robot_protocol import Outcome
+    from models.wire.tracking import Summary
 
     db, session, updates = served_run
     cid, speed = next(
@@ -173,7 +174,8 @@ def test_outcomes_kept_by_a_bridge_reach_the_store_when_it_comes_up(served_run):
     """The evolver asks every bridge that appears for the outcomes it kept: an
     execution that ended while the evolver was away is stored all the same."""
     from models.wire.keys import ROBOT_OUTCOME, ROBOT_TOKEN
-    from models.wire.robot_protocol import Outcome, Summary
+    from models.wire.robot_protocol import Outcome
+    from models.wire.tracking import Summary
 
     db, session, updates = served_run
     cid, speed = next(
@@ -227,7 +229,8 @@ def test_the_speed_ramp_opens_per_robot_on_transfers_through_the_gate_verbs(serv
     transfer at the previous one there; another robot starts at the bottom; a fall on
     the robot closes the step again; a ticket names the robot it is for."""
     from models.wire.keys import ROBOT_OUTCOME
-    from models.wire.robot_protocol import Outcome, Summary
+    from models.wire.robot_protocol import Outcome
+    from models.wire.tracking import Summary
 
     db, session, updates = served_run
     cid = next(

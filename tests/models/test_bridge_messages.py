@@ -29,9 +29,8 @@ from models.wire.robot_protocol import (
     Outcome,
     Refused,
     RobotState,
-    Summary,
-    Trajectory,
 )
+from models.wire.tracking import Summary, Trajectory
 
 FAST = settings(max_examples=60, deadline=None, database=None)
 KEY = bytes(range(32))

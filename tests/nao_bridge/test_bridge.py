@@ -47,7 +47,8 @@ from nao_bridge.execution import Execution
 from nao_bridge.naoqi import Credentials, LinkDown, NaoqiLink
 from nao_bridge.safety import Refusal, check_speed, check_velocity, clamp, tilt_deg
 from nao_bridge.stopper import Stopper
-from tools.doubles.robot_stack import RobotStack, arm_swing, wait_for
+from tools.doubles.motions import arm_swing
+from tools.doubles.robot_stack import RobotStack, wait_for
 from tools.doubles.stop_timing import stop_timing
 
 J = {n: i for i, n in enumerate(JOINT_NAMES)}

@@ -21,7 +21,8 @@ from models.runconfig import RunConfig
 from models.wire.candidates import GateRequest
 from models.wire.evaluation import decode_error
 from models.wire.keys import ROBOT_OUTCOME, RUN_GATE
-from models.wire.robot_protocol import Accepted, Outcome, Refused, Summary
+from models.wire.robot_protocol import Accepted, Outcome, Refused
+from models.wire.tracking import Summary
 from tools.doubles.robot_stack import RobotStack
 
 

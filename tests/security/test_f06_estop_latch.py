@@ -12,7 +12,8 @@ from collections.abc import Callable
 from models.motion.keyframes import sample_kick
 from models.wire.posture import PostureDone, PostureRequest
 from models.wire.robot_protocol import Accepted, Refused
-from tools.doubles.robot_stack import RobotStack, arm_swing, wait_for
+from tools.doubles.motions import arm_swing
+from tools.doubles.robot_stack import RobotStack, wait_for
 
 
 def quiet(stack: RobotStack, still: Callable, seconds: float = 0.3) -> None:

@@ -13,7 +13,7 @@ import time
 from models.motion.timeline import Timeline
 from models.robot.joints import MAX_VELOCITY
 from models.wire.robot_protocol import Accepted
-from tools.doubles.robot_stack import arm_swing
+from tools.doubles.motions import arm_swing
 
 #: How long the bridge is stalled: well under its 1-s dead-man, so the motion goes on.
 STALL_S = 0.5

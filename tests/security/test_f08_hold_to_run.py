@@ -27,7 +27,8 @@ from models.wire.candidates import CandidateView
 from models.wire.codec import Fields
 from models.wire.keys import ROBOT_HEARTBEAT
 from runtime.zenoh_cli import ZenohOptions, free_endpoint
-from tools.doubles.robot_stack import RobotStack, arm_swing
+from tools.doubles.motions import arm_swing
+from tools.doubles.robot_stack import RobotStack
 from tui.cli import DualsimApp, make_app
 from tui.dialogs import ConfirmNao
 from tui.heartbeat import Heartbeats

@@ -21,7 +21,8 @@ from gate_rig import SPEED, GateRig
 from evolver.gate.outcome_listener import OutcomeListener
 from models.gate.tickets import Ticket
 from models.wire.keys import ROBOT_OUTCOME
-from models.wire.robot_protocol import Accepted, Outcome, Summary
+from models.wire.robot_protocol import Accepted, Outcome
+from models.wire.tracking import Summary
 from tools.doubles.robot_stack import RobotStack, wait_for
 
 KEY = bytes(range(32))

@@ -63,13 +63,12 @@ from models.wire.robot_protocol import (
     Outcome,
     Refused,
     RobotState,
-    Summary,
-    Trajectory,
 )
 from models.wire.telemetry import Status
+from models.wire.tracking import Summary, Trajectory
 from runtime.zenoh_cli import free_port
-from tools.doubles.robot_stack import RUN as STACK_RUN
 from tools.doubles.robot_stack import RobotStack, wait_for
+from tools.doubles.stand_in_evolver import RUN as STACK_RUN
 from tools.doubles.zero_workers import synthetic_episode
 
 pytestmark = pytest.mark.slow

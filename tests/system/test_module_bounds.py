@@ -1,5 +1,5 @@
-"""Each product module within its bounds: touching only what another module offers (a
-static check, ``ast`` only)."""
+"""Each product module within its bounds: short enough to read whole, and touching only
+what another module offers (a static check, ``ast`` only)."""
 
 from __future__ import annotations
 
@@ -8,12 +8,30 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 PRODUCT = ("models", "runtime", "sims", "evolver", "nao_bridge", "tui", "deploy", "lab", "tools")
+MAX_LINES = 400
+#: Over the limit for now, each with why; an entry that is no longer over it must go.
+KNOWN_LONG = {
+    # The console's link to the evolver and the bridges: split as the console's views
+    # come to own their keys and the operator becomes a plain object (issue 24).
+    "tui/link.py",
+}
 #: The modules that own a run store's connection and its transactions.
 STORE = {ROOT / "evolver" / "store.py", ROOT / "evolver" / "store_access.py"}
 
 
 def product_modules() -> list[Path]:
     return [f for package in PRODUCT for f in sorted((ROOT / package).rglob("*.py"))]
+
+
+def test_no_product_module_is_over_400_lines():
+    """A module a reader takes in at one sitting; a longer one is split by what its
+    parts do, not cut where it crosses the line."""
+    lengths = {
+        str(f.relative_to(ROOT)): len(f.read_text("utf-8").splitlines()) for f in product_modules()
+    }
+    long = {name: n for name, n in lengths.items() if n > MAX_LINES}
+    assert set(long) <= KNOWN_LONG, f"over {MAX_LINES} lines: {long}"
+    assert set(long) >= KNOWN_LONG, f"no longer over {MAX_LINES}: {KNOWN_LONG - set(long)}"
 
 
 def private_store_uses(source: str, where: str = "<source>") -> list[str]:

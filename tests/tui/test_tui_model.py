@@ -12,8 +12,9 @@ from models.robot.joints import JOINT_NAMES, STAND_INIT
 from models.runconfig import RunConfig
 from models.wire.candidates import CandidateView
 from models.wire.codec import Fields
-from models.wire.robot_protocol import Outcome, RobotState, Summary
+from models.wire.robot_protocol import Outcome, RobotState
 from models.wire.telemetry import Progress, Status
+from models.wire.tracking import Summary
 from tui import figure
 from tui.demo import DemoSettings
 from tui.model import EVOLVER_LOST_S, Candidates, Robots, RunPicture

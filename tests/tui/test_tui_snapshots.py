@@ -11,8 +11,9 @@ from textual.pilot import Pilot
 from models.robot.joints import JOINT_NAMES, STAND_INIT
 from models.wire.candidates import CandidateView
 from models.wire.codec import Fields
-from models.wire.robot_protocol import Outcome, RobotState, Summary
+from models.wire.robot_protocol import Outcome, RobotState
 from models.wire.telemetry import Progress, Status
+from models.wire.tracking import Summary
 from tui.cli import DualsimApp, make_app
 from tui.messages import (
     CandidatesListed,

@@ -3,10 +3,8 @@
 it can be killed), a real ``dualsim-bridge`` process on it, and a Zenoh session that
 talks to the bridge as the operator console would, dead-man heartbeat included.
 
-The stack also stands in for the evolver of run :data:`RUN`: it signs tickets with the
-bridge's key, answers the bridge's question whether one still stands (yes, unless
-:meth:`RobotStack.revoke` took it back) and acknowledges final outcomes, tagged as the
-evolver tags them.
+The stack also stands in for the evolver its bridge asks about tickets and tells its
+outcomes (:class:`tools.doubles.stand_in_evolver.StandInEvolver`).
 """
 
 from __future__ import annotations
@@ -26,25 +24,22 @@ import numpy as np
 import qi
 import zenoh
 
-from models.gate.tickets import PostureTicket, Ticket, load_or_create_key, sign, sign_posture
+from models.gate.tickets import PostureTicket, Ticket
 from models.motion.keyframes import Motion
-from models.motion.speed import SETTLE_S, Playback
-from models.robot.joints import JOINT_NAMES, STAND_INIT
+from models.motion.speed import SETTLE_S
+from models.robot.joints import JOINT_NAMES
 from models.task.reality import reality
 from models.vocab import Target
-from models.wire.attested import OutcomeAck, TicketCheck, TicketStanding
 from models.wire.codec import MessageError
 from models.wire.keys import (
     ROBOT_ESTOP,
     ROBOT_EXECUTE,
     ROBOT_HEARTBEAT,
     ROBOT_OUTCOME,
-    ROBOT_OUTCOME_ACK,
     ROBOT_POSTURE,
     ROBOT_RESET,
     ROBOT_STATE,
     ROBOT_TOKEN,
-    RUN_TICKET,
 )
 from models.wire.posture import PostureDone, PostureRequest
 from models.wire.reset import EstopReset, ResetDone
@@ -59,20 +54,9 @@ from models.wire.robot_protocol import (
 )
 from runtime.zenoh_cli import free_port
 from sims.mock_robot.server import MockRobot
+from tools.doubles.stand_in_evolver import StandInEvolver
 
 HEARTBEAT_S = 0.1
-#: The run whose evolver the stack stands in for.
-RUN = "stack"
-
-
-def arm_swing() -> Motion:
-    """Both arms swing back and forth, twice in a second of motion time, while the legs
-    stand: a motion that moves fast (about 2 rad/s at speed 0.5) and cannot fall."""
-    a, b = STAND_INIT.copy(), STAND_INIT.copy()
-    left, right = JOINT_NAMES.index("LShoulderPitch"), JOINT_NAMES.index("RShoulderPitch")
-    a[left], a[right] = 1.0, 1.8
-    b[left], b[right] = 1.8, 1.0
-    return Motion(np.array([a, b, a, b]), np.full(4, 0.25))
 
 
 def wait_for(predicate: Callable[[], Any], what: str, timeout: float = 20.0) -> Any:
@@ -107,12 +91,11 @@ class RobotStack:
         does, that each final outcome is stored (else it keeps them and sends them again).
         ``as_nao``: the mock robot answers as a NAO does (for a ``--target nao`` bridge)."""
         self.workdir, self.robot, self.bridge_args = workdir, robot, bridge_args
-        self.episode_s, self.settle_s, self.acknowledge = episode_s, settle_s, acknowledge
-        self.revoked: dict[str, str] = {}
+        self.evolver = StandInEvolver(workdir / "ticket.key", robot, episode_s, settle_s)
+        self.key_file, self.key = self.evolver.key_file, self.evolver.key
+        self.acknowledge = acknowledge
         self.as_nao = as_nao
         self.zenoh_configs = zenoh_configs
-        self.key_file = workdir / "ticket.key"
-        self.key = load_or_create_key(self.key_file)
         self.endpoint = f"tcp/127.0.0.1:{free_port()}"
         self.mock: MockRobot | None = None
         self.mock_proc: subprocess.Popen | None = None
@@ -145,7 +128,7 @@ class RobotStack:
             else self.session
         )
         self._subs: list[zenoh.Subscriber | zenoh.Queryable] = [
-            self._desk.declare_queryable(RUN_TICKET.build(run=RUN), self._on_ticket_check),
+            self.evolver.serve(self._desk),
             self.session.declare_subscriber(ROBOT_STATE.build(robot=robot), self._on_state),
             self.session.declare_subscriber(ROBOT_OUTCOME.wildcard(robot=robot), self._on_outcome),
             self.session.liveliness().declare_subscriber(
@@ -266,39 +249,12 @@ class RobotStack:
     # --- talking to the bridge -------------------------------------------------------------
 
     def ticket(self, motion: Motion, speed: float, **override: Any) -> Ticket:
-        """A ticket signed with the bridge's key for ``motion`` on this robot, the mock
-        (``target``, ``robot``, ``episode_s``, ``settle_s``, ``run``, ``ttl_s`` may be
-        given)."""
-        playback = Playback(
-            override.pop("episode_s", self.episode_s),
-            speed,
-            override.pop("settle_s", self.settle_s),
-        )
-        return sign(
-            self.key,
-            motion.content_hash(),
-            "cand-1",
-            override.pop("target", Target.MOCK),
-            playback,
-            robot=override.pop("robot", self.robot),
-            run=override.pop("run", RUN),
-            **override,
-        )
+        """A ticket for ``motion`` on this robot (:meth:`StandInEvolver.ticket`)."""
+        return self.evolver.ticket(motion, speed, **override)
 
     def revoke(self, ticket: Ticket, why: str) -> None:
         """Take a ticket back, as the evolver does on a rejection or a fall."""
-        self.revoked[ticket.nonce] = why
-
-    def _on_ticket_check(self, query: zenoh.Query) -> None:
-        try:
-            payload = query.payload.to_bytes() if query.payload is not None else None
-            check = TicketCheck.decode(payload)
-            answer = TicketStanding.answer(self.key, check, self.revoked.get(check.nonce))
-            query.reply(query.key_expr, answer.encode())
-        except MessageError as exc:
-            query.reply_err(str(exc).encode())
-        finally:
-            query.drop()
+        self.evolver.revoke(ticket, why)
 
     def ask(self, key: str, payload: bytes, timeout: float = 10.0) -> tuple[bool, bytes]:
         replies = list(self.session.get(key, payload=payload, timeout=timeout))
@@ -320,10 +276,8 @@ class RobotStack:
         return self.execute_raw(ExecuteRequest(motion, ticket, target, speed).encode())
 
     def posture_ticket(self, request: PostureRequest, **override: Any) -> PostureTicket:
-        """A posture ticket signed with the bridge's key for ``request`` on this robot."""
-        fields: dict[str, Any] = {"robot": self.robot, "target": "mock", "speed": request.speed}
-        fields |= {"command": request.command, "posture": request.posture, **override}
-        return sign_posture(self.key, **fields)
+        """A posture ticket for ``request`` on this robot."""
+        return self.evolver.posture_ticket(request, **override)
 
     def posture(self, request: PostureRequest, timeout: float = 30.0) -> PostureDone | Refused:
         """A posture command, with a ticket for it unless the request carries one."""
@@ -421,11 +375,7 @@ class RobotStack:
         except MessageError:
             return
         if outcome.final and self.acknowledge:
-            ack = OutcomeAck.of(self.key, self.robot, outcome.execution)
-            self.session.put(
-                ROBOT_OUTCOME_ACK.build(robot=self.robot, execution=outcome.execution),
-                ack.encode(),
-            )
+            self.evolver.acknowledge(self.session, outcome)
         with self._cond:
             self.outcomes.setdefault(outcome.execution, []).append(outcome)
             self._cond.notify_all()
