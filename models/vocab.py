@@ -1,8 +1,11 @@
-"""The project's words, each declared once: engines, robot targets, the candidate states of
-the gate's life cycle, the verdicts and the execution states.
+"""The project's words, each declared once: engines, robot targets, the kinds of a gate
+stage, the candidate states of the gate's life cycle, the verdicts, the execution states,
+the outcomes of a kick and the states of an evolution run.
 
 They are ``StrEnum`` s, so a member is its own wire and database form (``Verdict.VALIDATED
-== "validated"``) and messages, tables and the console need no translation.
+== "validated"``) and messages, tables and the console need no translation; its repr is
+its string's too (``'validated'``), so a message that quotes one with ``!r`` reads the
+same whether it was given the member or the string read from a store or a message.
 """
 
 from __future__ import annotations
@@ -10,7 +13,14 @@ from __future__ import annotations
 from enum import StrEnum
 
 
-class Engine(StrEnum):
+class Word(StrEnum):
+    """A word of the vocabulary: the base of every enum below."""
+
+    def __repr__(self) -> str:
+        return repr(self.value)
+
+
+class Engine(Word):
     """Physics engines: PyBullet (primary, as the paper's V-REP/Bullet) and MuJoCo
     (validator, as the paper's Webots/ODE)."""
 
@@ -18,14 +28,22 @@ class Engine(StrEnum):
     MUJOCO = "mujoco"
 
 
-class Target(StrEnum):
+class Target(Word):
     """What a bridge drives: the mock robot or a real NAO."""
 
     MOCK = "mock"
     NAO = "nao"
 
 
-class Verdict(StrEnum):
+class StageKind(Word):
+    """What a gate stage after the primary is: an engine that plays the motion, or the
+    transfer predictor (the store's latest model)."""
+
+    ENGINE = "engine"
+    PREDICTOR = "predictor"
+
+
+class Verdict(Word):
     """The paper's three outcome classes of validation."""
 
     UNSTABLE = "unstable"
@@ -33,7 +51,7 @@ class Verdict(StrEnum):
     VALIDATED = "validated"
 
 
-class ExecutionState(StrEnum):
+class ExecutionState(Word):
     """An execution on a robot: running, then one final state."""
 
     RUNNING = "running"
@@ -42,7 +60,7 @@ class ExecutionState(StrEnum):
     ABORTED = "aborted"
 
 
-class CandidateState(StrEnum):
+class CandidateState(Word):
     """A candidate's place in the gate's life cycle (:mod:`models.gate.lifecycle`)."""
 
     EVOLVED = "evolved"
@@ -58,11 +76,37 @@ class CandidateState(StrEnum):
     REJECTED = "rejected"
 
 
+class KickOutcome(Word):
+    """What a kick did where it was played (a study's reality, a robot): it stayed up and
+    moved the ball as far as predicted, it did not, or the robot fell. The one definition
+    is :func:`models.gate.rules.outcome`."""
+
+    TRANSFERRED = "transferred"
+    NO_KICK = "no_kick"
+    FELL = "fell"
+
+
+class RunState(Word):
+    """An evolution run, in its store and in its status: running, then how it ended
+    (``stopped`` early on request, ``finished`` its last generation, or ``failed``)."""
+
+    RUNNING = "running"
+    STOPPED = "stopped"
+    FINISHED = "finished"
+    FAILED = "failed"
+
+
 #: How people write the engines' names.
 ENGINE_NAMES: dict[str, str] = {Engine.BULLET: "PyBullet", Engine.MUJOCO: "MuJoCo"}
-ENGINES: tuple[str, ...] = tuple(Engine)
-TARGETS: tuple[str, ...] = tuple(Target)
-VERDICTS: tuple[str, ...] = tuple(Verdict)
-EXECUTION_STATES: tuple[str, ...] = tuple(ExecutionState)
-FINAL_EXECUTION_STATES: tuple[str, ...] = tuple(s for s in ExecutionState if s != "running")
-CANDIDATE_STATES: tuple[str, ...] = tuple(CandidateState)
+#: Each word set as plain strings, for membership, argparse's choices and messages (a
+#: member's repr would name its class: ``<Engine.BULLET: 'bullet'>``).
+ENGINES: tuple[str, ...] = tuple(e.value for e in Engine)
+TARGETS: tuple[str, ...] = tuple(t.value for t in Target)
+VERDICTS: tuple[str, ...] = tuple(v.value for v in Verdict)
+EXECUTION_STATES: tuple[str, ...] = tuple(s.value for s in ExecutionState)
+FINAL_EXECUTION_STATES: tuple[str, ...] = tuple(
+    s.value for s in ExecutionState if s != ExecutionState.RUNNING
+)
+CANDIDATE_STATES: tuple[str, ...] = tuple(s.value for s in CandidateState)
+KICK_OUTCOMES: tuple[str, ...] = tuple(o.value for o in KickOutcome)
+STAGE_KINDS: tuple[str, ...] = tuple(k.value for k in StageKind)

@@ -19,6 +19,7 @@ from typing import ClassVar
 from rich.markup import escape
 from textual.binding import Binding, BindingType
 
+from models.vocab import Target
 from tui import offer
 from tui.dialogs import ConfirmNao, RejectReason
 from tui.operator import POSTURE_KEYS
@@ -159,7 +160,7 @@ class DualsimApp(ConsoleShell):
 
     def _asked_on_a_nao(self, kind: str, question: str, act: Callable[[], object]) -> None:
         """``act`` at once on a mock; on a real NAO only once the operator says yes."""
-        if kind != "nao":
+        if kind != Target.NAO:
             act()
             return
 

@@ -21,8 +21,8 @@ from models.gate.rules import MIN_KICK_M, outcome
 from models.runconfig import RunConfig
 from models.task.episode import Episode
 from models.task.path import disagreement, min_margin
-from models.vocab import ExecutionState, Verdict
-from models.wire.candidates import Trial
+from models.vocab import ExecutionState, KickOutcome, Verdict
+from models.wire.candidate_records import Trial
 
 #: The features, in the order of a feature vector. ``nan`` where one is not measured
 #: (the primary's play is stored only at the speed evolution played); the model fills
@@ -72,7 +72,7 @@ def _ratio(top: float, bottom: float) -> float:
 
 def _primary_nominal(store: GateStore, config: RunConfig | None, c: Candidate) -> Episode | None:
     """The primary engine's unperturbed play of the candidate, when evolution stored one
-    with the gate's settle (as :meth:`evolver.gate.service.Gate._primary_kick` reads it)."""
+    with the gate's settle (as :meth:`evolver.gate.validation.Validation.primary_kick` reads it)."""
     if config is None or config.settle_s != config.gate.settle_s:
         return None
     key = nominal_key(config, c.motion_hash)
@@ -94,7 +94,7 @@ def speed_features(
     ball = np.array([e.ball_dx for e in perturbed])
     q25, q75 = np.percentile(ball, [25, 75])
     tilts = [e.max_tilt for e in episodes]
-    kicked = [outcome(e, predicted_ball_dx) == "transferred" for e in perturbed]
+    kicked = [outcome(e, predicted_ball_dx) == KickOutcome.TRANSFERRED for e in perturbed]
     nominal = [t.episode for t in trials if t.trial == 0] or episodes
     return (
         speed,
@@ -207,7 +207,7 @@ def samples(
     for row in store.studies(reality):
         v = verdicts.get((row.candidate, row.speed))
         if v is not None:
-            won = outcome(row.episode, v.predicted_ball_dx) == "transferred"
+            won = outcome(row.episode, v.predicted_ball_dx) == KickOutcome.TRANSFERRED
             labelled.append((row.candidate, row.speed, row.reality, won))
     for cid in hashes:
         for x in store.executions(cid):
