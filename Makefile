@@ -27,9 +27,10 @@ check: $(STAMP)
 	$(BIN)/ruff format --check .
 	$(BIN)/python -m pytest --kernel -q -n 2
 
-# Everything, on both cores (a file's tests stay together in one process).
+# Everything, on both cores (a file's tests stay together in one process); the ten
+# slowest are listed at the end.
 test: $(STAMP)
-	$(BIN)/python -m pytest -n 2 --dist loadfile
+	$(BIN)/python -m pytest -n 2 --dist loadfile --durations=10
 
 bench: $(STAMP)
 	$(BIN)/dualsim-lab bench evaluators

@@ -64,7 +64,8 @@ def memory_keys(marked: bool = True) -> dict[str, Any]:
     keys["Dualsim/FallCause"] = lambda w, s: s.fall_cause
     keys["Dualsim/MotionCommands"] = lambda w, s: w.generator.commands_received
     keys["Dualsim/Overruns"] = lambda w, s: w.overruns
-    keys["Dualsim/Engine"] = lambda w, s: w.settings.engine
+    # a plain str: qi cannot carry a str subclass (a vocabulary member)
+    keys["Dualsim/Engine"] = lambda w, s: str(w.settings.engine)
     if marked:
         keys[MOCK_MARK] = lambda w, s: MOCK_MARK_VALUE
     return keys
