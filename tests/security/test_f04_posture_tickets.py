@@ -30,9 +30,21 @@ def stranger(stack: RobotStack) -> zenoh.Session:
     return zenoh.open(config)
 
 
+def answered(session: zenoh.Session, key: str, payload: bytes) -> list[zenoh.Reply]:
+    """The replies to a query, asked again while there are none: a session just opened
+    may not know the bridge's queryable yet (a bridge that never answers still fails)."""
+    deadline = time.monotonic() + 30
+    while not (replies := list(session.get(key, payload=payload, timeout=10))):
+        assert time.monotonic() < deadline, f"nobody answered on {key}"
+        time.sleep(0.1)
+    return replies
+
+
 def test_a_forged_heartbeat_and_a_posture_request_move_nothing(robot, still):
     """The attack of issue 27 as it was made on the demo: plain msgpack, any operator."""
     robot.heartbeats(False)
+    # the harness's own last beat aged first, so a fresh one can only be the forger's
+    robot.wait(lambda: robot.state.heartbeat_age > 0.5, "the harness's beat to age")
     before = still(robot)
     with stranger(robot) as s:
         beating = threading.Event()
@@ -58,9 +70,7 @@ def test_a_forged_heartbeat_and_a_posture_request_move_nothing(robot, still):
                 ask = msgpack.packb(
                     {"v": 1, "kind": "posture_request", "operator": "mallory", **command}
                 )
-                replies = list(
-                    s.get(ROBOT_POSTURE.build(robot=robot.robot), payload=ask, timeout=30)
-                )
+                replies = answered(s, ROBOT_POSTURE.build(robot=robot.robot), ask)
                 assert len(replies) == 1
                 assert replies[0].ok is None, f"the bridge carried out {command}"
                 refused = Refused.decode(replies[0].result.payload.to_bytes())
