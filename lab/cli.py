@@ -33,7 +33,6 @@ from evolver.gate.tables import GateStore
 from evolver.pool.local import WorkerStartError
 from evolver.store import RunStore
 from lab.play import PLAY_COMMANDS, add_play_commands
-from lab.repertoire import build, format_repertoire, offers_of
 from lab.report import cli as report_cli
 from lab.training import report_text, train
 from models.errors import InputError
@@ -164,6 +163,9 @@ def _play(args: argparse.Namespace) -> int:
 
 
 def _repertoire(args: argparse.Namespace) -> int:
+    # imported here: pyribs (numba) takes seconds to import, which no other verb needs
+    from lab.repertoire import build, format_repertoire, offers_of
+
     if not args.db.exists():
         raise InputError(f"{args.db}: no such file")
     with RunStore(args.db) as store:
