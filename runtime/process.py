@@ -62,11 +62,17 @@ ORPHAN_EXIT_S = 3.0
 PR_SET_PDEATHSIG = 1
 
 
+#: prctl(2), looked up once here: a child between fork and exec (a ``preexec_fn``) must
+#: not load a library, since another thread of the parent may have held the loader's
+#: lock at the fork (a test process hung for good in Popen so).
+_PRCTL = ctypes.CDLL(None, use_errno=True).prctl if sys.platform.startswith("linux") else None
+
+
 def die_with_parent(sig: int = signal.SIGTERM) -> None:
     """Have the kernel send ``sig`` to this process when its parent ends, however it
     ends (Linux; for a child, called before exec). Elsewhere it does nothing."""
-    if sys.platform.startswith("linux"):
-        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, sig)
+    if _PRCTL is not None:
+        _PRCTL(PR_SET_PDEATHSIG, sig)
 
 
 def watch_parent(stop: threading.Event, every_s: float = 0.5) -> None:

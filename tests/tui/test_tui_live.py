@@ -464,8 +464,10 @@ async def test_a_console_started_late_catches_up(stack, peer_session):
                 RUN_GATE.build(run="demo", verb="list"), payload=GateRequest("list").encode()
             )
         )
-        listed = GateReply.decode(reply.ok.payload.to_bytes()).to_dict()["candidates"]
-        assert set(app.candidates.views) == {c["id"] for c in listed}
+        listed = {
+            c["id"] for c in GateReply.decode(reply.ok.payload.to_bytes()).to_dict()["candidates"]
+        }
+        await until(pilot, lambda: set(app.candidates.views) == listed, "every candidate")
         assert "evolved -> validating: " in log_text(app), "the gate's past is not in the log"
         outcomes = {
             Outcome.decode(r.ok.payload.to_bytes()).execution
