@@ -64,8 +64,7 @@ def memory_keys(marked: bool = True) -> dict[str, Any]:
     keys["Dualsim/FallCause"] = lambda w, s: s.fall_cause
     keys["Dualsim/MotionCommands"] = lambda w, s: w.generator.commands_received
     keys["Dualsim/Overruns"] = lambda w, s: w.overruns
-    # a plain str: qi cannot carry a str subclass (a vocabulary member)
-    keys["Dualsim/Engine"] = lambda w, s: str(w.settings.engine)
+    keys["Dualsim/Engine"] = lambda w, s: w.settings.engine
     if marked:
         keys[MOCK_MARK] = lambda w, s: MOCK_MARK_VALUE
     return keys
@@ -75,6 +74,11 @@ def _name(method: str, what: str, value: Any) -> str:
     if not isinstance(value, str):
         raise RuntimeError(f"ALMemory.{method}: {what} must be a string, got {value!r}")
     return value
+
+
+def _plain(value: Any) -> Any:
+    """A str subclass (a vocabulary member) as a plain str: qi cannot carry one."""
+    return str(value) if isinstance(value, str) and type(value) is not str else value
 
 
 @qi.multiThreaded()
@@ -127,7 +131,7 @@ class ALMemory:
             if unknown:
                 raise RuntimeError(f"ALMemory: data not found for key {unknown[0]!r}")
             return [
-                self.keys[k](self.world, snap) if k in self.keys else self._values.get(k)
+                _plain(self.keys[k](self.world, snap) if k in self.keys else self._values.get(k))
                 for k in keys
             ]
 
