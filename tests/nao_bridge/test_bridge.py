@@ -436,14 +436,21 @@ def test_the_stopper_outlives_a_stop_that_fails():
 
 
 def test_outcomes_are_answered_to_late_queries(robot):
-    reply = robot.execute(sample_kick(), 0.5)
-    robot.estop()
-    robot.final_outcome(reply.execution)
-    key = ROBOT_OUTCOME.build(robot=robot.robot, execution=reply.execution)
+    """Two executions of its own: what ran before in this module depends on the order."""
+    executions = []
+    for _ in range(2):
+        robot.heartbeats(True)
+        robot.reset_robot()
+        reply = robot.execute(sample_kick(), 0.5)
+        robot.estop()
+        robot.final_outcome(reply.execution)
+        executions.append(reply.execution)
+    key = ROBOT_OUTCOME.build(robot=robot.robot, execution=executions[-1])
     replies = list(robot.session.get(key, timeout=5))
     assert len(replies) == 1 and Outcome.decode(replies[0].ok.payload.to_bytes()).state == "aborted"
     everything = list(robot.session.get(ROBOT_OUTCOME.wildcard(robot=robot.robot), timeout=5))
-    assert len(everything) >= 2
+    answered = {str(r.ok.key_expr).rsplit("/", 1)[-1] for r in everything}
+    assert set(executions) <= answered
 
 
 fuzz = st.one_of(
