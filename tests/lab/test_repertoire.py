@@ -66,23 +66,8 @@ def test_offers_are_genomes_played_in_every_world_scored_as_the_ga_scored_them(t
 
 
 @pytest.mark.world
-def test_the_repertoire_of_a_real_run_from_the_command_line(tmp_path, endpoint):
-    run = tmp_path / "run.toml"
-    run.write_text(
-        '[run]\npopulation = 8\ngenerations = 2\nengine = "mujoco"\nseed = 5\n'
-        "[sim]\nepisode_s = 1.5\n[gate]\nvalidator_workers = 0\n"
-    )
-    db = tmp_path / "r.db"
-    evolved = subprocess.run(
-        [
-            *(str(BIN / "dualsim-evolver"), "run", "--db", str(db), "--run-file", str(run)),
-            *("--local-workers", "2", "-l", endpoint),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert evolved.returncode == 0, evolved.stderr[-2000:]
+def test_the_repertoire_of_a_real_run_from_the_command_line(tmp_path, judged_run):
+    db = judged_run.copy_to(tmp_path)
     shown = subprocess.run(
         [sys.executable, "-m", "lab.cli", "repertoire", "--db", str(db), "--json"],
         capture_output=True,

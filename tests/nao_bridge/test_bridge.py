@@ -134,7 +134,10 @@ def test_the_summary_compares_the_timeline_with_the_measurements():
 
 @pytest.fixture(scope="module")
 def stack(tmp_path_factory):
-    with RobotStack(tmp_path_factory.mktemp("bridge"), **PLAYBACK) as s:
+    # Falls persist across tests (the bridge's hourly limit): the module's tests may fall in
+    # any number and order; the limit has a test of its own, on a stack of its own.
+    args = ("--max-falls-per-hour", "1000")
+    with RobotStack(tmp_path_factory.mktemp("bridge"), bridge_args=args, **PLAYBACK) as s:
         yield s
 
 

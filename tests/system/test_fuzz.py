@@ -736,6 +736,7 @@ def execute_requests(draw: st.DrawFn, key: bytes) -> dict[str, Any]:
 def test_execute_refuses_every_payload_and_nothing_moves(unmoved):
     stack = unmoved.stack
     stack.heartbeats(True)  # the dead-man held: only the ticket and the checks stand in the way
+    stack.reset_estop()  # another test may have latched it: every refusal would be "estop"
     key = ROBOT_EXECUTE.build(robot=stack.robot)
     try:
         stack.wait(lambda: 0 <= stack.state.heartbeat_age < 0.5, "the operator's heartbeat")
@@ -752,6 +753,7 @@ def test_execute_refuses_every_payload_and_nothing_moves(unmoved):
             refused = Refused.decode(reply)
             event(f"refused: {refused.code}")
             assert refused.code != "internal", refused.reason  # the bridge failed
+            assert refused.code != "estop", "the e-stop refused it: the checks went untested"
             Decoded(lambda: ExecuteRequest.decode(payload)).no_crash()
 
         check()
