@@ -21,18 +21,24 @@ FALL_PRIOR = (0.5, 9.5)
 QUANTILE = 0.9
 
 
-def fall_upper(pool: np.ndarray, rows: np.ndarray, fell: np.ndarray) -> np.ndarray:
-    """The upper :data:`QUANTILE` of P(fall) of each kick (``pool``: normalised
-    descriptors; ``rows``: the kick of each play; ``fell``: whether it fell)."""
-    a0, b0 = FALL_PRIOR
-    if len(rows) == 0:
-        return np.full(len(pool), beta_quantile(QUANTILE, a0, b0))
-    weights = correlation(pool, pool[rows])
+def fall_belief(pool: np.ndarray, rows: np.ndarray, fell: np.ndarray) -> np.ndarray:
+    """Each kick's Beta(a, b) after the plays (n x 2; ``pool``: normalised descriptors;
+    ``rows``: the kick of each play; ``fell``: whether it fell)."""
+    weights = correlation(pool, pool[rows]) if len(rows) else np.zeros((len(pool), 0))
     falls = weights @ fell.astype(float)
     stood = weights @ (1.0 - fell.astype(float))
-    return np.array(
-        [beta_quantile(QUANTILE, a0 + f, b0 + s) for f, s in zip(falls, stood, strict=True)]
-    )
+    return np.column_stack([FALL_PRIOR[0] + falls, FALL_PRIOR[1] + stood])
+
+
+def upper(a: float, b: float) -> float:
+    """The upper :data:`QUANTILE` of P(fall) under Beta(a, b)."""
+    return beta_quantile(QUANTILE, a, b)
+
+
+def under(limit: float, a: float, b: float) -> bool:
+    """Whether that upper quantile is below ``limit`` (the distribution function at the
+    limit: one evaluation, where the quantile takes sixty)."""
+    return beta_cdf(limit, a, b) > QUANTILE
 
 
 def beta_quantile(q: float, a: float, b: float) -> float:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models.adaptation.falls import fall_upper
+from models.adaptation.falls import fall_belief, under, upper
 from models.adaptation.pool import Kick, Play, best_measured, checked, fallen, normalised
 from models.adaptation.travel import posterior
 from models.checks import integer
@@ -46,8 +46,9 @@ class Prediction:
     #: Posterior mean travel (m) and its standard deviation.
     travel_m: float
     std_m: float
-    #: The upper 90 % quantile of P(fall).
-    p_fall_upper: float
+    #: The Beta belief of its P(fall).
+    fall_a: float
+    fall_b: float
     #: Whether it may be suggested: it never fell here and is under the fall limit.
     allowed: bool
 
@@ -55,6 +56,11 @@ class Prediction:
     def interval_m(self) -> tuple[float, float]:
         """The 95 % interval of its mean travel (m)."""
         return self.travel_m - Z95 * self.std_m, self.travel_m + Z95 * self.std_m
+
+    @property
+    def p_fall_upper(self) -> float:
+        """The upper 90 % quantile of P(fall)."""
+        return upper(self.fall_a, self.fall_b)
 
     @property
     def ucb_m(self) -> float:
@@ -80,15 +86,16 @@ def predictions(kicks: Sequence[Kick], plays: Sequence[Play]) -> list[Prediction
     priors = np.array([k.prior_m for k in kicks], dtype=float)
     rows = np.array([index[p.candidate] for p in plays], dtype=int)
     mean, std = posterior(pool, priors, rows, np.array([p.counted_m for p in plays]))
-    upper = fall_upper(pool, rows, np.array([p.fell for p in plays], dtype=bool))
+    belief = fall_belief(pool, rows, np.array([p.fell for p in plays], dtype=bool))
     down = fallen(plays)
     return [
         Prediction(
             k.candidate,
             float(mean[i]),
             float(std[i]),
-            float(upper[i]),
-            k.candidate not in down and upper[i] < FALL_LIMIT,
+            float(belief[i, 0]),
+            float(belief[i, 1]),
+            k.candidate not in down and under(FALL_LIMIT, *belief[i]),
         )
         for i, k in enumerate(kicks)
     ]

@@ -17,7 +17,7 @@ from sklearn.gaussian_process.kernels import ConstantKernel, Matern
 from models.adaptation.falls import beta_quantile
 from models.adaptation.kernel import LENGTH_SCALE, NOISE_SHARE, SIGNAL_SHARE
 from models.adaptation.pool import Kick, Play, best_measured, normalised
-from models.adaptation.suggest import predictions, suggest
+from models.adaptation.suggest import FALL_LIMIT, predictions, suggest
 from models.adaptation.travel import posterior
 from models.errors import InputError
 
@@ -161,11 +161,15 @@ def test_a_suggestion_is_of_the_pool_never_fell_and_respects_the_budget(raw, dat
         )
     )
     s = suggest(pool, plays, budget)
+    down = {p.candidate for p in plays if p.fell}
+    for held in predictions(pool, plays):  # the fast test at the limit is the quantile's
+        if held.candidate not in down and abs(held.p_fall_upper - FALL_LIMIT) > 1e-9:
+            assert held.allowed == (held.p_fall_upper < FALL_LIMIT)
     assert s.plays == len(plays)
     if len(plays) >= budget:
         assert s.stop
     if not s.stop:
         assert s.pick is not None and s.pick.allowed
-        assert s.pick.candidate not in {p.candidate for p in plays if p.fell}
+        assert s.pick.candidate not in down
     elif s.pick is not None:
         assert s.pick.candidate == (best_measured(plays) or ("", 0))[0]
