@@ -9,12 +9,15 @@ model left out in turn, to say which refuses the kicks (printed, not stored);
 of the store. ``predictor`` fits the transfer predictor on the stored outcomes of one or
 more run stores, cross-validates it and keeps it, versioned, in the first, where the
 gate applies it. ``repertoire`` shows the archive of diverse kicks a run's evaluations
-make (coverage, QD-score, the elites). ``bench NAME`` runs one benchmark; ``report``
+make (coverage, QD-score, the elites). ``adapt`` simulates an operator adapting on
+each studied reality from the study's plays: plays until the robot's best kick is found,
+falls, by the adaptation model and beside it the gate's order, random and the prior
+alone. ``bench NAME`` runs one benchmark; ``report``
 draws a run's figures and tables.
 
 A lab command never writes to a store an evolver is serving: ``study`` and
 ``predictor`` hold the store's owner lock while they write, and refuse (exit 2) while an
-evolver holds it; ``ablate`` and ``repertoire`` only read, ``rejudge`` writes a copy of
+evolver holds it; ``ablate``, ``repertoire`` and ``adapt`` only read, ``rejudge`` writes a copy of
 its own.
 """
 
@@ -32,9 +35,13 @@ from evolver.gate.offline import offline_gate, owned, worker_session
 from evolver.gate.tables import GateStore
 from evolver.pool.local import WorkerStartError
 from evolver.store import RunStore
+from lab.adapt import adaptation, format_adaptation
 from lab.play import PLAY_COMMANDS, add_play_commands
+from lab.repertoire import build, format_repertoire, offers_of
 from lab.report import cli as report_cli
 from lab.training import report_text, train
+from models.adaptation.suggest import BUDGET
+from models.checks import integer, number
 from models.errors import InputError
 from runtime.cli import ExitCode, fail, run_command
 from runtime.logs import setup_logging
@@ -122,6 +129,44 @@ def build_parser() -> argparse.ArgumentParser:
     repertoire.add_argument("--top", type=int, default=20, help="elites printed (default 20)")
     repertoire.add_argument("--json", action="store_true", help="one JSON object on stdout")
     repertoire.add_argument("-v", "--verbose", action="store_true", help="debug logging")
+    text = (
+        "the adaptation study: on each reality a study stored, at each speed, the operator "
+        "is simulated from the study's plays (a play of a kick is one of its stored plays, "
+        "drawn by a seeded stream): the adaptation model's suggestion, the gate's order "
+        "(highest fitness first), a random order and the prior alone (highest predicted "
+        "travel first), each to the stop rule, set against the oracle (the pool's best "
+        "mean travel there); reads the store (an evolver may be serving it)"
+    )
+    adapt = sub.add_parser(
+        "adapt", help="how few plays on a robot find its best validated kick", description=text
+    )
+    adapt.add_argument("--db", type=Path, required=True, help="the run store")
+    adapt.add_argument(
+        "--reality",
+        action="append",
+        metavar="FILE|NAME",
+        help="a studied reality, by its name or its file (repeatable; default: every one "
+        "the study stored)",
+    )
+    adapt.add_argument(
+        "--speed",
+        action="append",
+        type=float,
+        metavar="S",
+        help="a speed (repeatable; default: those the study stored)",
+    )
+    adapt.add_argument(
+        "--repeats", type=int, default=10, metavar="N", help="searches per strategy (default 10)"
+    )
+    adapt.add_argument(
+        "--budget",
+        type=int,
+        default=BUDGET,
+        metavar="N",
+        help=f"plays at most per search (default {BUDGET})",
+    )
+    adapt.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    adapt.add_argument("-v", "--verbose", action="store_true", help="debug logging")
     report = sub.add_parser(
         "report",
         help="a run's summary, figures and gate tables",
@@ -163,9 +208,6 @@ def _play(args: argparse.Namespace) -> int:
 
 
 def _repertoire(args: argparse.Namespace) -> int:
-    # imported here: pyribs (numba) takes seconds to import, which no other verb needs
-    from lab.repertoire import build, format_repertoire, offers_of
-
     if not args.db.exists():
         raise InputError(f"{args.db}: no such file")
     with RunStore(args.db) as store:
@@ -174,7 +216,22 @@ def _repertoire(args: argparse.Namespace) -> int:
     return 0
 
 
+def _adapt(args: argparse.Namespace) -> int:
+    if not args.db.exists():
+        raise InputError(f"{args.db}: no such file")
+    for s in args.speed or ():
+        number("--speed", s, 0.01, 1.0)
+    integer("--repeats", args.repeats, 1, 1000)
+    integer("--budget", args.budget, 1, 1000)
+    with RunStore(args.db) as store:
+        result = adaptation(store, args.db, args.reality, args.speed, args.repeats, args.budget)
+    print(json.dumps(result) if args.json else format_adaptation(result))
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.command == "adapt":
+        return _adapt(args)
     if args.command == "repertoire":
         return _repertoire(args)
     if args.command == "predictor":

@@ -12,13 +12,13 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
-from ribs.archives import GridArchive
 
 from evolver.search.evolution import NOMINAL, playback_settings_id
 from evolver.store import RunStore
 from models.errors import InputError
 from models.repertoire.descriptors import AXES, descriptor, grid
 from models.runconfig import RunConfig
+from models.task.episode import Episode
 
 
 @dataclass(frozen=True)
@@ -67,6 +67,9 @@ class Repertoire:
 
 def build(offers: Sequence[Offer]) -> Repertoire:
     """The best offer of each cell (the first of equals, in the order given)."""
+    # imported here: pyribs (numba) takes seconds to import, which only this needs
+    from ribs.archives import GridArchive
+
     dims, ranges = grid()
     archive = GridArchive(solution_dim=1, dims=dims, ranges=ranges)
     if offers:
@@ -89,20 +92,28 @@ def build(offers: Sequence[Offer]) -> Repertoire:
     return Repertoire(tuple(elites), len(offers), int(np.prod(dims)))
 
 
-def offers_of(store: RunStore) -> list[Offer]:
-    """Every genome evolution played in all of its worlds, in the order it was stored."""
+def _evolution_plays(store: RunStore) -> tuple[RunConfig, dict[str, dict[str, Episode]]]:
+    """The run's config, and each genome's plays by the primary engine per world of the
+    run, in the order the genomes were first stored."""
     record = store.run()
     if record is None:
         raise InputError("the store holds no run")
     config = RunConfig.from_dict(record.config)
-    worlds = [s.scenario_id() for s in config.evolution_scenarios()]
-    nominal = NOMINAL.scenario_id()
-    plays: dict[str, dict[str, Any]] = defaultdict(dict)
+    worlds = {s.scenario_id() for s in config.evolution_scenarios()}
+    plays: dict[str, dict[str, Episode]] = defaultdict(dict)
     for genome_hex, scenario_id, episode in store.episodes_of(
         config.engine, playback_settings_id(config)
     ):
         if scenario_id in worlds:
             plays[genome_hex][scenario_id] = episode
+    return config, plays
+
+
+def offers_of(store: RunStore) -> list[Offer]:
+    """Every genome evolution played in all of its worlds, in the order it was stored."""
+    config, plays = _evolution_plays(store)
+    worlds = [s.scenario_id() for s in config.evolution_scenarios()]
+    nominal = NOMINAL.scenario_id()
     offers = []
     for genome_hex, by_world in plays.items():  # dicts keep the order of first storing
         if len(by_world) < len(worlds) or nominal not in by_world:
@@ -114,6 +125,15 @@ def offers_of(store: RunStore) -> list[Offer]:
         fitness = min(scores) if config.world_fitness == "min" else float(np.mean(scores))
         offers.append(Offer(genome_hex, float(fitness), place))
     return offers
+
+
+def descriptors_of(store: RunStore) -> dict[str, tuple[float, float, float]]:
+    """Each genome's descriptor, from its play in the nominal world (genomes without one,
+    or whose play has no path, are not there)."""
+    nominal = NOMINAL.scenario_id()
+    _, plays = _evolution_plays(store)
+    places = {g: descriptor(w[nominal]) for g, w in plays.items() if nominal in w}
+    return {g: place for g, place in places.items() if place is not None}
 
 
 def format_repertoire(rep: Repertoire, top: int) -> str:

@@ -1,6 +1,7 @@
 """The project's words, each declared once: engines, robot targets, the kinds of a gate
 stage, the candidate states of the gate's life cycle, the verdicts, the execution states,
-the outcomes of a kick and the states of an evolution run.
+the outcomes of a kick, the states of an evolution run and the adaptation study's
+orders of play.
 
 They are ``StrEnum`` s, so a member is its own wire and database form (``Verdict.VALIDATED
 == "validated"``) and messages, tables and the console need no translation; its repr is
@@ -94,6 +95,17 @@ class RunState(Word):
     STOPPED = "stopped"
     FINISHED = "finished"
     FAILED = "failed"
+
+
+class Strategy(Word):
+    """An order of a robot's plays in the adaptation study (``dualsim-lab adapt``): the
+    model's suggestion, the gate's order (highest GA fitness first), a random order, or
+    the gate's prediction alone (highest predicted travel first, nothing learnt)."""
+
+    SUGGEST = "suggest"
+    GATE_ORDER = "gate-order"
+    RANDOM = "random"
+    PRIOR = "prior"
 
 
 #: How people write the engines' names.
