@@ -6,7 +6,8 @@ files) at each speed, stores the plays and prints the paper's validation table w
 intervals; ``ablate`` plays them on one reality with each of its differences from the
 model left out in turn, to say which refuses the kicks (printed, not stored);
 ``rejudge`` judges a finished run's candidates again under another ``[gate]``, in a copy
-of the store. ``predictor`` fits the transfer predictor on the stored outcomes of one or
+of the store; ``elites`` judges a finished run's repertoire with its own gate, in a copy.
+``predictor`` fits the transfer predictor on the stored outcomes of one or
 more run stores, cross-validates it and keeps it, versioned, in the first, where the
 gate applies it. ``repertoire`` shows the archive of diverse kicks a run's evaluations
 make (coverage, QD-score, the elites). ``adapt`` simulates an operator adapting on
@@ -17,8 +18,8 @@ draws a run's figures and tables.
 
 A lab command never writes to a store an evolver is serving: ``study`` and
 ``predictor`` hold the store's owner lock while they write, and refuse (exit 2) while an
-evolver holds it; ``ablate``, ``repertoire`` and ``adapt`` only read, ``rejudge`` writes a copy of
-its own.
+evolver holds it; ``ablate``, ``repertoire`` and ``adapt`` only read, ``rejudge`` and
+``elites`` write a copy of their own.
 """
 
 from __future__ import annotations
@@ -68,6 +69,7 @@ SHORT = {
     "study": "play every candidate on realities; store the plays; print the validation table",
     "ablate": "which of a reality's differences from the model refuses the kicks (printed)",
     "rejudge": "judge a finished run's candidates again under another [gate], in a copy",
+    "elites": "judge a finished run's repertoire elites with its own gate, in a copy",
 }
 
 
@@ -201,7 +203,7 @@ def _play(args: argparse.Namespace) -> int:
     with RunStore(args.db) as store:
         gate = offline_gate(store, args.db)
         with worker_session(args, log, f"{PROG} {args.command}") as (_, pools_at):
-            if args.command != "study":  # ablate prints, rejudge writes a copy of its own
+            if args.command != "study":  # ablate prints, rejudge and elites write a copy
                 return verb(gate, args, pools_at)
             with owned(args.db, "a study stores its plays"):
                 return verb(gate, args, pools_at)

@@ -1,7 +1,7 @@
 """The lab's verbs that play a run's candidates on local workers: ``study`` (on
 realities, as the gate's evidence, stored in the run store), ``ablate`` (one reality
-taken apart, as a diagnosis, printed) and ``rejudge`` (under another gate, in a copy of
-the store)."""
+taken apart, as a diagnosis, printed), ``rejudge`` (under another gate, in a copy of
+the store) and ``elites`` (the repertoire's elites judged by the run's gate, in a copy)."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ import argparse
 import json
 import logging
 import os
+from collections import Counter
 from collections.abc import Callable
 from pathlib import Path
 
@@ -19,9 +20,11 @@ from evolver.progress_bar import StudyProgress
 from evolver.store import RunStore
 from evolver.store_access import exclusive
 from lab.ablation import check, format_ablation, run_ablation
+from lab.elites import copy_with_elites
 from lab.rejudge import comparison, comparison_text, copy_for, rejudge_all, validated_per_speed
 from lab.study import format_table, play, study_table
 from models.checks import integer, number
+from models.gate.speeds import speed_text
 from models.gate.tickets import load_or_create_key
 from models.runconfig import RunConfig
 from models.task.ablation import ablations
@@ -77,6 +80,13 @@ def add_play_commands(command: Command) -> None:
         help="a reality file, or a shipped one's name (repeatable; default: the shipped "
         f"fleet: {', '.join(shipped())})",
     )
+    study.add_argument(
+        "--skip-played",
+        action="store_true",
+        help="play only what the store has no --repeats plays of yet (a candidate on a "
+        "reality at a speed): an interrupted study, or candidates added since, go on "
+        "where the store left off",
+    )
     _play_arguments(study, 3)
     ablate = command(
         "ablate",
@@ -121,6 +131,26 @@ def add_play_commands(command: Command) -> None:
         "--operator", default="operator", help="who rejudged (recorded in the copy)"
     )
     _output_and_workers(rejudge)
+    elites = command(
+        "elites",
+        "judge a finished run's repertoire with its own gate, in a copy of the store: the "
+        "best --elites N elites at or above the gate's threshold (dualsim-lab repertoire "
+        "shows them) become candidates there (ids e<generation>-<hash>) and are validated "
+        "per speed as a generation's best is, so a study and dualsim-lab adapt can play a "
+        "pool of diverse kicks. Prints validated per speed, of the run's candidates and of "
+        "the elites. The copy is a run of its own id; the original store is only read. An "
+        "interrupted judging is finished by dualsim-evolver run --db INTO --resume --serve",
+    )
+    elites.add_argument("--into", type=Path, required=True, help="the copy (a new file)")
+    elites.add_argument(
+        "--elites",
+        type=int,
+        default=60,
+        metavar="N",
+        help="how many of the best elites to judge (default 60)",
+    )
+    elites.add_argument("--operator", default="operator", help="who asked (recorded in the copy)")
+    _output_and_workers(elites)
 
 
 def _checked(gate: Gate, args: argparse.Namespace) -> list[float]:
@@ -137,13 +167,22 @@ def study(gate: Gate, args: argparse.Namespace, pools_at: PoolsAt) -> int:
     speeds = _checked(gate, args)
     engines = list(dict.fromkeys(r.engine for r in realities))
     bar = StudyProgress()
+    skip = played(gate.candidates, args.repeats) if args.skip_played else set()
     with pools_at(engines, args.local_workers, ".study.log") as pools:
-        rows = play(gate, pools, realities, speeds, args.repeats, bar, gate.candidates.put_study)
+        rows = play(
+            gate, pools, realities, speeds, args.repeats, bar, gate.candidates.put_study, skip
+        )
     bar.close()
     log.info("study: %d episodes on %d realities", len(rows), len(realities))
     result = study_table(gate.candidates, {(r.name, s) for r in realities for s in speeds})
     print(json.dumps(result) if args.json else format_table(result))
     return 0
+
+
+def played(store: GateStore, repeats: int) -> set[tuple[str, str, float]]:
+    """The (candidate, reality, speed) the store holds at least ``repeats`` plays of."""
+    counts = Counter((r.candidate, r.reality, r.speed) for r in store.studies())
+    return {key for key, n in counts.items() if n >= repeats}
 
 
 def ablate(gate: Gate, args: argparse.Namespace, pools_at: PoolsAt) -> int:
@@ -210,4 +249,58 @@ def rejudge(gate: Gate, args: argparse.Namespace, pools_at: PoolsAt) -> int:
     return 0
 
 
-PLAY_COMMANDS = {"study": study, "ablate": ablate, "rejudge": rejudge}
+def judge_elites(gate: Gate, args: argparse.Namespace, pools_at: PoolsAt) -> int:
+    integer("--elites", args.elites, 1, 10_000)
+    integer("--local-workers", args.local_workers, 1, 256)
+    copied = copy_with_elites(gate.candidates.store, args.into, args.elites, args.operator)
+    log.info("copied %s to %s with %d elites as candidates", args.db, args.into, len(copied.added))
+    key = load_or_create_key(args.into.with_name(args.into.name + ".ticket-key"))
+    bar = StudyProgress("elites", "candidates")
+    with exclusive(args.into), RunStore(args.into) as store:
+        try:
+            with pools_at(
+                list(gate.config.gate.engines), args.local_workers, ".elites.log"
+            ) as pools:
+                rejudge_all(Gate(store, gate.config, copied.run_id, key, pools), args.operator, bar)
+        except BaseException:
+            log.error(
+                "judging stopped; %s keeps what is judged so far, the rest waits: finish it "
+                "with dualsim-evolver run --db %s --resume --serve",
+                args.into,
+                args.into,
+            )
+            raise
+        bar.close()
+        validated = validated_per_speed(GateStore(store))
+    elite_ids = set(copied.added)
+    result = {
+        "into": str(args.into),
+        "run": copied.run_id,
+        "added": list(copied.added),
+        "already_candidates": copied.already,
+        "below_threshold": copied.below,
+        "speeds": [
+            {
+                "speed": s,
+                "candidates": len([c for c in ids if c not in elite_ids]),
+                "elites": len([c for c in ids if c in elite_ids]),
+            }
+            for s, ids in sorted(validated.items())
+        ],
+    }
+    if args.json:
+        print(json.dumps(result))
+        return 0
+    print(
+        f"{args.into}: run {copied.run_id}, {len(copied.added)} elites of {gate.run_id} judged "
+        f"by its gate ({copied.already} already candidates, {copied.below} below the threshold)"
+    )
+    for row in result["speeds"]:
+        print(
+            f"  speed {speed_text(row['speed']):<5} validated: {row['candidates']:>3} of the "
+            f"run's candidates, {row['elites']:>3} elites"
+        )
+    return 0
+
+
+PLAY_COMMANDS = {"study": study, "ablate": ablate, "rejudge": rejudge, "elites": judge_elites}

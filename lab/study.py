@@ -72,18 +72,26 @@ def play(
     repeats: int,
     progress: Callable[[int, int], None] | None = None,
     keep: Callable[[list[StudyRow]], None] | None = None,
+    skip: Collection[tuple[str, str, float]] = (),
 ) -> list[StudyRow]:
     """Every candidate on each reality at each speed, ``repeats`` times (the reality's
-    seed, then the next ones: other mass draws), with the gate's episode and settle.
-    ``keep`` takes each reality's rows as soon as they are played."""
+    seed, then the next ones: other mass draws), with the gate's episode and settle,
+    but for the (candidate, reality, speed) in ``skip``. ``keep`` takes each reality's
+    rows as soon as they are played."""
     candidates = gate.candidates.all()
     motions = {c.id: gate.motion_of(c.genome) for c in candidates}
     episode_s = gate.config.sim_settings().episode_s
     settle = gate.config.gate.settle_s
-    total, done = len(candidates) * len(realities) * len(speeds) * repeats, 0
+    todo = {
+        r.name: [(c, s) for c in candidates for s in speeds if (c.id, r.name, s) not in skip]
+        for r in realities
+    }
+    total, done = sum(map(len, todo.values())) * repeats, 0
     rows: list[StudyRow] = []
     for r in realities:
-        plan = [(c, s, k) for c in candidates for s in speeds for k in range(repeats)]
+        plan = [(c, s, k) for c, s in todo[r.name] for k in range(repeats)]
+        if not plan:
+            continue
         items = [
             EvalItem(
                 n,

@@ -153,8 +153,17 @@ class GateStore(ExecutionTable):
                     db.execute(f"INSERT INTO {table} SELECT {old_rows} FROM {table}_old")
                     db.execute(f"DROP TABLE {table}_old")
 
-    def add(self, cid: str, genome: str, motion_hash: str, generation: int, fitness: float) -> bool:
-        """A new candidate in state ``evolved``; False if this genome already is one."""
+    def add(
+        self,
+        cid: str,
+        genome: str,
+        motion_hash: str,
+        generation: int,
+        fitness: float,
+        cause: str = "",
+    ) -> bool:
+        """A new candidate in state ``evolved`` (``cause``: why it is one, by default the
+        best of its generation); False if this genome already is one."""
         now = time.time()
         with self.store.transaction() as db:
             cur = db.execute(
@@ -170,7 +179,7 @@ class GateStore(ExecutionTable):
                         now,
                         "",
                         CandidateState.EVOLVED,
-                        f"best of generation {generation}",
+                        cause or f"best of generation {generation}",
                         "evolver",
                     ),
                 )

@@ -13,7 +13,9 @@ from evolver.gate import cli as gate_cli
 from lab import cli as lab_cli
 
 OPERATOR_VERBS = {"list", "approve", "ledger", "reject", "revalidate"}
-LAB_VERBS = {"study", "ablate", "rejudge", "predictor", "repertoire", "adapt", "report", "bench"}
+LAB_VERBS = {
+    "study", "ablate", "rejudge", "elites", "predictor", "repertoire", "adapt", "report", "bench"
+}  # fmt: skip
 
 
 def verbs(parser: argparse.ArgumentParser) -> set[str]:

@@ -78,6 +78,26 @@ def test_the_study_offline_after_the_evolver_stops(tmp_path, served_run):
     last = listed_json(db)
     assert judged[0] <= sum(r[o] for r in rows for o in outcomes) <= len(last)
 
+    # --skip-played plays only what has fewer plays stored than asked: here nothing, then
+    # soft-foam-mat's second plays; my-nao's two plays each stay as they were.
+    def stored() -> dict[str, list]:
+        with RunStore(db) as store:
+            plays = GateStore(store).studies()
+        return {
+            n: [(p.candidate, p.repeat, p.episode) for p in plays if p.reality == n] for n in names
+        }
+
+    kept = stored()
+    again = ("--skip-played", "--reality", "soft-foam-mat", "--reality", str(own))
+    nothing = lab_cli("study", "--db", str(db), "--speed", "0.25", "--repeats", "1", *again)
+    assert nothing.returncode == 0 and "study: 0 episodes" in nothing.stderr, nothing.stderr
+    assert stored() == kept
+    more = lab_cli("study", "--db", str(db), "--speed", "0.25", "--repeats", "2", *again)
+    assert more.returncode == 0, more.stderr
+    now = stored()
+    assert now["my-nao"] == kept["my-nao"]
+    assert sorted(k for _, k, _ in now["soft-foam-mat"]) == sorted([0, 1] * len(last))
+
 
 def test_an_ablation_plays_each_difference_left_out_as_a_study_of_that_file_would(
     tmp_path, served_run
