@@ -13,11 +13,11 @@ from pathlib import Path
 
 from evolver.gate.tables import GateStore
 from evolver.store import RunStore
+from lab.rejudge import finished_run
 from lab.repertoire import Elite, build, offers_of
 from models.errors import InputError
 from models.motion import genome
 from models.runconfig import RunConfig
-from models.vocab import RunState
 from models.wire.keys import RUN_PROGRESS
 
 #: An elite's candidate id begins so (a generation's best's begins with "c").
@@ -56,14 +56,9 @@ def copy_with_elites(source: RunStore, into: Path, top: int, actor: str) -> Copi
     """Copy ``source`` to ``into`` and add its best ``top`` elites as candidates waiting
     for validation: a copy that stops at any point after this is finished by a served
     resume of it."""
-    record = source.run()
-    if record is None:
-        raise InputError(f"{source.path} holds no run")
-    if record.state != RunState.FINISHED:
-        raise InputError(
-            f"run {record.id} in {source.path} is {record.state}, not finished: judge its "
-            "elites when its evolution has ended (its repertoire is still growing)"
-        )
+    record = finished_run(
+        source, "judge its elites when its evolution has ended (its repertoire still grows)"
+    )
     config = RunConfig.from_dict(record.config)
     picked, below = chosen(build(offers_of(source)).elites, config.gate.threshold, top)
     if not picked:

@@ -14,7 +14,7 @@ from typing import Any
 
 from evolver.gate.service import Gate
 from evolver.gate.tables import Candidate, GateStore
-from evolver.store import RunStore
+from evolver.store import RunRecord, RunStore
 from models.errors import InputError
 from models.gate.lifecycle import PENDING
 from models.gate.speeds import speed_text
@@ -37,20 +37,30 @@ class Copied:
     studies_dropped: int
 
 
+def finished_run(source: RunStore, otherwise: str) -> RunRecord:
+    """The run of ``source`` if its evolution has finished; else InputError, ending in
+    ``otherwise`` (what to do instead)."""
+    record = source.run()
+    if record is None:
+        raise InputError(f"{source.path} holds no run")
+    if record.state != RunState.FINISHED:
+        raise InputError(
+            f"run {record.id} in {source.path} is {record.state}, not finished: {otherwise}"
+        )
+    return record
+
+
 def copy_for(source: RunStore, into: Path, config: RunConfig, actor: str) -> Copied:
     """Copy ``source`` to ``into`` with ``config``, which may differ from the run's only in
     its ``[gate]``: the candidates are the evolution's, and it is not run again. In the
     copy every candidate to judge again is already waiting for validation, its old trials
     and verdicts gone, before any is played: a rejudge that stops at any point after this
     leaves no old verdict beside new ones, and a served resume of the copy finishes it."""
-    record = source.run()
-    if record is None:
-        raise InputError(f"{source.path} holds no run")
-    if record.state != RunState.FINISHED:
-        raise InputError(
-            f"run {record.id} in {source.path} is {record.state}, not finished: rejudge its "
-            "candidates when its evolution has ended (a copy would go on evolving if resumed)"
-        )
+    record = finished_run(
+        source,
+        "rejudge its candidates when its evolution has ended (a copy would go on evolving "
+        "if resumed)",
+    )
     if not GateStore(source).all():
         raise InputError(f"run {record.id} has no candidates to rejudge")
     stored = RunConfig.from_dict(record.config)
