@@ -3,7 +3,9 @@ lab's (which need the store to themselves: :func:`stop_evolver`)."""
 
 from __future__ import annotations
 
+import fcntl
 import json
+import pickle
 import shutil
 import signal
 import subprocess
@@ -68,10 +70,26 @@ def start_evolver(db: Path, endpoint: str, listen: str, *args: str) -> subproces
 
 
 @pytest.fixture(scope="session")
-def judged_run(tmp_path_factory: pytest.TempPathFactory) -> JudgedRun:
-    """The short run evolved and judged live once: each test then serves a copy of it
-    (evolving one per test cost half a minute each, a third of the gate's tests' time)."""
-    folder = tmp_path_factory.mktemp("judged-run")
+def judged_run(tmp_path_factory: pytest.TempPathFactory, worker_id: str) -> JudgedRun:
+    """The short run evolved and judged live once per test run: each test then serves a
+    copy of it (evolving one per test cost half a minute each, a third of the gate's
+    tests' time). Test processes of one run share it: the first builds it under a lock
+    in their common folder, the others wait for it and read it."""
+    base = tmp_path_factory.getbasetemp()
+    shared = base if worker_id == "master" else base.parent
+    with open(shared / "judged-run.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        folder, kept = shared / "judged-run", shared / "judged-run" / "updates.pickle"
+        if not kept.exists():
+            shutil.rmtree(folder, ignore_errors=True)  # what a failed build left
+            folder.mkdir()
+            kept.write_bytes(pickle.dumps(_judge(folder)))
+        return JudgedRun(folder, pickle.loads(kept.read_bytes()))
+
+
+def _judge(folder: Path) -> tuple[dict, ...]:
+    """Evolve and judge the short run live in ``folder``: every candidate update it
+    published."""
     updates: list[dict] = []
     judged = threading.Condition()
 
@@ -102,7 +120,7 @@ def judged_run(tmp_path_factory: pytest.TempPathFactory) -> JudgedRun:
         finally:
             stop_evolver(proc)
             sub.undeclare()
-    return JudgedRun(folder, tuple(updates))
+    return tuple(updates)
 
 
 @pytest.fixture
