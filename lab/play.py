@@ -24,6 +24,7 @@ from lab.elites import copy_with_elites
 from lab.rejudge import comparison, comparison_text, copy_for, rejudge_all, validated_per_speed
 from lab.study import format_table, play, study_table
 from models.checks import integer, number
+from models.errors import InputError
 from models.gate.speeds import speed_text
 from models.gate.tickets import load_or_create_key
 from models.runconfig import RunConfig
@@ -79,6 +80,12 @@ def add_play_commands(command: Command) -> None:
         metavar="FILE|NAME",
         help="a reality file, or a shipped one's name (repeatable; default: the shipped "
         f"fleet: {', '.join(shipped())})",
+    )
+    study.add_argument(
+        "--candidate",
+        action="append",
+        metavar="ID",
+        help="play only this candidate (repeatable; default every one)",
     )
     study.add_argument(
         "--skip-played",
@@ -167,10 +174,22 @@ def study(gate: Gate, args: argparse.Namespace, pools_at: PoolsAt) -> int:
     speeds = _checked(gate, args)
     engines = list(dict.fromkeys(r.engine for r in realities))
     bar = StudyProgress()
+    only = set(args.candidate or ())
+    unknown = sorted(only - {c.id for c in gate.candidates.all()})
+    if unknown:
+        raise InputError(f"--candidate: no candidate {', '.join(unknown)} in {args.db}")
     skip = played(gate.candidates, args.repeats) if args.skip_played else set()
     with pools_at(engines, args.local_workers, ".study.log") as pools:
         rows = play(
-            gate, pools, realities, speeds, args.repeats, bar, gate.candidates.put_study, skip
+            gate,
+            pools,
+            realities,
+            speeds,
+            args.repeats,
+            bar,
+            gate.candidates.put_study,
+            skip,
+            only,
         )
     bar.close()
     log.info("study: %d episodes on %d realities", len(rows), len(realities))

@@ -73,12 +73,13 @@ def play(
     progress: Callable[[int, int], None] | None = None,
     keep: Callable[[list[StudyRow]], None] | None = None,
     skip: Collection[tuple[str, str, float]] = (),
+    only: Collection[str] = (),
 ) -> list[StudyRow]:
-    """Every candidate on each reality at each speed, ``repeats`` times (the reality's
-    seed, then the next ones: other mass draws), with the gate's episode and settle,
-    but for the (candidate, reality, speed) in ``skip``. ``keep`` takes each reality's
-    rows as soon as they are played."""
-    candidates = gate.candidates.all()
+    """Every candidate (or those in ``only``) on each reality at each speed, ``repeats``
+    times (the reality's seed, then the next ones: other mass draws), with the gate's
+    episode and settle, but for the (candidate, reality, speed) in ``skip``. ``keep``
+    takes each reality's rows as soon as they are played."""
+    candidates = [c for c in gate.candidates.all() if not only or c.id in only]
     motions = {c.id: gate.motion_of(c.genome) for c in candidates}
     episode_s = gate.config.sim_settings().episode_s
     settle = gate.config.gate.settle_s

@@ -92,11 +92,16 @@ def test_the_study_offline_after_the_evolver_stops(tmp_path, served_run):
     nothing = lab_cli("study", "--db", str(db), "--speed", "0.25", "--repeats", "1", *again)
     assert nothing.returncode == 0 and "study: 0 episodes" in nothing.stderr, nothing.stderr
     assert stored() == kept
-    more = lab_cli("study", "--db", str(db), "--speed", "0.25", "--repeats", "2", *again)
+    first = last[0]["id"]  # --candidate: only it gets its second plays
+    twice = ("--repeats", "2", "--candidate", first, *again)
+    more = lab_cli("study", "--db", str(db), "--speed", "0.25", *twice)
     assert more.returncode == 0, more.stderr
     now = stored()
     assert now["my-nao"] == kept["my-nao"]
-    assert sorted(k for _, k, _ in now["soft-foam-mat"]) == sorted([0, 1] * len(last))
+    repeats = {c["id"]: sorted(k for i, k, _ in now["soft-foam-mat"] if i == c["id"]) for c in last}
+    assert repeats == {c["id"]: [0, 1] if c["id"] == first else [0] for c in last}
+    unknown = lab_cli("study", "--db", str(db), "--candidate", "c9999-nothing", *again)
+    assert unknown.returncode == 2 and "no candidate c9999-nothing" in unknown.stderr
 
 
 def test_an_ablation_plays_each_difference_left_out_as_a_study_of_that_file_would(
