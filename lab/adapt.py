@@ -174,7 +174,7 @@ def format_adaptation(result: dict[str, Any]) -> str:
     s = result["summary"]
     head = (
         f"  {'strategy':<12}{'to 90%':>8}{'reached':>9}{'to stop':>9}"
-        f"{'falls':>12}{'95 %':>13}{'final/oracle':>12}"
+        f"{'falls':>12}{'95 %':>13}{'final/oracle':>14}"
     )
 
     def line(c: dict[str, Any]) -> str:
@@ -184,7 +184,7 @@ def format_adaptation(result: dict[str, Any]) -> str:
             f"  {c['strategy']:<12}{_value(c['median_plays_to_90'], 8)}"
             f"{c['reached_90']:>5}/{c['searches']:<3}{_value(c['median_plays_to_stop'], 9)}"
             f"{f['hits']:>7}/{f['total']:<4}{f'[{lo:.0%}, {hi:.0%}]':>13}"
-            f"{_value(c['median_final_over_oracle'], 12)}"
+            f"{_value(c['median_final_over_oracle'], 14)}"
         )
 
     lines = [
