@@ -15,6 +15,10 @@ from evolver.gate.tables import GateStore
 from lab.predictor import by_reality, by_run, calibration_text, figures_text, fit, split
 from lab.robot_offset import by_reality_after
 
+#: Fewer of a robot's outcomes than :data:`lab.robot_offset.REVEALED`, reported beside
+#: them: what half a morning's plays teach.
+FEW = 5
+
 
 def train(
     named: Sequence[tuple[str, GateStore]], held_out: Collection[str] = ()
@@ -35,6 +39,7 @@ def train(
     metrics: dict[str, Any] = {
         "by_reality": by_reality(rows),
         "by_reality_after_robot_outcomes": by_reality_after(rows),
+        "by_reality_after_few_robot_outcomes": by_reality_after(rows, FEW),
     }
     if len(named) >= 2:
         metrics["by_run"] = by_run(rows)
@@ -58,11 +63,12 @@ def report_text(report: dict[str, Any], hold_out: Sequence[str]) -> list[str]:
         f"{len(t['stores'])} store(s)",
         f"by reality: {figures_text(m['by_reality'])}",
     ]
-    after = m["by_reality_after_robot_outcomes"]
-    lines.append(
-        f"by reality, then {after['revealed']} of the held-out reality's outcomes learnt: "
-        f"{figures_text(after)}"
-    )
+    for key in ("by_reality_after_few_robot_outcomes", "by_reality_after_robot_outcomes"):
+        after = m[key]
+        lines.append(
+            f"by reality, then {after['revealed']} of the held-out reality's outcomes "
+            f"learnt: {figures_text(after)}"
+        )
     if "by_run" in m:
         lines.append(
             f"by run (candidates of the training runs left out): {figures_text(m['by_run'])}"

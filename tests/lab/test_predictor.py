@@ -301,6 +301,9 @@ def test_predictor_and_list_from_the_command_line(tmp_path, separable, capsys):
     metrics = report["metrics"]
     assert metrics["by_reality"]["auc"] > 0.95 and metrics["by_run"]["auc"] > 0.95
     assert metrics["held_out_realities"]["rows"] == 120
+    few, more = (metrics[f"by_reality_after_{k}robot_outcomes"] for k in ("few_", ""))
+    assert (few["revealed"], more["revealed"]) == (5, 10)
+    assert few["rows"] - more["rows"] == 5 * len(REALITIES)  # each reality's revealed ones
     # The listing in this process: the same entry point, without another start-up.
     listed = json.loads(listing(capsys, "--db", str(separable), "--json"))
     speeds = listed[-1]["predicted_transfer"]["speeds"]
