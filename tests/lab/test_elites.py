@@ -39,23 +39,26 @@ def test_elites_are_judged_in_a_copy_and_the_run_is_left_alone(tmp_path, served_
         assert time.monotonic() < deadline, "the served run did not finish in time"
         time.sleep(1)
     before = listed_json(db)
+    with RunStore(db) as store:
+        elites = build(offers_of(store)).elites
+    known = {c["genome"] for c in before}
+    # As many of the best as reach one that is not a candidate yet: one kick to judge.
+    count = next(n for n, e in enumerate(elites, 1) if e.genome not in known)
     into = tmp_path / "elites.db"
-    done = lab_cli("elites", "--db", str(db), "--into", str(into), "--elites", "2", "--json")
+    done = lab_cli("elites", "--db", str(db), "--into", str(into), "--elites", str(count), "--json")
     assert done.returncode == 0, done.stderr
     result = json.loads(done.stdout)
     assert listed_json(db) == before, "the original store is only read"
     with RunStore(into) as store:
         assert store.run().id == result["run"] and result["run"].startswith("grun-elites-")
-        best = [e.genome for e in build(offers_of(store)).elites]
     copy = {c["id"]: c for c in listed_json(into)}
-    added = result["added"]
-    assert set(copy) == {c["id"] for c in before} | set(added)
-    assert len(added) + result["already_candidates"] == 2 and all(a.startswith("e") for a in added)
-    for cid in added:
-        c = copy[cid]
-        assert c["genome"] in best[:2], "the best elites, best first"
-        assert c["verdict"] and {v["speed"] for v in c["speeds"]} == {0.25, 0.3, 0.5, 1.0}
-        assert any("elite of cell" in h["cause"] for h in c["history"])
+    (added,) = result["added"]
+    assert set(copy) == {c["id"] for c in before} | {added} and added.startswith("e")
+    assert result["already_candidates"] == count - 1
+    c = copy[added]
+    assert c["genome"] == elites[count - 1].genome, "the best elites, best first"
+    assert c["verdict"] and {v["speed"] for v in c["speeds"]} == {0.25, 0.3, 0.5, 1.0}
+    assert any("elite of cell" in h["cause"] for h in c["history"])
     for row in result["speeds"]:
         validated = [
             c["id"]
@@ -63,8 +66,8 @@ def test_elites_are_judged_in_a_copy_and_the_run_is_left_alone(tmp_path, served_
             for v in c["speeds"]
             if v["speed"] == row["speed"] and v["verdict"] == "validated"
         ]
-        assert row["elites"] == len([c for c in validated if c in added])
-        assert row["candidates"] == len([c for c in validated if c not in added])
+        assert row["elites"] == validated.count(added)
+        assert row["candidates"] == len(validated) - validated.count(added)
     refused = lab_cli("elites", "--db", str(db), "--into", str(into))
     assert refused.returncode == 2 and "exists" in refused.stderr
 

@@ -4,7 +4,6 @@ store holds of evolution's plays (nothing played again), and ``dualsim-lab reper
 from __future__ import annotations
 
 import json
-import subprocess
 import sys
 from pathlib import Path
 
@@ -12,6 +11,7 @@ import pytest
 
 from evolver.search.evolution import playback_settings_id
 from evolver.store import EvalKey, RunStore
+from lab.cli import main as lab_main
 from lab.repertoire import Offer, build, offers_of
 from models.runconfig import RunConfig
 from models.task.episode import Episode
@@ -66,16 +66,13 @@ def test_offers_are_genomes_played_in_every_world_scored_as_the_ga_scored_them(t
 
 
 @pytest.mark.world
-def test_the_repertoire_of_a_real_run_from_the_command_line(tmp_path, judged_run):
+def test_the_repertoire_of_a_real_run_from_the_command_line(tmp_path, judged_run, capsys):
+    """The command's own entry point in this process (a process each cost the pyribs
+    import, seconds each)."""
     db = judged_run.copy_to(tmp_path)
-    shown = subprocess.run(
-        [sys.executable, "-m", "lab.cli", "repertoire", "--db", str(db), "--json"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert shown.returncode == 0, shown.stderr
-    rep = json.loads(shown.stdout)
+    capsys.readouterr()
+    assert lab_main(["repertoire", "--db", str(db), "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
     with RunStore(db) as store:
         offers = offers_of(store)
     assert rep["offered"] == len(offers) == len({o.genome for o in offers}) > 0
@@ -83,17 +80,8 @@ def test_the_repertoire_of_a_real_run_from_the_command_line(tmp_path, judged_run
     best = max(o.fitness for o in offers)
     assert rep["elites"][0]["fitness"] == best
     assert rep["qd_score"] == pytest.approx(sum(e["fitness"] for e in rep["elites"]))
-    text = subprocess.run(
-        [sys.executable, "-m", "lab.cli", "repertoire", "--db", str(db), "--top", "1"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    ).stdout
+    assert lab_main(["repertoire", "--db", str(db), "--top", "1"]) == 0
+    text = capsys.readouterr().out
     assert f"{len(offers)} genomes offered, {len(rep['elites'])} elites in 405 cells" in text
-    missing = subprocess.run(
-        [sys.executable, "-m", "lab.cli", "repertoire", "--db", str(tmp_path / "none.db")],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert missing.returncode == 2 and "none.db: no such file" in missing.stderr
+    assert lab_main(["repertoire", "--db", str(tmp_path / "none.db")]) == 2
+    assert "none.db: no such file" in capsys.readouterr().err
