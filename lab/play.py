@@ -292,20 +292,21 @@ def judge_elites(gate: Gate, args: argparse.Namespace, pools_at: PoolsAt) -> int
         bar.close()
         validated = validated_per_speed(GateStore(store))
     elite_ids = set(copied.added)
+    speeds = [
+        {
+            "speed": s,
+            "candidates": len([c for c in ids if c not in elite_ids]),
+            "elites": len([c for c in ids if c in elite_ids]),
+        }
+        for s, ids in sorted(validated.items())
+    ]
     result = {
         "into": str(args.into),
         "run": copied.run_id,
         "added": list(copied.added),
         "already_candidates": copied.already,
         "below_threshold": copied.below,
-        "speeds": [
-            {
-                "speed": s,
-                "candidates": len([c for c in ids if c not in elite_ids]),
-                "elites": len([c for c in ids if c in elite_ids]),
-            }
-            for s, ids in sorted(validated.items())
-        ],
+        "speeds": speeds,
     }
     if args.json:
         print(json.dumps(result))
@@ -314,7 +315,7 @@ def judge_elites(gate: Gate, args: argparse.Namespace, pools_at: PoolsAt) -> int
         f"{args.into}: run {copied.run_id}, {len(copied.added)} elites of {gate.run_id} judged "
         f"by its gate ({copied.already} already candidates, {copied.below} below the threshold)"
     )
-    for row in result["speeds"]:
+    for row in speeds:
         print(
             f"  speed {speed_text(row['speed']):<5} validated: {row['candidates']:>3} of the "
             f"run's candidates, {row['elites']:>3} elites"
