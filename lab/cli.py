@@ -99,6 +99,14 @@ def build_parser() -> argparse.ArgumentParser:
         add_zenoh_arguments(p)
         return p
 
+    def reader(name: str, short: str, text: str) -> argparse.ArgumentParser:
+        """A verb that only reads one run store (an evolver may be serving it)."""
+        p = sub.add_parser(name, help=short, description=text)
+        p.add_argument("--db", type=Path, required=True, help="the run store")
+        p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+        p.add_argument("-v", "--verbose", action="store_true", help="debug logging")
+        return p
+
     add_play_commands(command)
     text = (
         "fit the transfer predictor on every stored study play and robot execution, print "
@@ -124,13 +132,8 @@ def build_parser() -> argparse.ArgumentParser:
         "direction, peak torso lean and least support margin, the best of each cell; "
         "reads the store (an evolver may be serving it)"
     )
-    repertoire = sub.add_parser(
-        "repertoire", help="the archive of diverse kicks a run's evaluations make", description=text
-    )
-    repertoire.add_argument("--db", type=Path, required=True, help="the run store")
+    repertoire = reader("repertoire", "the archive of diverse kicks a run's evaluations make", text)
     repertoire.add_argument("--top", type=int, default=20, help="elites printed (default 20)")
-    repertoire.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    repertoire.add_argument("-v", "--verbose", action="store_true", help="debug logging")
     text = (
         "the adaptation study: on each reality a study stored, at each speed, the operator "
         "is simulated from the study's plays (a play of a kick is one of its stored plays, "
@@ -139,10 +142,7 @@ def build_parser() -> argparse.ArgumentParser:
         "travel first), each to the stop rule, set against the oracle (the pool's best "
         "mean travel there); reads the store (an evolver may be serving it)"
     )
-    adapt = sub.add_parser(
-        "adapt", help="how few plays on a robot find its best validated kick", description=text
-    )
-    adapt.add_argument("--db", type=Path, required=True, help="the run store")
+    adapt = reader("adapt", "how few plays on a robot find its best validated kick", text)
     adapt.add_argument(
         "--reality",
         action="append",
@@ -167,8 +167,6 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="N",
         help=f"plays at most per search (default {BUDGET})",
     )
-    adapt.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    adapt.add_argument("-v", "--verbose", action="store_true", help="debug logging")
     report = sub.add_parser(
         "report",
         help="a run's summary, figures and gate tables",
@@ -184,10 +182,15 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def must_exist(db: Path) -> None:
+    """A run store a verb reads: a missing one is an error, not a new empty store."""
+    if not db.exists():
+        raise InputError(f"{db}: no such file")
+
+
 def _predictor(args: argparse.Namespace) -> int:
     for db in args.db:
-        if not db.exists():
-            raise InputError(f"{db}: no such file")
+        must_exist(db)
     with contextlib.ExitStack() as opened:
         opened.enter_context(owned(args.db[0], "the predictor is kept in the first store"))
         named = [(str(db), GateStore(opened.enter_context(RunStore(db)))) for db in args.db]
@@ -197,8 +200,7 @@ def _predictor(args: argparse.Namespace) -> int:
 
 
 def _play(args: argparse.Namespace) -> int:
-    if not args.db.exists():
-        raise InputError(f"{args.db}: no such file")
+    must_exist(args.db)
     verb = PLAY_COMMANDS[args.command]
     with RunStore(args.db) as store:
         gate = offline_gate(store, args.db)
@@ -210,8 +212,7 @@ def _play(args: argparse.Namespace) -> int:
 
 
 def _repertoire(args: argparse.Namespace) -> int:
-    if not args.db.exists():
-        raise InputError(f"{args.db}: no such file")
+    must_exist(args.db)
     with RunStore(args.db) as store:
         rep = build(offers_of(store))
     print(json.dumps(rep.to_dict()) if args.json else format_repertoire(rep, args.top))
@@ -219,8 +220,7 @@ def _repertoire(args: argparse.Namespace) -> int:
 
 
 def _adapt(args: argparse.Namespace) -> int:
-    if not args.db.exists():
-        raise InputError(f"{args.db}: no such file")
+    must_exist(args.db)
     for s in args.speed or ():
         number("--speed", s, 0.01, 1.0)
     integer("--repeats", args.repeats, 1, 1000)

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from evolver.gate.offline import PoolsAt
 from evolver.gate.service import Gate
-from evolver.gate.tables import GateStore
+from evolver.gate.tables import Candidate, GateStore
 from evolver.progress_bar import StudyProgress
 from evolver.store import RunStore
 from evolver.store_access import exclusive
@@ -217,6 +217,37 @@ def ablate(gate: Gate, args: argparse.Namespace, pools_at: PoolsAt) -> int:
     return 0
 
 
+def judge_copy(
+    verb: str,
+    config: RunConfig,
+    run_id: str,
+    args: argparse.Namespace,
+    pools_at: PoolsAt,
+    finish: str,
+) -> tuple[list[Candidate], dict[float, list[str]]]:
+    """Validate every candidate waiting in the copy ``args.into`` (run ``run_id`` under
+    ``config``) on local workers, holding the copy's owner lock: the candidates left as
+    they were, and the validated per speed. Stopped part way, it says that ``finish``
+    (an evolver command) finishes it."""
+    key = load_or_create_key(args.into.with_name(args.into.name + ".ticket-key"))
+    bar = StudyProgress(verb, "candidates")
+    with exclusive(args.into), RunStore(args.into) as store:
+        try:
+            with pools_at(list(config.gate.engines), args.local_workers, f".{verb}.log") as pools:
+                copy = Gate(store, config, run_id, key, pools)
+                left = rejudge_all(copy, args.operator, bar)
+        except BaseException:
+            log.error(
+                "%s stopped; %s keeps what is judged so far, the rest waits: finish it with %s",
+                verb,
+                args.into,
+                finish,
+            )
+            raise
+        bar.close()
+        return left, validated_per_speed(GateStore(store))
+
+
 def rejudge(gate: Gate, args: argparse.Namespace, pools_at: PoolsAt) -> int:
     integer("--local-workers", args.local_workers, 1, 256)
     config = RunConfig.load(args.run_file)
@@ -226,24 +257,8 @@ def rejudge(gate: Gate, args: argparse.Namespace, pools_at: PoolsAt) -> int:
     log.info(
         "copied %s to %s; [gate] changes: %s", args.db, args.into, "; ".join(copied.gate_changes)
     )
-    key = load_or_create_key(args.into.with_name(args.into.name + ".ticket-key"))
-    bar = StudyProgress("rejudge", "candidates")
-    with exclusive(args.into), RunStore(args.into) as store:
-        try:
-            with pools_at(list(config.gate.engines), args.local_workers, ".rejudge.log") as pools:
-                copy = Gate(store, config, copied.run_id, key, pools)
-                left = rejudge_all(copy, args.operator, bar)
-        except BaseException:
-            log.error(
-                "rejudge stopped; %s keeps what is judged so far, the rest waits: finish it "
-                "with dualsim-evolver run --db %s --run-file %s --resume --serve",
-                args.into,
-                args.into,
-                args.run_file,
-            )
-            raise
-        bar.close()
-        after = validated_per_speed(GateStore(store))
+    finish = f"dualsim-evolver run --db {args.into} --run-file {args.run_file} --resume --serve"
+    left, after = judge_copy("rejudge", config, copied.run_id, args, pools_at, finish)
     result = {
         "into": str(args.into),
         "run": copied.run_id,
@@ -273,24 +288,8 @@ def judge_elites(gate: Gate, args: argparse.Namespace, pools_at: PoolsAt) -> int
     integer("--local-workers", args.local_workers, 1, 256)
     copied = copy_with_elites(gate.candidates.store, args.into, args.elites, args.operator)
     log.info("copied %s to %s with %d elites as candidates", args.db, args.into, len(copied.added))
-    key = load_or_create_key(args.into.with_name(args.into.name + ".ticket-key"))
-    bar = StudyProgress("elites", "candidates")
-    with exclusive(args.into), RunStore(args.into) as store:
-        try:
-            with pools_at(
-                list(gate.config.gate.engines), args.local_workers, ".elites.log"
-            ) as pools:
-                rejudge_all(Gate(store, gate.config, copied.run_id, key, pools), args.operator, bar)
-        except BaseException:
-            log.error(
-                "judging stopped; %s keeps what is judged so far, the rest waits: finish it "
-                "with dualsim-evolver run --db %s --resume --serve",
-                args.into,
-                args.into,
-            )
-            raise
-        bar.close()
-        validated = validated_per_speed(GateStore(store))
+    finish = f"dualsim-evolver run --db {args.into} --resume --serve"
+    _, validated = judge_copy("elites", gate.config, copied.run_id, args, pools_at, finish)
     elite_ids = set(copied.added)
     speeds = [
         {
