@@ -10,6 +10,7 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Sequence
 
 log = logging.getLogger(__name__)
 
@@ -73,6 +74,24 @@ def die_with_parent(sig: int = signal.SIGTERM) -> None:
     ends (Linux; for a child, called before exec). Elsewhere it does nothing."""
     if _PRCTL is not None:
         _PRCTL(PR_SET_PDEATHSIG, sig)
+
+
+#: A fresh interpreter's first act: the parent-death signal, then exit if the parent that
+#: started it is gone already, then exec the command (the signal outlives exec).
+_GUARD = (
+    f"import ctypes,os,sys;ctypes.CDLL(None).prctl({PR_SET_PDEATHSIG},int(sys.argv[1]));"
+    "os.getppid()==int(sys.argv[2]) or os._exit(1);os.execvp(sys.argv[3],sys.argv[3:])"
+)
+
+
+def guarded(cmd: Sequence[str], sig: int = signal.SIGTERM) -> list[str]:
+    """``cmd`` made to die with this process (Linux; elsewhere ``cmd`` as it is) with no
+    code run between fork and exec: a ``preexec_fn`` runs Python in the child of a
+    threaded parent, and a lock another thread held at the fork hung such a child before
+    exec for good (twice in test runs)."""
+    if _PRCTL is None:
+        return list(cmd)
+    return [sys.executable, "-S", "-c", _GUARD, str(int(sig)), str(os.getpid()), *cmd]
 
 
 def watch_parent(stop: threading.Event, every_s: float = 0.5) -> None:
