@@ -77,21 +77,26 @@ def die_with_parent(sig: int = signal.SIGTERM) -> None:
 
 
 #: A fresh interpreter's first act: the parent-death signal, then exit if the parent that
-#: started it is gone already, then exec the command (the signal outlives exec).
+#: started it is gone already, then the priority, then exec the command (the signal and
+#: the priority outlive exec).
 _GUARD = (
     f"import ctypes,os,sys;ctypes.CDLL(None).prctl({PR_SET_PDEATHSIG},int(sys.argv[1]));"
-    "os.getppid()==int(sys.argv[2]) or os._exit(1);os.execvp(sys.argv[3],sys.argv[3:])"
+    "os.getppid()==int(sys.argv[2]) or os._exit(1);os.nice(int(sys.argv[3]));"
+    "os.execvp(sys.argv[4],sys.argv[4:])"
 )
 
 
-def guarded(cmd: Sequence[str], sig: int = signal.SIGTERM) -> list[str]:
-    """``cmd`` made to die with this process (Linux; elsewhere ``cmd`` as it is) with no
-    code run between fork and exec: a ``preexec_fn`` runs Python in the child of a
-    threaded parent, and a lock another thread held at the fork hung such a child before
-    exec for good (twice in test runs)."""
+def guarded(cmd: Sequence[str], sig: int = signal.SIGTERM, nice: int = 0) -> list[str]:
+    """``cmd`` made to die with this process (Linux; elsewhere ``cmd`` as it is) and run
+    ``nice`` steps lower, with no code run between fork and exec: a ``preexec_fn`` runs
+    Python in the child of a threaded parent, and a lock another thread held at the fork
+    hung such a child before exec for good (twice in test runs). A command guarded
+    already is returned as it is."""
     if _PRCTL is None:
         return list(cmd)
-    return [sys.executable, "-S", "-c", _GUARD, str(int(sig)), str(os.getpid()), *cmd]
+    if list(cmd[2:4]) == ["-c", _GUARD]:
+        return list(cmd)
+    return [sys.executable, "-S", "-c", _GUARD, str(int(sig)), str(os.getpid()), str(nice), *cmd]
 
 
 def watch_parent(stop: threading.Event, every_s: float = 0.5) -> None:

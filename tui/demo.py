@@ -31,7 +31,7 @@ from models.gate.speeds import speed_text
 from models.gate.tickets import load_or_create_key
 from models.motion.seeds import shipped_seeds
 from models.vocab import ENGINE_NAMES, Engine
-from runtime.process import child_env, die_with_parent
+from runtime.process import child_env, guarded
 from runtime.zenoh_cli import LOOPBACK_ANY, ZenohOptions, free_port
 
 STOP_TIMEOUT_S = 20.0
@@ -91,13 +91,6 @@ class DemoSettings:
             f"{self.max_speed:g}. When a candidate is [green]validated[/], select it in the Gate "
             f"view (2) and press [b]e[/]. Files: {folder}"
         )
-
-
-def _child_setup(nice: int) -> None:
-    """In the child before exec: stop when the console dies; lower the priority."""
-    die_with_parent()
-    if nice:
-        os.nice(nice)
 
 
 class DemoStack:
@@ -170,12 +163,11 @@ class DemoStack:
         log = open(self.folder / f"{name}.log", "ab")  # noqa: SIM115 (closed in stop)
         self._logs.append(log)
         self.procs[name] = subprocess.Popen(
-            cmd,
+            guarded(cmd, nice=nice),
             stdin=subprocess.DEVNULL,
             stdout=log,
             stderr=log,
             start_new_session=True,
-            preexec_fn=lambda: _child_setup(nice),  # before any thread starts
             env=child_env(),
         )
 

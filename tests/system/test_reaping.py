@@ -13,6 +13,8 @@ from pathlib import Path
 import pytest
 from processes import alive, descendants
 
+from runtime.process import guarded
+
 pytestmark = pytest.mark.world
 HERE = Path(__file__).parent
 
@@ -113,3 +115,12 @@ def test_an_orphan_whose_shutdown_hangs_ends_within_the_deadline():
     finally:
         if alive({pid}):
             os.kill(pid, signal.SIGKILL)
+
+
+def test_a_guarded_command_runs_at_the_priority_asked_and_is_guarded_once():
+    """The demo lowers its evolver's priority through the guard (no code between fork and
+    exec); the test suite guards every command again, which must not nest the guard."""
+    cmd = guarded([sys.executable, "-c", "import os; print(os.nice(0))"], nice=7)
+    assert guarded(cmd) == cmd
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
+    assert int(out) == os.nice(0) + 7
