@@ -50,6 +50,9 @@ class Execution:
     settle_s: float = 0.0
     #: The nonce of the ticket it runs on (the ledger finds the operator by it).
     ticket: str = ""
+    #: How far the ball went forward (m), where the robot's field measures it (the
+    #: mock's); None: not measured.
+    ball_m: float | None = None
     #: Monotonic time the motion starts (after any lead-in to StandInit); None before.
     t0: float | None = None
     state: str = ExecutionState.RUNNING
@@ -136,7 +139,7 @@ class Execution:
             wear = self._wear_lists()
         played = float(t[-1]) if len(t) else 0.0
         if not len(t):
-            return Summary(max_tilt_deg=max_tilt, **wear)
+            return Summary(max_tilt_deg=max_tilt, ball_m=self.ball_m, **wear)
         commanded = clamp(self.timeline.sample(t))
         error = measured - commanded
         trajectory = None
@@ -157,6 +160,7 @@ class Execution:
             joint_rms=[float(v) for v in np.sqrt(np.mean(error**2, axis=0))],
             max_tilt_deg=max_tilt,
             trajectory=trajectory,
+            ball_m=self.ball_m,
             **wear,
         )
 

@@ -23,7 +23,7 @@ from typing import Any, TypeVar
 import qi
 
 from models.errors import InputError
-from models.robot.identity import MOCK_MARK, WrongRobot, check_target, kind_of
+from models.robot.identity import FIELD_SERVICE, MOCK_MARK, WrongRobot, check_target, kind_of
 
 log = logging.getLogger("bridge")
 T = TypeVar("T")
@@ -79,6 +79,9 @@ class Services:
     posture: Any
     #: Counts connections, so readers can redo per-connection set-up.
     generation: int
+    #: The mock's field beside the robot (it puts the ball back and measures it); None
+    #: on a NAO, whose operator does both by hand.
+    field: Any = None
 
 
 class NaoqiLink:
@@ -193,6 +196,7 @@ class NaoqiLink:
             posture = session.service("ALRobotPosture")
             if self.target is not None:
                 check_target(_kind(memory, motion), self.target, self.url)
+            field = _field(session)
         except (RuntimeError, WrongRobot):
             session.close()
             raise
@@ -200,7 +204,7 @@ class NaoqiLink:
             self._generation += 1
             generation = self._generation
             self._session = session
-            self._services = Services(motion, memory, posture, generation)
+            self._services = Services(motion, memory, posture, generation, field)
             self._lost.clear()
         session.disconnected.connect(lambda *_: self.mark_lost(generation))
         if not session.isConnected():  # it dropped before the signal was connected
@@ -220,6 +224,13 @@ def _kind(memory: Any, motion: Any) -> str:
     """What the robot says it is (RuntimeError if the link fails while asking)."""
     marked = MOCK_MARK in memory.getDataList(MOCK_MARK)
     return kind_of(memory.getData(MOCK_MARK) if marked else None, motion.getRobotConfig())
+
+
+def _field(session: Any) -> Any:
+    """The mock's field service, or None where the robot has none (a NAO)."""
+    if FIELD_SERVICE not in {s["name"] for s in session.services()}:
+        return None
+    return session.service(FIELD_SERVICE)
 
 
 def _is_connected(session: Any) -> bool:

@@ -12,6 +12,8 @@ postpones a motion task whose joints another task has booked, "Motion task", cas
 If the robot is not at the timeline's start (StandInit) it first goes there with
 ALRobotPosture at a low speed. After the motion the robot is watched for the
 execution's ``settle_s`` (its ticket's) more before the execution counts as transferred.
+On the mock, whose field puts the ball back and measures it, the ball is put on its spot
+before the motion and its travel measured after the settle.
 
 No joint is ever asked for more than the execution's speed fraction of its NAO limit
 (nor more than the bridge's ``max_fraction``): not by the lead-in, and not when the
@@ -33,7 +35,7 @@ import numpy as np
 from models.robot.joints import JOINT_NAMES, MAX_VELOCITY, STAND_INIT
 from models.vocab import ExecutionState
 from nao_bridge.execution import Execution
-from nao_bridge.naoqi import LinkDown, NaoqiError, NaoqiLink
+from nao_bridge.naoqi import LinkDown, NaoqiError, NaoqiLink, Services
 from nao_bridge.reader import Reading
 from nao_bridge.safety import clamp
 
@@ -85,10 +87,14 @@ class Player:
         it first (here a NAOqi failure; elsewhere an e-stop, the dead-man or a fall)."""
         try:
             self._prepare(ex)
+            start = None if ex.finished else self._ball(place=True)
             if not ex.finished:
                 self._play(ex)
             if not ex.finished:
                 self._settle(ex)
+            if start is not None:
+                end = self._ball(place=False)
+                ex.ball_m = None if end is None else end - start
         except LinkDown as exc:
             ex.finish(ExecutionState.ABORTED, str(exc))
         except NaoqiError as exc:
@@ -96,6 +102,19 @@ class Player:
         except Exception as exc:  # a bridge bug must still stop the robot
             log.exception("execution %s failed", ex.id)
             ex.finish(ExecutionState.ABORTED, f"bridge error: {type(exc).__name__}: {exc}")
+
+    def _ball(self, place: bool) -> float | None:
+        """Where the ball is along x (m) on a robot with a field of its own (the mock's),
+        put back on its spot first if ``place``; None on a NAO (its operator measures)."""
+
+        def where(services: Services) -> float | None:
+            if services.field is None:
+                return None
+            if place:
+                services.field.placeBall()
+            return float(services.field.ballPosition()[0])
+
+        return self.link.call(where)
 
     def halt(self, relax: bool = False) -> None:
         """Stop every motion now: killAll (and stopMove, for a posture move), then again

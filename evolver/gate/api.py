@@ -1,7 +1,8 @@
 """The gate verbs on Zenoh: ``dualsim/run/<run>/gate/{list,approve,reject,revalidate}``,
 ``dualsim/run/<run>/ticket``, where a bridge asks whether a ticket still stands, and
 ``.../gate/posture``, which issues posture tickets (:mod:`evolver.gate.posture_grant`)
-only here, while the run serves.
+only here, while the run serves, and ``.../gate/suggest``, a robot's next play
+(:mod:`evolver.gate.adaptation`).
 
 Queries are answered from one thread (:class:`runtime.inbox.Inbox`), so decisions
 are taken one at a time and a slow one never holds up Zenoh; a ticket check is answered
@@ -16,6 +17,7 @@ from functools import partial
 
 import zenoh
 
+from evolver.gate.adaptation import suggestion
 from evolver.gate.service import Gate
 from models.errors import InputError
 from models.wire.attested import TicketCheck
@@ -23,6 +25,7 @@ from models.wire.candidates import GATE_VERBS, GateReply, GateRequest
 from models.wire.evaluation import encode_error
 from models.wire.keys import RUN_GATE, RUN_TICKET
 from models.wire.posture import POSTURE_VERB, PostureTicketRequest, encode_posture_ticket
+from models.wire.suggestion import SUGGEST_VERB, SuggestRequest
 from runtime.inbox import Inbox
 
 log = logging.getLogger("evolver.gate")
@@ -39,6 +42,8 @@ class GateAPI:
         self._inbox.add(tickets, self.check_ticket, reply_on=tickets)
         key = RUN_GATE.build(run=run_id, verb=POSTURE_VERB)
         self._inbox.add(key, self.handle_posture, reply_on=key)
+        key = RUN_GATE.build(run=run_id, verb=SUGGEST_VERB)
+        self._inbox.add(key, self.handle_suggest, reply_on=key)
         self._inbox.start()
 
     def check_ticket(self, payload: bytes | None) -> tuple[bool, bytes]:
@@ -67,6 +72,13 @@ class GateAPI:
             return True, encode_posture_ticket(self.gate.posture_ticket(request))
         except InputError as exc:
             log.warning("gate posture refused: %s", exc)
+            return False, encode_error(str(exc))
+
+    def handle_suggest(self, payload: bytes | None) -> tuple[bool, bytes]:
+        try:
+            return True, suggestion(self.gate, SuggestRequest.decode(payload)).encode()
+        except InputError as exc:
+            log.warning("gate suggest refused: %s", exc)
             return False, encode_error(str(exc))
 
     @staticmethod

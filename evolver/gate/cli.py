@@ -1,7 +1,8 @@
 """``dualsim-gate``: the gate from a shell, what an operator does at the robot.
 
-``list`` and ``ledger`` (a robot's executions, falls and joint load) only read the run
-store, so they take no Zenoh flags. ``approve``, ``reject`` and ``revalidate`` (each
+``list``, ``ledger`` (a robot's executions, falls and joint load) and ``suggest`` (a
+robot's next play, from its own measured plays) only read the run store, so they take
+no Zenoh flags. ``approve``, ``reject`` and ``revalidate`` (each
 given ``--candidate ID``) go to the running evolver over Zenoh when it answers, so it
 stays the only writer; with no evolver running they act on the store directly
 (``revalidate`` then starts local validator workers), holding its owner lock, and
@@ -24,6 +25,7 @@ from typing import Any
 
 import zenoh
 
+from evolver.gate.adaptation import suggestion
 from evolver.gate.api import GateAPI
 from evolver.gate.ledger import format_ledger, ledger
 from evolver.gate.offline import PoolsAt, offline_gate, owned, worker_session
@@ -33,12 +35,14 @@ from evolver.gate.service import Gate
 from evolver.gate.tables import GateStore
 from evolver.pool.local import WorkerStartError
 from evolver.store import RunStore
+from models.adaptation.suggest import BUDGET
 from models.errors import InputError
 from models.gate.speeds import speed_text
 from models.vocab import TARGETS
 from models.wire.candidates import CandidateView, GateReply, GateRequest
 from models.wire.evaluation import decode_error
 from models.wire.keys import RUN_GATE
+from models.wire.suggestion import SUGGEST_VERB, SuggestRequest
 from runtime.cli import ExitCode, dropped, fail, run_command, was_positional
 from runtime.logs import setup_logging
 from runtime.zenoh_cli import ZENOH_FLAGS, add_zenoh_arguments
@@ -123,6 +127,29 @@ def build_parser() -> argparse.ArgumentParser:
         "list them",
     )
     ledger.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    suggest = command(
+        SUGGEST_VERB,
+        "the next kick to play on a robot, from its own measured plays: candidate, speed, "
+        "predicted ball travel with its 95%% interval, P(fall), plays so far, stop or go",
+        candidate=False,
+        acts=False,
+    )
+    suggest.add_argument(
+        "--robot", required=True, help="the robot (its bridge's --robot) whose plays decide"
+    )
+    suggest.add_argument(
+        "--speed",
+        type=float,
+        default=0.0,
+        help="the speed to adapt at, one the gate judges (default: the ramp's first step)",
+    )
+    suggest.add_argument(
+        "--budget",
+        type=int,
+        default=BUDGET,
+        help=f"stop after this many plays at the speed (default {BUDGET})",
+    )
+    suggest.add_argument("--json", action="store_true", help="one JSON object on stdout")
     reject = command("reject", "take a candidate out of the running")
     reject.add_argument("--reason", default="", help="why (recorded)")
     command("revalidate", "run the validation chain again")
@@ -239,6 +266,10 @@ def run(args: argparse.Namespace) -> int:
             return 0
         if args.command == "ledger":
             return _ledger(gate.candidates, args)
+        if args.command == SUGGEST_VERB:
+            reply = suggestion(gate, SuggestRequest(args.robot, args.speed, args.budget))
+            print(json.dumps(reply.to_dict()) if args.json else reply.text())
+            return 0
         # Reach a running evolver, and be reachable by local workers of our own.
         with worker_session(args, log, f"dualsim-gate {args.command}") as (session, pools_at):
             request = GateRequest(

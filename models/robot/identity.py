@@ -17,6 +17,9 @@ from models.vocab import Target
 #: The ALMemory key the mock robot answers "mock" on.
 MOCK_MARK = "Dualsim/Robot"
 MOCK_MARK_VALUE: str = Target.MOCK.value  # a plain str: NAOqi carries it
+#: The mock's own NAOqi service for the field beside the robot (no NAO has it): the ball
+#: put back on its spot before a play, and where the ball is, measured as by a tape.
+FIELD_SERVICE = "DualsimField"
 
 
 class WrongRobot(InputError):

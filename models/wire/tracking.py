@@ -7,7 +7,8 @@ with the checked decoders of joint lists the robot's messages share.
 
     {"duration_s", "samples", "rms_error", "max_error", "joint_rms": [24],
      "max_tilt_deg", "trajectory": Trajectory | None,
-     "peak_temperature": [24], "peak_current": [24], "joint_load": [24]}  # [] unmeasured
+     "peak_temperature": [24], "peak_current": [24], "joint_load": [24],  # [] unmeasured
+     "ball_m": m | None}  # None (or absent): not measured
 
 ``Trajectory``: ``{"t": [s], "commanded": [[24]], "measured": [[24]], "tilt": [deg]}``.
 """
@@ -20,6 +21,8 @@ from typing import Any
 from models.robot.joints import N_JOINTS
 from models.wire.codec import Fields, MessageError
 
+#: The farthest a ball may be said to have gone either way (m): past any pitch.
+BALL_RANGE_M = 100.0
 #: The most samples a trajectory (or any list of numbers in these messages) carries.
 MAX_TRAJECTORY = 100_000
 
@@ -78,7 +81,9 @@ class Summary:
     every joint and sample, each joint's RMS, the wall time played, the largest tilt; and
     what it cost the robot, per joint: the hottest its motor got (deg C), its largest
     motor current (A: NAOqi measures currents, not torques) and the current's integral
-    (A s, the joint's load, which the ledger sums). Empty lists: not measured."""
+    (A s, the joint's load, which the ledger sums). Empty lists: not measured. And how
+    far the ball went forward (m), where the robot's field measured it (the mock's; on a
+    NAO the operator measures it): what the robot's adaptation learns from."""
 
     duration_s: float = 0.0
     samples: int = 0
@@ -90,6 +95,7 @@ class Summary:
     peak_temperature: list[float] = field(default_factory=list)
     peak_current: list[float] = field(default_factory=list)
     joint_load: list[float] = field(default_factory=list)
+    ball_m: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -99,6 +105,7 @@ class Summary:
     @classmethod
     def from_fields(cls, f: Fields) -> Summary:
         trajectory = f.data.get("trajectory", None)
+        ball = f.data.get("ball_m", None)
         return cls(
             duration_s=f.float("duration_s", 0.0),
             samples=f.int("samples", 0),
@@ -111,4 +118,5 @@ class Summary:
                 name: joint_angles(f, name, allow_empty=True) if f.optional(name) else []
                 for name in ("peak_temperature", "peak_current", "joint_load")
             },
+            ball_m=None if ball is None else f.float("ball_m", -BALL_RANGE_M, BALL_RANGE_M),
         )

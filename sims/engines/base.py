@@ -65,6 +65,10 @@ class Engine(Protocol):
 
     def ball_position(self) -> np.ndarray: ...
 
+    def place_ball(self, scenario: Scenario) -> None:
+        """The ball at rest on its start spot (with the scenario's offset), the robot as it
+        is: what the person beside a robot does between two plays."""
+
     def joint_angles(self) -> np.ndarray:
         """Measured angles of the 24 modelled joints, genome order."""
 

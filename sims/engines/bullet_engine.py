@@ -131,8 +131,7 @@ class BulletEngine:
         p.performCollisionDetection()
         p.restoreState(self._saved)
         self.servo = self._applied.take(scenario, self._apply)
-        ball = self._start.ball + np.array([*scenario.ball_offset, 0.0])
-        p.resetBasePositionAndOrientation(self._ball, ball.tolist(), [0, 0, 0, 1])
+        self.place_ball(scenario)
         self._motors_off()
         self._torques = np.zeros(len(self._joints))
         self.steps = 0
@@ -152,6 +151,11 @@ class BulletEngine:
             p.setCollisionFilterPair(self._ball, ground, -1, -1, int(on))
             p.setCollisionFilterPair(self._ball, fall, -1, -1, 0)
         self._ground, self._fall_floor = self._floors[sprung]
+
+    def place_ball(self, scenario: Scenario) -> None:
+        ball = self._start.ball + np.array([*scenario.ball_offset, 0.0])
+        self._p.resetBasePositionAndOrientation(self._ball, ball.tolist(), [0, 0, 0, 1])
+        self._p.resetBaseVelocity(self._ball, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
 
     def _apply(self, scenario: Scenario) -> None:
         """Masses, friction (and its cone), the floor and gravity (``restoreState`` leaves

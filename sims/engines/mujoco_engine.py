@@ -41,7 +41,9 @@ class MujocoEngine:
         self._key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "start")
         self._torso = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "torso")
         self._ball = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "ball")
-        self._ball_qpos = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "ball")]
+        ball_joint = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "ball")
+        self._ball_qpos = m.jnt_qposadr[ball_joint]
+        self._ball_dof = m.jnt_dofadr[ball_joint]
         self._ground = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "ground")
         ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in JOINT_NAMES]
         self._qpos = _as_slice(m.jnt_qposadr[ids])
@@ -82,6 +84,13 @@ class MujocoEngine:
         mujoco.mj_forward(m, d)
         self.steps = 0
         self.physics_s = 0.0
+
+    def place_ball(self, scenario: Scenario) -> None:
+        m, d, q, v = self.model, self.data, self._ball_qpos, self._ball_dof
+        d.qpos[q : q + 7] = m.key_qpos[self._key, q : q + 7]
+        d.qpos[q : q + 2] += scenario.ball_offset
+        d.qvel[v : v + 6] = 0.0
+        mujoco.mj_forward(m, d)
 
     def _apply(self, scenario: Scenario) -> None:
         """Write the scenario's masses, centres of mass, friction (and its cone), floor and

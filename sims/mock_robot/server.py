@@ -1,5 +1,6 @@
-"""The mock robot: a standalone ``qi`` session serving ALMotion, ALMemory, ALRobotPosture
-and ALAutonomousLife over one :class:`~sims.mock_robot.world.RealWorld`."""
+"""The mock robot: a standalone ``qi`` session serving ALMotion, ALMemory, ALRobotPosture,
+ALAutonomousLife and the field beside the robot (:mod:`sims.mock_robot.field`) over one
+:class:`~sims.mock_robot.world.RealWorld`."""
 
 from __future__ import annotations
 
@@ -7,8 +8,10 @@ import logging
 
 import qi
 
+from models.robot.identity import FIELD_SERVICE
 from models.task.reality import Reality
 from sims.engines.quiet import stdout_to_stderr
+from sims.mock_robot.field import DualsimField
 from sims.mock_robot.life import ALAutonomousLife
 from sims.mock_robot.memory import ALMemory
 from sims.mock_robot.postures import ALRobotPosture
@@ -31,12 +34,15 @@ class MockRobot:
         self._memory = ALMemory(self.world, self._session, marked=not as_nao)
         try:
             self._session.listenStandalone(listen)
-            for name, service in (
+            services = [
                 ("ALMotion", ALMotion(self.world)),
                 ("ALMemory", self._memory),
                 ("ALRobotPosture", ALRobotPosture(self.world)),
                 ("ALAutonomousLife", ALAutonomousLife()),
-            ):
+            ]
+            if not as_nao:  # a NAO has no tape measure of its own
+                services.append((FIELD_SERVICE, DualsimField(self.world)))
+            for name, service in services:
                 self._session.registerService(name, service)
         except Exception:
             self._memory.close()

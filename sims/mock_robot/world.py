@@ -58,6 +58,9 @@ class Snapshot:
     fall_cause: str
     #: Gyros, accelerometers, foot pressures, motor temperatures and currents.
     readings: Readings = field(default_factory=Readings.at_rest)
+    #: Where the ball is (m, world frame): the truth a tape measure would find, not a
+    #: sensor of the robot's.
+    ball: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
 
 def euler_xyz(rotation: np.ndarray) -> np.ndarray:
@@ -84,6 +87,7 @@ class RealWorld:
         self._lock = threading.Lock()
         self._stiffness = np.ones(body.N_BODY)
         self._reset_done: threading.Event | None = None
+        self._ball_placed: threading.Event | None = None
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._truth: collections.deque[tuple[float, np.ndarray]] = collections.deque(
@@ -129,6 +133,17 @@ class RealWorld:
             self._tick(time.monotonic())
         elif not done.wait(timeout):
             raise TimeoutError("the control loop did not reset the world")
+
+    def place_ball(self, timeout: float = 5.0) -> None:
+        """Put the ball back on its spot, at rest, and leave the robot as it is (done by
+        the control thread at its next tick): the person beside the robot between plays."""
+        done = threading.Event()
+        with self._lock:
+            self._ball_placed = done
+        if self._thread is None:
+            self._tick(time.monotonic())
+        elif not done.wait(timeout):
+            raise TimeoutError("the control loop did not place the ball")
 
     def fastest_joint(self) -> float:
         """The fastest true joint speed (rad/s) at the latest tick."""
@@ -176,14 +191,18 @@ class RealWorld:
     def _tick(self, now: float) -> None:
         with self._lock:
             done, self._reset_done = self._reset_done, None
+            placed, self._ball_placed = self._ball_placed, None
             stiffness = self._stiffness.copy()
         if done is not None:
             self._restart()
+        if placed is not None:
+            self.engine.place_ball(self.profile.scenario)
         try:
             self._advance(now, stiffness)
         finally:
-            if done is not None:
-                done.set()
+            for event in (done, placed):
+                if event is not None:
+                    event.set()
 
     def _advance(self, now: float, stiffness: np.ndarray) -> None:
         """One control period: commands through delay, rate limit and backlash to the
@@ -240,4 +259,5 @@ class RealWorld:
             fallen=self._fallen,
             fall_cause=self._cause,
             readings=self._sensors.measure(self.engine, rotation, self._hands_moving),
+            ball=self.engine.ball_position(),
         )

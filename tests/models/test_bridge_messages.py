@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+from dataclasses import replace
 
 import msgpack
 import pytest
@@ -120,6 +121,21 @@ def test_outcome_round_trips_with_and_without_its_trajectory(final):
     o = outcome(final)
     assert Outcome.decode(o.encode()) == o
     assert o.final and Outcome.decode(o.encode()).summary.trajectory == o.summary.trajectory
+
+
+@pytest.mark.parametrize("ball", [None, 0.0, 1.25, -0.3])
+def test_an_outcome_carries_the_ball_travel_or_says_nobody_measured_it(ball):
+    o = outcome(True)
+    o = replace(o, summary=replace(o.summary, ball_m=ball))
+    assert Outcome.decode(o.encode()).summary.ball_m == ball
+    older = msgpack.unpackb(o.encode())
+    del older["summary"]["ball_m"]  # a bridge from before it measured
+    assert Outcome.decode(msgpack.packb(older)).summary.ball_m is None
+    for bad in ("far", float("nan"), 1e3, True):
+        data = msgpack.unpackb(o.encode())
+        data["summary"]["ball_m"] = bad
+        with pytest.raises(MessageError, match="ball_m"):
+            Outcome.decode(msgpack.packb(data))
 
 
 def test_small_messages_round_trip():

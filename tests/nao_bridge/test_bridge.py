@@ -724,6 +724,23 @@ def test_an_execution_reports_what_it_cost_the_robot_per_joint(robot):
     )
 
 
+def test_the_mock_puts_the_ball_back_before_each_play_and_measures_how_far_it_went(robot):
+    """What the robot's adaptation learns from. The sample kick meets the ball late in its
+    motion time: a ticket of its own plays 3 s of it."""
+    spot = robot.mock.world.snapshot.ball.copy()
+    kick = robot.execute(sample_kick(), 0.5, robot.ticket(sample_kick(), 0.5, episode_s=3.0))
+    assert isinstance(kick, Accepted), kick
+    kicked = robot.final_outcome(kick.execution)
+    assert kicked.state == "transferred", kicked.reason
+    away = robot.mock.world.snapshot.ball
+    assert kicked.summary.ball_m == pytest.approx(away[0] - spot[0], abs=0.02)
+    assert kicked.summary.ball_m > 0.1
+    swing = robot.execute(arm_swing(), 0.5)
+    still = robot.final_outcome(swing.execution).summary.ball_m
+    assert still is not None and abs(still) < 0.02  # the arms do not reach the ball
+    assert np.allclose(robot.mock.world.snapshot.ball[:2], spot[:2], atol=0.02)
+
+
 @pytest.mark.world
 def test_a_hot_joint_refuses_executions_with_its_name_and_the_state_says_so(tmp_path):
     """The mock's motors sit at 30 deg C: with a limit of 25 every joint is too hot."""

@@ -194,6 +194,7 @@ async def test_holding_h_keeps_the_motion_going_to_its_end(robot):
         outcome = await holding(pilot, lambda: final(robot, execution), "its end", 40)
         log = "\n".join(list(app.event_log.texts)[-6:])
         assert (outcome.state, outcome.reason) == ("transferred", ""), log
+        assert outcome.summary.ball_m is None  # a NAO measures no ball: its operator does
 
 
 @pytest.mark.asyncio

@@ -1,0 +1,96 @@
+"""A robot's next play, served by the evolver on ``gate/suggest`` and printed by
+``dualsim-gate suggest``: its outcomes come in as a bridge sends them (ball travel
+measured), a fall takes the kick out of the search, a long kick stops it."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import time
+import uuid
+
+import pytest
+import zenoh
+from served_run import BIN, ask
+
+from models.wire.evaluation import decode_error
+from models.wire.keys import ROBOT_OUTCOME, RUN_GATE
+from models.wire.robot_protocol import Outcome
+from models.wire.suggestion import SuggestReply, SuggestRequest
+from models.wire.tracking import Summary
+
+pytestmark = pytest.mark.world
+ROBOT = "r1"
+
+
+def suggested(session: zenoh.Session, payload: bytes) -> tuple[bool, object]:
+    key = RUN_GATE.build(run="grun", verb="suggest")
+    (reply,) = list(session.get(key, payload=payload, timeout=30))
+    if reply.ok is not None:
+        return True, SuggestReply.decode(reply.ok.payload.to_bytes())
+    return False, decode_error(reply.err.payload.to_bytes())
+
+
+def printed(db, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [str(BIN / "dualsim-gate"), "suggest", "--db", str(db), "--robot", ROBOT, *args],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+
+
+def play(session: zenoh.Session, cid: str, state: str, ball_m: float | None) -> str:
+    """Approve ``cid`` for the robot at 0.25 and report its outcome as its bridge would."""
+    ok, reply = ask(
+        session, "approve", candidate=cid, target="mock", speed=0.25, operator="t", robot=ROBOT
+    )
+    assert ok, reply
+    execution = uuid.uuid4().hex[:12]
+    outcome = Outcome(
+        execution, ROBOT, cid, reply["candidate"]["motion_hash"], "mock", 0.25, state, 1.0,
+        "the robot fell" if state == "fell" else "", time.time(), Summary(ball_m=ball_m),
+        reply["ticket"]["nonce"],
+    )  # fmt: skip
+    session.put(ROBOT_OUTCOME.build(robot=ROBOT, execution=execution), outcome.encode())
+    return execution
+
+
+def test_suggestions_follow_the_robots_own_outcomes(served_run):
+    db, session, _ = served_run
+    ok, first = suggested(session, SuggestRequest(ROBOT).encode())
+    assert ok, first
+    assert first.speed == 0.25 and first.plays == 0 and not first.stop and first.pool >= 2
+    assert first.low_m <= first.travel_m <= first.high_m and 0 < first.p_fall < 0.2
+    shown = printed(db, "--json")
+    assert shown.returncode == 0, shown.stderr
+    assert SuggestReply(**json.loads(shown.stdout)) == first
+    assert f"play {first.candidate}" in printed(db).stdout
+
+    play(session, first.candidate, "fell", None)
+    deadline = time.monotonic() + 30
+    while (after := suggested(session, SuggestRequest(ROBOT).encode())[1]).plays < 1:
+        assert time.monotonic() < deadline, "the fall was not counted"
+        time.sleep(0.2)
+    assert after.candidate != first.candidate and not after.stop
+
+    play(session, after.candidate, "transferred", 5.0)  # far past anything predicted
+    deadline = time.monotonic() + 30
+    while not (done := suggested(session, SuggestRequest(ROBOT).encode())[1]).stop:
+        assert time.monotonic() < deadline, "the long kick did not stop the search"
+        time.sleep(0.2)
+    assert (done.plays, done.candidate, done.best_measured_m) == (2, after.candidate, 5.0)
+    assert "is at least 90% of the best predicted" in done.why
+    other = suggested(session, SuggestRequest("r2").encode())[1]  # another robot's search
+    assert other.plays == 0 and not other.stop
+
+
+def test_a_bad_suggest_request_is_refused_with_its_reason(served_run):
+    db, session, _ = served_run
+    ok, why = suggested(session, b"garbage")
+    assert not ok and "suggest_request" in why
+    ok, why = suggested(session, SuggestRequest(ROBOT, speed=0.4).encode())
+    assert not ok and "the gate judges only 0.25, 0.3, 0.5, 1" in why
+    assert suggested(session, SuggestRequest(ROBOT).encode())[0]  # it serves on
+    refused = printed(db, "--speed", "0.4")
+    assert refused.returncode == 2 and "the gate judges only" in refused.stderr
