@@ -27,6 +27,7 @@ from tui.presence import PRESENCE_KEY
 from tui.shell import ConsoleShell
 from tui.views.acting import ActingView
 from tui.views.gate import GateView
+from tui.views.robot import RobotView
 
 
 class DualsimApp(ConsoleShell):
@@ -66,9 +67,31 @@ class DualsimApp(ConsoleShell):
             self._in_thread(approve, "gate")
 
     def on_acting_view_execute(self, _: ActingView.Execute) -> None:
-        cid, robot, kind = self._chosen(self.gate_view.selected), self.target, self._target_kind()
-        if not cid:
+        cid = self._chosen(self.gate_view.selected)
+        if cid:
+            self._execute(cid)
+
+    def on_robot_view_suggest(self, _: RobotView.Suggest) -> None:
+        if not self.target:
+            self.notify("No robot to suggest for: no bridge state seen", severity="warning")
             return
+        self.ask_suggestion(self.target)
+
+    def on_robot_view_play(self, _: RobotView.Play) -> None:
+        """Run the target robot's suggestion, at its speed, as an execute of it would."""
+        asked = self.suggestions.get(self.target)
+        reply = asked.reply if asked is not None else None
+        if reply is None or reply.stop or not reply.candidate:
+            why = "ask for one first (s)" if reply is None else reply.why
+            self.operator.note = f"No suggestion to play for {self.target}: {why}"
+            self.notify(self.operator.note, severity="warning")
+            self.refresh_views("controls")
+            return
+        self.speed = reply.speed
+        self._execute(reply.candidate)
+
+    def _execute(self, cid: str) -> None:
+        robot, kind = self.target, self._target_kind()
         if not kind:
             self.notify("No robot to run on: no bridge state seen", severity="warning")
             return

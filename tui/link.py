@@ -2,7 +2,7 @@
 
 Zenoh's callbacks only queue the raw payload; :meth:`Link.pump` (a Textual thread
 worker) decodes and posts one message per event, coalescing the robots' 100 Hz
-state to what a screen can show. Requests (status, gate verbs, execute, e-stop)
+state to what a screen can show. Requests (status, gate verbs, suggest, execute, e-stop)
 are blocking ``get`` calls made from thread workers, which return the message to
 post. The operator heartbeat is published by :meth:`Link.beat` only while the UI
 keeps petting it (and, where hold-to-run applies, while the operator holds the presence
@@ -55,6 +55,7 @@ from models.wire.robot_protocol import (
     Outcome,
     Refused,
 )
+from models.wire.suggestion import SUGGEST_VERB, SuggestReply, SuggestRequest
 from models.wire.telemetry import Status
 from runtime.throttle import Throttle
 from tui.events import decode
@@ -72,6 +73,7 @@ from tui.messages import (
     ResetAnswered,
     RobotStateSeen,
     StatusReply,
+    SuggestAnswered,
 )
 from tui.presence import PRESENCE_KEY, PRESENCE_WINDOW_S, Presence
 
@@ -286,16 +288,24 @@ class Link:
 
     def posture_ticket(self, request: PostureTicketRequest) -> tuple[PostureTicket | None, str]:
         """(the evolver's ticket for a posture command, "") or (None, why there is none)."""
+        return self._ask_gate(POSTURE_VERB, request.encode(), decode_posture_ticket)
+
+    def suggest(self, request: SuggestRequest) -> SuggestAnswered:
+        """The evolver's next play for a robot, from that robot's own plays."""
+        reply, why = self._ask_gate(SUGGEST_VERB, request.encode(), SuggestReply.decode)
+        return SuggestAnswered(request.robot, reply, why)
+
+    def _ask_gate(
+        self, verb: str, payload: bytes, decode: Callable[[bytes], T]
+    ) -> tuple[T | None, str]:
+        """(the evolver's decoded answer to gate ``verb``, "") or (None, why there is none)."""
         if not self.run or self._session is None:
-            return None, "no evolver found to issue a posture ticket"
-        key = RUN_GATE.build(run=self.run, verb=POSTURE_VERB)
+            return None, f"no evolver found to answer {verb}"
+        key = RUN_GATE.build(run=self.run, verb=verb)
         try:
-            replies = list(
-                self._session.get(key, payload=request.encode(), timeout=REQUEST_TIMEOUT_S)
-            )
-            for reply in replies:
+            for reply in self._session.get(key, payload=payload, timeout=REQUEST_TIMEOUT_S):
                 if reply.ok is not None:
-                    return decode_posture_ticket(reply.ok.payload.to_bytes()), ""
+                    return decode(reply.ok.payload.to_bytes()), ""
                 return None, decode_error(reply.result.payload.to_bytes())
         except (zenoh.ZError, InputError) as exc:
             return None, str(exc)

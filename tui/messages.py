@@ -12,6 +12,7 @@ from models.wire.candidates import CandidateView, GateReply
 from models.wire.posture import PostureDone
 from models.wire.reset import ResetDone
 from models.wire.robot_protocol import Accepted, EstopAck, Outcome, RobotState
+from models.wire.suggestion import SuggestReply
 from models.wire.telemetry import Progress, Status
 
 
@@ -91,6 +92,14 @@ class ExecutionAnswered(Message):
         super().__init__()
         self.robot, self.candidate, self.accepted = robot, candidate, accepted
         self.code, self.reason = code, reason
+
+
+class SuggestAnswered(Message):
+    """The evolver's next play for a robot (``reply``), or why it has none (``reason``)."""
+
+    def __init__(self, robot: str, reply: SuggestReply | None, reason: str) -> None:
+        super().__init__()
+        self.robot, self.reply, self.reason = robot, reply, reason
 
 
 class PostureAnswered(Message):

@@ -25,6 +25,7 @@ from models.motion.keyframes import Motion
 from models.wire.candidates import GateRequest
 from models.wire.posture import PostureRequest, PostureTicketRequest
 from models.wire.robot_protocol import ExecuteRequest, Outcome
+from models.wire.suggestion import SuggestRequest
 from models.wire.telemetry import Status
 from runtime.sockets import listening
 from tui.heartbeat import HEARTBEAT_WAIT_S
@@ -297,6 +298,13 @@ class Operator:
         if not self.running_ours():
             link.heart.release()
         self._post(answer)
+
+    def suggest(self, robot: str, speed: float) -> None:
+        """Ask the evolver for ``robot``'s next play at ``speed`` (0: its ramp's first)."""
+        if self.link is None:
+            self._post(LinkNote("no Zenoh session to ask for a suggestion", "error"))
+            return
+        self._post(self.link.suggest(SuggestRequest(robot, speed)))
 
     def reset(self, robot: str) -> None:
         """Release ``robot``'s latched e-stop (nothing moves)."""

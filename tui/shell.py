@@ -11,12 +11,14 @@ from __future__ import annotations
 
 import asyncio
 import concurrent.futures
+from functools import partial
 
 from textual import work
 from textual.app import App, ComposeResult
 from textual.containers import Horizontal
 from textual.widgets import Footer, Static, TabbedContent, TabPane
 
+from models.vocab import CandidateState
 from tui import offer, status
 from tui.demo import DemoStack
 from tui.messages import (
@@ -35,6 +37,7 @@ from tui.messages import (
     RobotPresence,
     RobotStateSeen,
     StatusReply,
+    SuggestAnswered,
     WorkerPresence,
 )
 from tui.model import Candidates, RobotPicture, Robots, RunPicture
@@ -47,6 +50,8 @@ from tui.views.robot import Controls, RobotView
 from tui.views.run import RunView
 
 VIEWS = ("run", "gate", "robot", "log")
+#: A candidate's states once an execution of it has ended (and is stored).
+PLAYED = (CandidateState.TRANSFERRED, CandidateState.FELL, CandidateState.ABORTED)
 #: Threads for the link's loops and requests (the asyncio default is cores + 4).
 THREADS = 16
 
@@ -70,6 +75,8 @@ class ConsoleShell(App[None]):
         self.robots = Robots()
         self.engines: dict[str, str] = {}
         self.target, self.speed = options.robot, options.speed
+        #: Each robot's last answer to a suggest (its adaptation), asked by the operator.
+        self.suggestions: dict[str, SuggestAnswered] = {}
         if not options.live:
             self.animation_level = "none"
 
@@ -157,6 +164,9 @@ class ConsoleShell(App[None]):
         line = self.candidates.update(m.view)
         if line:
             self.log_line(line, status.severity(m.view.state))
+        if m.view.state in PLAYED:  # a play is stored: the robots' next ones follow from it
+            for robot in self.suggestions:
+                self.ask_suggestion(robot)
         self.refresh_views("gate")
 
     def on_candidates_listed(self, m: CandidatesListed) -> None:
@@ -223,6 +233,21 @@ class ConsoleShell(App[None]):
         if m.accepted is not None:
             self.tabs.active = "robot"
         self.report(self.operator.execution_answered(m))
+
+    def on_suggest_answered(self, m: SuggestAnswered) -> None:
+        was = self.suggestions.get(m.robot)
+        self.suggestions[m.robot] = m
+        said = m.reply.text() if m.reply is not None else f"{m.robot}: no suggestion: {m.reason}"
+        before = was.reply.text() if was is not None and was.reply is not None else ""
+        if said != before:
+            self.log_line(said, "info" if m.reply is not None else "warning")
+        self.refresh_views("controls")
+
+    def ask_suggestion(self, robot: str) -> None:
+        """Ask for ``robot``'s next play at the chosen speed (a thread worker)."""
+        speed = self.speed if self.speed in self.run_picture.speeds else 0.0
+        job = partial(self.operator.suggest, robot, speed)
+        self.run_worker(job, thread=True, group="adaptation", exit_on_error=False)
 
     def on_posture_answered(self, m: PostureAnswered) -> None:
         self.report(self.operator.posture_answered(m))
@@ -303,7 +328,14 @@ class ConsoleShell(App[None]):
             heartbeat=self.operator.beating,
             note=self.operator.note,
             deadman=self.operator.deadman(self._target_kind()),
+            adaptation=self._adaptation(),
         )
+
+    def _adaptation(self) -> str:
+        asked = self.suggestions.get(self.target)
+        if asked is None:
+            return ""
+        return asked.reply.text() if asked.reply is not None else f"none: {asked.reason}"
 
     def log_line(self, text: str, severity: str = "info") -> None:
         self.event_log.add(text, severity, self.clock())

@@ -688,3 +688,56 @@ async def test_falls_past_the_bridges_limit_refuse_executions_and_the_console_sa
         await until(pilot, lambda: "Refused by falls (health)" in app.operator.note, "the refusal")
         assert f"in the last hour (limit {FALL_LIMIT})" in app.operator.note
         assert "check it and its floor" in log_text(app)
+
+
+async def test_the_robot_view_suggests_a_kick_plays_it_and_counts_the_play(stack, endpoint):
+    """On a robot and bridge of their own (no other test's plays count there): s asks the
+    evolver for the robot's next play, p plays it (ticketed as any execution), and once
+    the evolver has stored it the suggestion counts it, with the ball the mock measured."""
+    with (
+        another_mock() as naoqi,
+        another_bridge(
+            stack, endpoint, "adapt", "--target", "mock", "--max-speed", "0.4", naoqi=naoqi
+        ) as bridge,
+    ):
+        app = robot_console(stack, bridge, "adapt", operator="tester")
+        async with app.run_test(size=SIZE) as pilot:
+            robot = app.robots.robots
+            await until(pilot, lambda: "adapt" in robot and robot["adapt"].state, "the bridge")
+            await until(pilot, lambda: validated(app), "a validated candidate", timeout=180)
+            await pilot.press("3")
+            await pilot.press("p")  # nothing asked yet: nothing to play
+            assert "No suggestion to play for adapt: ask for one first (s)" in plain(
+                app, "#robot-controls"
+            )
+            assert not app.operator.ours
+            await pilot.press("s")
+            first = await until(
+                pilot, lambda: (a := app.suggestions.get("adapt")) and a.reply, "a suggestion"
+            )
+            assert (first.plays, first.stop, first.speed) == (0, False, 0.25)
+            shown = plain(app, "#robot-controls")
+            assert "Adaptation (s asks, p plays): adapt at speed 0.25: 0 plays" in shown
+            assert f"play {first.candidate}" in shown
+            before = list(app.operator.ours)
+            await pilot.press("p")
+            execution = await until(
+                pilot, lambda: next((e for e in app.operator.ours if e not in before), ""), "go"
+            )
+            outcome = await until(
+                pilot,
+                lambda: (o := app.robots.outcomes.get(execution)) and o.final and o,
+                "the outcome",
+                timeout=60,
+            )
+            assert outcome.candidate == first.candidate and outcome.speed == 0.25
+            assert outcome.state in ("transferred", "fell"), outcome.reason
+            after = await until(
+                pilot,
+                lambda: (a := app.suggestions["adapt"].reply) and a.plays == 1 and a,
+                "the play counted",
+            )
+            assert after.best_measured_m == (
+                None if outcome.state == "fell" else pytest.approx(outcome.summary.ball_m)
+            )
+            assert "adapt at speed 0.25: 1 plays" in plain(app, "#robot-controls")

@@ -4,14 +4,16 @@ figure (front and side), the joint angles, and what an execute would do."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 from rich.markup import escape
 from rich.segment import Segment
 from rich.style import Style
 from textual.app import ComposeResult
+from textual.binding import Binding, BindingType
 from textual.containers import Horizontal
 from textual.geometry import Region
+from textual.message import Message
 from textual.strip import Strip
 from textual.widget import Widget
 from textual.widgets import Static
@@ -48,6 +50,9 @@ class Controls:
     ramp: str = ""
     #: None: the target's kind is not known yet.
     deadman: Deadman | None = None
+    #: The target robot's adaptation: the evolver's next play for it, or why none ("":
+    #: not asked yet).
+    adaptation: str = ""
 
 
 class Figure(Widget):
@@ -76,8 +81,27 @@ class Figure(Widget):
 
 
 class RobotView(ActingView, can_focus=True):
-    """The target robot, and the keys that act on it (:class:`ActingView`): the view
-    takes the focus itself, so its keys are live whenever it is shown."""
+    """The target robot, and the keys that act on it (:class:`ActingView`, and the
+    robot's adaptation: ask for its next play, play it): the view takes the focus
+    itself, so its keys are live whenever it is shown."""
+
+    BINDINGS: ClassVar[list[BindingType]] = [
+        *ActingView.BINDINGS,
+        Binding("s", "ask", "Suggest"),
+        Binding("p", "play", "Play suggestion"),
+    ]
+
+    class Suggest(Message):
+        """Ask the evolver for the target robot's next play, from its own plays."""
+
+    class Play(Message):
+        """Run the target robot's suggested play (a ticket, as any execution)."""
+
+    def action_ask(self) -> None:
+        self.post_message(self.Suggest())
+
+    def action_play(self) -> None:
+        self.post_message(self.Play())
 
     def __init__(self, **kw: Any) -> None:
         super().__init__(**kw)
@@ -205,6 +229,8 @@ def controls(robot: RobotPicture | None, running: Outcome | None, c: Controls) -
         age = state.heartbeat_age if state is not None else -1.0
         seen = f"the bridge saw it {age:.2f} s ago" if age >= 0 else "not seen by the bridge yet"
         lines.append(f"[b green]♥ Sending the operator heartbeat[/] ({seen})")
+    if c.adaptation:
+        lines.append(f"Adaptation [dim](s asks, p plays)[/]: {escape(c.adaptation)}")
     if c.note:
         lines.append(escape(c.note))
     return "\n".join(lines)
