@@ -1,5 +1,7 @@
-"""The console's questions: confirm a run on the real NAO (or an e-stop's reset), and why
-a candidate is rejected. Neither takes free text, so the e-stop key (space) stays the e-stop."""
+"""The console's questions: confirm a run on the real NAO (or an e-stop's reset), why a
+candidate is rejected, and how far the ball went on a robot that measures none. None
+takes free text (the last a number), and the e-stop key (space) is the app's priority
+binding, so it stays the e-stop over every one."""
 
 from __future__ import annotations
 
@@ -9,7 +11,7 @@ from textual.app import ComposeResult
 from textual.binding import Binding, BindingType
 from textual.containers import Vertical
 from textual.screen import ModalScreen
-from textual.widgets import OptionList, Static
+from textual.widgets import Input, OptionList, Static
 
 REJECT_REASONS = (
     "falls or nearly falls when watched",
@@ -62,3 +64,34 @@ class RejectReason(ModalScreen[str]):
 
     def action_cancel(self) -> None:
         self.dismiss("")
+
+
+class BallTravel(ModalScreen[float | None]):
+    """How far the ball went forward (m), typed after a play on a robot that measures
+    none (a NAO): enter records it, escape skips (the play then teaches its adaptation
+    nothing)."""
+
+    BINDINGS: ClassVar[list[BindingType]] = [Binding("escape", "skip", "Skip")]
+
+    def __init__(self, robot: str, execution: str, candidate: str) -> None:
+        super().__init__()
+        self._what = f"[b]{candidate}[/] on [b]{robot}[/] (execution {execution})"
+
+    def compose(self) -> ComposeResult:
+        with Vertical(id="dialog"):
+            yield Static(
+                f"How far did the ball go forward after {self._what}? In metres, "
+                "measured from its spot (0 if it did not move).",
+                id="dialog-question",
+            )
+            yield Input(placeholder="e.g. 0.8", type="number", id="ball")
+            yield Static("[b]enter[/] record · [b]escape[/] skip · [b]space[/] E-STOP")
+
+    def on_input_submitted(self, event: Input.Submitted) -> None:
+        try:
+            self.dismiss(float(event.value))
+        except ValueError:
+            self.notify(f"{event.value!r} is not a number of metres", severity="warning")
+
+    def action_skip(self) -> None:
+        self.dismiss(None)

@@ -2,7 +2,7 @@
 
 Zenoh's callbacks only queue the raw payload; :meth:`Link.pump` (a Textual thread
 worker) decodes and posts one message per event, coalescing the robots' 100 Hz
-state to what a screen can show. Requests (status, gate verbs, suggest, execute, e-stop)
+state to what a screen can show. Requests (status, gate verbs, execute, e-stop)
 are blocking ``get`` calls made from thread workers, which return the message to
 post. The operator heartbeat is published by :meth:`Link.beat` only while the UI
 keeps petting it (and, where hold-to-run applies, while the operator holds the presence
@@ -55,7 +55,6 @@ from models.wire.robot_protocol import (
     Outcome,
     Refused,
 )
-from models.wire.suggestion import SUGGEST_VERB, SuggestReply, SuggestRequest
 from models.wire.telemetry import Status
 from runtime.throttle import Throttle
 from tui.events import decode
@@ -73,7 +72,6 @@ from tui.messages import (
     ResetAnswered,
     RobotStateSeen,
     StatusReply,
-    SuggestAnswered,
 )
 from tui.presence import PRESENCE_KEY, PRESENCE_WINDOW_S, Presence
 
@@ -288,14 +286,9 @@ class Link:
 
     def posture_ticket(self, request: PostureTicketRequest) -> tuple[PostureTicket | None, str]:
         """(the evolver's ticket for a posture command, "") or (None, why there is none)."""
-        return self._ask_gate(POSTURE_VERB, request.encode(), decode_posture_ticket)
+        return self.ask_gate(POSTURE_VERB, request.encode(), decode_posture_ticket)
 
-    def suggest(self, request: SuggestRequest) -> SuggestAnswered:
-        """The evolver's next play for a robot, from that robot's own plays."""
-        reply, why = self._ask_gate(SUGGEST_VERB, request.encode(), SuggestReply.decode)
-        return SuggestAnswered(request.robot, reply, why)
-
-    def _ask_gate(
+    def ask_gate(
         self, verb: str, payload: bytes, decode: Callable[[bytes], T]
     ) -> tuple[T | None, str]:
         """(the evolver's decoded answer to gate ``verb``, "") or (None, why there is none)."""

@@ -12,7 +12,7 @@ from models.wire.candidates import CandidateView, GateReply
 from models.wire.posture import PostureDone
 from models.wire.reset import ResetDone
 from models.wire.robot_protocol import Accepted, EstopAck, Outcome, RobotState
-from models.wire.suggestion import SuggestReply
+from models.wire.suggestion import Measurement, SuggestReply
 from models.wire.telemetry import Progress, Status
 
 
@@ -100,6 +100,14 @@ class SuggestAnswered(Message):
     def __init__(self, robot: str, reply: SuggestReply | None, reason: str) -> None:
         super().__init__()
         self.robot, self.reply, self.reason = robot, reply, reason
+
+
+class MeasureAnswered(Message):
+    """The evolver stored a ball travel measured by hand (``measurement``), or why not."""
+
+    def __init__(self, robot: str, measurement: Measurement | None, reason: str) -> None:
+        super().__init__()
+        self.robot, self.measurement, self.reason = robot, measurement, reason
 
 
 class PostureAnswered(Message):

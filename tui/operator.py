@@ -14,7 +14,6 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import zenoh
 from textual.message import Message
@@ -25,22 +24,26 @@ from models.motion.keyframes import Motion
 from models.wire.candidates import GateRequest
 from models.wire.posture import PostureRequest, PostureTicketRequest
 from models.wire.robot_protocol import ExecuteRequest, Outcome
-from models.wire.suggestion import SuggestRequest
+from models.wire.suggestion import (
+    MEASURE_VERB,
+    SUGGEST_VERB,
+    Measurement,
+    SuggestReply,
+    SuggestRequest,
+)
 from models.wire.telemetry import Status
 from runtime.sockets import listening
 from tui.heartbeat import HEARTBEAT_WAIT_S
 from tui.link import Link
 from tui.messages import (
-    EstopAnswered,
-    ExecutionAnswered,
-    GateAnswered,
     HoldNote,
     LinkNote,
-    PostureAnswered,
-    ResetAnswered,
+    MeasureAnswered,
+    SuggestAnswered,
 )
 from tui.options import ConsoleOptions
 from tui.presence import PRESENCE_KEY, START_WAIT_S, Deadman, needs_presence
+from tui.replies import Replies, Report
 
 #: How fast the console stands a robot up (fraction of the joints' maximum speed).
 STAND_UP_SPEED = 0.3
@@ -57,17 +60,6 @@ Held = tuple[Ticket, Motion]
 #: Opens the link (blocking); the test's fake stands in for it.
 LinkOpener = Callable[[ConsoleOptions, Post], Link]
 Loop = Callable[[], None]
-
-
-@dataclass(frozen=True)
-class Report:
-    """What the console says about a request or a reply: a log line, and an alert (with
-    its title) for what the operator must not miss."""
-
-    line: str
-    severity: str = "info"
-    alert: str = ""
-    title: str = ""
 
 
 def open_link(options: ConsoleOptions, post: Post) -> Link:
@@ -89,7 +81,7 @@ def _nowhere(_: Message) -> None:
     """Where messages go before an app attaches (and in tests that do not look)."""
 
 
-class Operator:
+class Operator(Replies):
     """The operator's requests and their state; see the module's docstring."""
 
     def __init__(self, options: ConsoleOptions, opener: LinkOpener = open_link) -> None:
@@ -304,7 +296,18 @@ class Operator:
         if self.link is None:
             self._post(LinkNote("no Zenoh session to ask for a suggestion", "error"))
             return
-        self._post(self.link.suggest(SuggestRequest(robot, speed)))
+        asked = SuggestRequest(robot, speed).encode()
+        reply, why = self.link.ask_gate(SUGGEST_VERB, asked, SuggestReply.decode)
+        self._post(SuggestAnswered(robot, reply, why))
+
+    def measure(self, robot: str, execution: str, ball_m: float) -> None:
+        """Tell the evolver how far the ball went in one of ``robot``'s plays."""
+        if self.link is None:
+            self._post(LinkNote("no Zenoh session to record a measurement", "error"))
+            return
+        told = Measurement(robot, execution, ball_m, self._op).encode()
+        stored, why = self.link.ask_gate(MEASURE_VERB, told, Measurement.decode)
+        self._post(MeasureAnswered(robot, stored, why))
 
     def reset(self, robot: str) -> None:
         """Release ``robot``'s latched e-stop (nothing moves)."""
@@ -339,62 +342,3 @@ class Operator:
     @property
     def _op(self) -> str:
         return self.options.operator
-
-    # --- replies (on the UI thread) ----------------------------------------------------------
-
-    def gate_answered(self, m: GateAnswered) -> Report | None:
-        if not m.ok:
-            self.note = f"The gate refused {m.verb} of {m.candidate}: {m.reason}"
-            line = f"gate refused {m.verb} of {m.candidate}: {m.reason}"
-            return Report(line, "error", m.reason, f"{m.verb} refused")
-        ticket, motion = m.reply.ticket, m.reply.motion
-        if m.verb != "approve" or ticket is None or motion is None:
-            return None
-        self.tickets[m.candidate] = (ticket, motion)
-        return Report(f"{m.candidate} approved for {ticket.target} at {ticket.speed:g}")
-
-    def execution_answered(self, m: ExecutionAnswered) -> Report:
-        a = m.accepted
-        if a is not None:
-            self.ours.append(a.execution)
-            self.note = f"{m.robot} accepted execution {a.execution}: about {a.duration_s:.0f} s"
-            return Report(f"{m.robot} runs {a.candidate} at speed {a.speed:g} as {a.execution}",
-                          "good")  # fmt: skip
-        self.note = f"Refused by {m.robot} ({m.code}): {m.reason}"
-        line = f"{m.robot} refused {m.candidate} ({m.code}): {m.reason}"
-        return Report(line, "error", m.reason, f"{m.robot} refused ({m.code})")
-
-    def posture_answered(self, m: PostureAnswered) -> Report:
-        done = m.done
-        if done is not None:
-            result = "reached" if done.reached else "not reached"
-            self.note = f"{m.robot}: {done.posture or done.command} {result} (now {done.now})"
-            return Report(self.note, "good" if done.reached else "warning")
-        self.note = f"{m.robot} refused the posture command ({m.code}): {m.reason}"
-        return Report(self.note, "error", m.reason, f"{m.robot} refused ({m.code})")
-
-    def reset_answered(self, m: ResetAnswered) -> Report:
-        if m.done is not None:
-            was = f" (it was: {m.done.was})" if m.done.was else " (none was latched)"
-            self.note = f"{m.robot}: e-stop reset{was}; nothing moved"
-            return Report(self.note, "good")
-        self.note = f"{m.robot} refused the e-stop reset ({m.code}): {m.reason}"
-        return Report(self.note, "error", m.reason, f"{m.robot} refused the reset")
-
-    def estop_answered(self, m: EstopAnswered) -> Report:
-        if not m.acks:
-            self.note = "E-STOP: no bridge acknowledged it!"
-            return Report(self.note, "error", self.note)
-        names = ", ".join(
-            f"{a.robot} (execution {a.execution})" if a.execution else a.robot for a in m.acks
-        )
-        self.note = (
-            f"E-STOP acknowledged by {names} in {1000 * m.latency_s:.0f} ms; "
-            "latched until reset (ctrl+r)"
-        )
-        return Report(self.note, "warning")
-
-    def hold_noted(self, m: HoldNote) -> Report:
-        """What hold-to-run asks of the operator, or why a motion did not start."""
-        self.note = m.text
-        return Report(m.text, m.severity, m.text if m.severity == "error" else "")

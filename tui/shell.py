@@ -18,9 +18,11 @@ from textual.app import App, ComposeResult
 from textual.containers import Horizontal
 from textual.widgets import Footer, Static, TabbedContent, TabPane
 
-from models.vocab import CandidateState
+from models.vocab import CandidateState, ExecutionState
+from models.wire.robot_protocol import Outcome
 from tui import offer, status
 from tui.demo import DemoStack
+from tui.dialogs import BallTravel
 from tui.messages import (
     CandidateChanged,
     CandidatesListed,
@@ -29,6 +31,7 @@ from tui.messages import (
     GateAnswered,
     HoldNote,
     LinkNote,
+    MeasureAnswered,
     NoEvolver,
     OutcomeSeen,
     PostureAnswered,
@@ -41,8 +44,9 @@ from tui.messages import (
     WorkerPresence,
 )
 from tui.model import Candidates, RobotPicture, Robots, RunPicture
-from tui.operator import Loop, Operator, Report
+from tui.operator import Loop, Operator
 from tui.options import ConsoleOptions
+from tui.replies import Report
 from tui.views import Views, put
 from tui.views.gate import GateView
 from tui.views.log import EventLog
@@ -50,6 +54,13 @@ from tui.views.robot import Controls, RobotView
 from tui.views.run import RunView
 
 VIEWS = ("run", "gate", "robot", "log")
+
+
+def unmeasured(o: Outcome) -> bool:
+    """A play that stood on a robot that measured no ball: its operator may say how far."""
+    return o.final and o.state == ExecutionState.TRANSFERRED and o.summary.ball_m is None
+
+
 #: A candidate's states once an execution of it has ended (and is stored).
 PLAYED = (CandidateState.TRANSFERRED, CandidateState.FELL, CandidateState.ABORTED)
 #: Threads for the link's loops and requests (the asyncio default is cores + 4).
@@ -214,7 +225,29 @@ class ConsoleShell(App[None]):
                 status.severity(o.state),
             )
             self.operator.outcome(o)
+            if o.execution in self.operator.ours and unmeasured(o):
+                self.ask_ball(o)
         self.refresh_views("controls")
+
+    def ask_ball(self, o: Outcome) -> None:
+        """Ask the operator how far the ball went, and tell the evolver (a thread)."""
+
+        def answered(ball_m: float | None) -> None:
+            if ball_m is not None:
+                job = partial(self.operator.measure, o.robot, o.execution, ball_m)
+                self.run_worker(job, thread=True, group="adaptation", exit_on_error=False)
+
+        self.push_screen(BallTravel(o.robot, o.execution, o.candidate), answered)
+
+    def on_measure_answered(self, m: MeasureAnswered) -> None:
+        if m.measurement is None:
+            self.log_line(f"the evolver did not record the ball for {m.robot}: {m.reason}", "error")
+            self.notify(m.reason, title="measurement refused", severity="error")
+            return
+        x = m.measurement
+        self.log_line(f"{x.ball_m:.2f} m recorded for execution {x.execution} on {x.robot}", "good")
+        if m.robot in self.suggestions:
+            self.ask_suggestion(m.robot)
 
     def on_link_note(self, m: LinkNote) -> None:
         self.log_line(m.text, m.severity)

@@ -5,13 +5,15 @@ robot is open there, with its behaviour descriptor (its play in the nominal worl
 primary engine, where the repertoire places it) and the gate's predicted ball travel as
 the prior. The plays are the robot's own finished executions of pool kicks at that speed:
 a fall counts (as no travel), a play that did not fall counts once its ball travel was
-measured (the mock's field measures it; on a NAO, nothing does yet). The same answer is
-served on Zenoh by the evolver and printed by ``dualsim-gate suggest``.
+measured (the mock's field measures it; on a NAO its operator does, :func:`measure`).
+The same answer is served on Zenoh by the evolver and printed by ``dualsim-gate
+suggest``.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import asdict
 
 from evolver.gate.service import Gate
 from evolver.gate.tables import Candidate
@@ -24,7 +26,7 @@ from models.gate.speeds import speed_text
 from models.repertoire.descriptors import descriptor
 from models.vocab import CandidateState, ExecutionState, Verdict
 from models.wire.candidates import robot_ramp
-from models.wire.suggestion import SuggestReply, SuggestRequest
+from models.wire.suggestion import Measurement, SuggestReply, SuggestRequest
 
 #: Speeds of a verdict, an execution and a request are the same floats; this says so.
 SAME_SPEED = 1e-9
@@ -83,6 +85,13 @@ def plays(gate: Gate, robot: str, speed: float, kicks: Sequence[Kick]) -> list[P
         if fell or (r.state == ExecutionState.TRANSFERRED and r.summary.ball_m is not None):
             out.append(Play(x.candidate, r.summary.ball_m or 0.0, fell))
     return out
+
+
+def measure(gate: Gate, m: Measurement) -> Measurement:
+    """Store the ball travel an operator measured for one of the robot's plays."""
+    gate.candidates.put_ball(m.execution, m.robot, m.ball_m)
+    gate.candidates.store.audit(m.operator, "measure", asdict(m))
+    return m
 
 
 def suggestion(gate: Gate, request: SuggestRequest) -> SuggestReply:

@@ -1,7 +1,8 @@
 """The gate verbs on Zenoh: ``dualsim/run/<run>/gate/{list,approve,reject,revalidate}``,
 ``dualsim/run/<run>/ticket``, where a bridge asks whether a ticket still stands, and
 ``.../gate/posture``, which issues posture tickets (:mod:`evolver.gate.posture_grant`)
-only here, while the run serves, and ``.../gate/suggest``, a robot's next play
+only here, while the run serves, ``.../gate/suggest``, a robot's next play, and
+``.../gate/measure``, the ball travel an operator measured for one
 (:mod:`evolver.gate.adaptation`).
 
 Queries are answered from one thread (:class:`runtime.inbox.Inbox`), so decisions
@@ -17,7 +18,7 @@ from functools import partial
 
 import zenoh
 
-from evolver.gate.adaptation import suggestion
+from evolver.gate.adaptation import measure, suggestion
 from evolver.gate.service import Gate
 from models.errors import InputError
 from models.wire.attested import TicketCheck
@@ -25,7 +26,7 @@ from models.wire.candidates import GATE_VERBS, GateReply, GateRequest
 from models.wire.evaluation import encode_error
 from models.wire.keys import RUN_GATE, RUN_TICKET
 from models.wire.posture import POSTURE_VERB, PostureTicketRequest, encode_posture_ticket
-from models.wire.suggestion import SUGGEST_VERB, SuggestRequest
+from models.wire.suggestion import MEASURE_VERB, SUGGEST_VERB, Measurement, SuggestRequest
 from runtime.inbox import Inbox
 
 log = logging.getLogger("evolver.gate")
@@ -44,6 +45,8 @@ class GateAPI:
         self._inbox.add(key, self.handle_posture, reply_on=key)
         key = RUN_GATE.build(run=run_id, verb=SUGGEST_VERB)
         self._inbox.add(key, self.handle_suggest, reply_on=key)
+        key = RUN_GATE.build(run=run_id, verb=MEASURE_VERB)
+        self._inbox.add(key, self.handle_measure, reply_on=key)
         self._inbox.start()
 
     def check_ticket(self, payload: bytes | None) -> tuple[bool, bytes]:
@@ -80,6 +83,15 @@ class GateAPI:
         except InputError as exc:
             log.warning("gate suggest refused: %s", exc)
             return False, encode_error(str(exc))
+
+    def handle_measure(self, payload: bytes | None) -> tuple[bool, bytes]:
+        try:
+            m = measure(self.gate, Measurement.decode(payload))
+        except InputError as exc:
+            log.warning("gate measure refused: %s", exc)
+            return False, encode_error(str(exc))
+        log.info("%s measured %.2f m for %s on %s", m.operator, m.ball_m, m.execution, m.robot)
+        return True, m.encode()
 
     @staticmethod
     def handle_with(gate: Gate, r: GateRequest) -> tuple[bool, bytes]:

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from evolver.store import RunStore
+from models.errors import InputError
 from models.vocab import FINAL_EXECUTION_STATES, ExecutionState, Target
 from models.wire.candidate_records import ExecutionRecord, summary_parts
 from models.wire.codec import Fields, MessageError
@@ -93,6 +94,28 @@ class ExecutionTable:
         with self.store.snapshot() as db:
             row = db.execute("SELECT state FROM executions WHERE id = ?", (eid,)).fetchone()
         return None if row is None else str(row[0])
+
+    def put_ball(self, eid: str, robot: str, ball_m: float) -> None:
+        """Record the ball travel measured by hand in one stored play of ``robot``; an
+        InputError says why not (unknown, another robot's, or not a play that stood)."""
+        with self.store.transaction() as db:
+            row = db.execute(
+                "SELECT robot, state, summary FROM executions WHERE id = ?", (eid,)
+            ).fetchone()
+            if row is None:
+                raise InputError(f"no execution {eid!r} is stored")
+            if row[0] != robot:
+                raise InputError(f"execution {eid} ran on {row[0]!r}, not {robot!r}")
+            if row[1] != ExecutionState.TRANSFERRED:
+                raise InputError(
+                    f"execution {eid} {row[1]}: only a play that stood has a ball travel to "
+                    "measure (a fall counts as none)"
+                )
+            summary = json.loads(row[2]) | {"ball_m": ball_m}
+            db.execute(
+                "UPDATE executions SET summary = ?, updated = ? WHERE id = ?",
+                (json.dumps(summary), time.time(), eid),
+            )
 
     def execution_of_ticket(self, nonce: str) -> str | None:
         """The execution stored as run on ticket ``nonce`` (None: none)."""

@@ -11,6 +11,10 @@ gate's ramp), "budget"}``, answered with a ``suggestion`` (or an ``error``)::
 
 ``dualsim-gate suggest`` prints the same object. The model is
 :mod:`models.adaptation` (docs/design.md, "Adaptation on the robot").
+
+A NAO measures no ball: its operator does, and tells the evolver on
+``dualsim/run/<run>/gate/measure`` with a ``measurement`` ``{"robot", "execution",
+"ball_m", "operator"}``, answered with the same message as stored (or an ``error``).
 """
 
 from __future__ import annotations
@@ -22,8 +26,9 @@ from models.adaptation.suggest import BUDGET, Suggestion
 from models.wire.codec import Fields, MessageError, pack, unpack
 from models.wire.tracking import BALL_RANGE_M
 
-#: The gate verb the evolver suggests on.
+#: The gate verbs the evolver suggests on and takes a measured ball travel on.
 SUGGEST_VERB = "suggest"
+MEASURE_VERB = "measure"
 
 
 @dataclass(frozen=True)
@@ -46,6 +51,29 @@ class SuggestRequest:
             robot=robot,
             speed=f.float("speed", 0.0, 1.0) if f.optional("speed") else 0.0,
             budget=f.int("budget", 1, 1000) if f.optional("budget") else BUDGET,
+        )
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """How far the ball went forward (m) in one execution on a robot, measured by hand."""
+
+    robot: str
+    execution: str
+    ball_m: float
+    operator: str = "operator"
+
+    def encode(self) -> bytes:
+        return pack("measurement", asdict(self))
+
+    @classmethod
+    def decode(cls, payload: bytes | None) -> Measurement:
+        f = unpack(payload, "measurement")
+        return cls(
+            robot=f.str("robot", 200),
+            execution=f.str("execution", 200),
+            ball_m=f.float("ball_m", -BALL_RANGE_M, BALL_RANGE_M),
+            operator=f.str("operator", 200) if f.optional("operator") else "operator",
         )
 
 

@@ -1,6 +1,7 @@
 """A robot's next play, served by the evolver on ``gate/suggest`` and printed by
 ``dualsim-gate suggest``: its outcomes come in as a bridge sends them (ball travel
-measured), a fall takes the kick out of the search, a long kick stops it."""
+measured, or measured by hand on ``gate/measure``), a fall takes the kick out of the
+search, a long kick stops it."""
 
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ from served_run import BIN, ask
 from models.wire.evaluation import decode_error
 from models.wire.keys import ROBOT_OUTCOME, RUN_GATE
 from models.wire.robot_protocol import Outcome
-from models.wire.suggestion import SuggestReply, SuggestRequest
+from models.wire.suggestion import Measurement, SuggestReply, SuggestRequest
 from models.wire.tracking import Summary
 
 pytestmark = pytest.mark.world
@@ -94,3 +95,38 @@ def test_a_bad_suggest_request_is_refused_with_its_reason(served_run):
     assert suggested(session, SuggestRequest(ROBOT).encode())[0]  # it serves on
     refused = printed(db, "--speed", "0.4")
     assert refused.returncode == 2 and "the gate judges only" in refused.stderr
+
+
+def measured(session: zenoh.Session, m: Measurement) -> tuple[bool, object]:
+    key = RUN_GATE.build(run="grun", verb="measure")
+    (reply,) = list(session.get(key, payload=m.encode(), timeout=30))
+    if reply.ok is not None:
+        return True, Measurement.decode(reply.ok.payload.to_bytes())
+    return False, decode_error(reply.err.payload.to_bytes())
+
+
+def test_a_ball_measured_by_hand_makes_a_play_count(served_run):
+    """A NAO measures no ball: its play counts once the operator says how far it went."""
+    _db, session, _ = served_run
+    first = suggested(session, SuggestRequest(ROBOT).encode())[1]
+    execution = play(session, first.candidate, "transferred", None)
+    deadline = time.monotonic() + 30
+    while measured(session, Measurement(ROBOT, execution, 0.7, "ann")) != (
+        True,
+        Measurement(ROBOT, execution, 0.7, "ann"),
+    ):  # until the evolver has stored the outcome
+        assert time.monotonic() < deadline, "the outcome was not stored"
+        time.sleep(0.2)
+    now = suggested(session, SuggestRequest(ROBOT).encode())[1]
+    assert (now.plays, now.best_measured_m) == (1, 0.7)
+    ok, why = measured(session, Measurement("r2", execution, 0.7))
+    assert not ok and f"execution {execution} ran on 'r1', not 'r2'" in why
+    ok, why = measured(session, Measurement(ROBOT, "nothing", 0.7))
+    assert not ok and "no execution 'nothing' is stored" in why
+    fell = play(session, now.candidate, "fell", None)
+    deadline = time.monotonic() + 30
+    while "only a play that stood" not in str(measured(session, Measurement(ROBOT, fell, 1.0))):
+        assert time.monotonic() < deadline, "the fall was not stored"
+        time.sleep(0.2)
+    ok, why = measured(session, Measurement(ROBOT, execution, float("nan")))
+    assert not ok and "ball_m" in why

@@ -8,7 +8,7 @@ import pytest
 from models.adaptation.pool import Kick, Play
 from models.adaptation.suggest import BUDGET, suggest
 from models.wire.codec import MessageError
-from models.wire.suggestion import SuggestReply, SuggestRequest
+from models.wire.suggestion import Measurement, SuggestReply, SuggestRequest
 
 KICKS = [Kick("a", (0.0, 5.0, 0.05), 0.6), Kick("b", (20.0, 10.0, 0.02), 0.4)]
 
@@ -39,3 +39,12 @@ def test_a_go_and_a_stop_round_trip_and_read_as_one_line():
     assert stop.candidate == "a" and stop.text().endswith("; keep a")
     none = SuggestReply.of("nao1", 0.25, 2, suggest(KICKS, [Play("a", 0, True)], budget=1))
     assert none.stop and none.candidate == "" and SuggestReply.decode(none.encode()) == none
+
+
+def test_a_measurement_round_trips_and_refuses_a_ball_past_any_pitch():
+    m = Measurement("nao1", "e1", 0.75, "ann")
+    assert Measurement.decode(m.encode()) == m
+    for bad in (float("nan"), 1e3, "far"):
+        data = msgpack.unpackb(m.encode()) | {"ball_m": bad}
+        with pytest.raises(MessageError, match="ball_m"):
+            Measurement.decode(msgpack.packb(data))

@@ -29,7 +29,7 @@ from runtime.zenoh_cli import ZenohOptions, free_port
 from tools.doubles.robot_stack import wait_for
 from tui.cli import DualsimApp, make_app
 from tui.demo import DemoSettings, DemoStack
-from tui.dialogs import ConfirmNao
+from tui.dialogs import BallTravel, ConfirmNao
 from tui.options import ConsoleOptions
 from tui.views.robot import Figure
 
@@ -628,6 +628,18 @@ async def test_a_real_nao_target_asks_for_confirmation(stack, nao_bridge):
         )
         assert f"nao1 runs {cid} at speed 0.25 as {execution}" in log_text(app)
         await hold_h(pilot, lambda: ended(app, execution), "the end", timeout=60)
+        # A NAO measures no ball: the console asks how far it went, the play then counts.
+        outcome = app.robots.outcomes[execution]
+        assert (outcome.state, outcome.summary.ball_m) == ("transferred", None), outcome.reason
+        await until(pilot, lambda: isinstance(app.screen, BallTravel), "the question")
+        await pilot.press("0", ".", "7", "enter")
+        await until(pilot, lambda: f"0.70 m recorded for execution {execution}" in log_text(app),
+                    "the measurement stored")  # fmt: skip
+        await pilot.press("s")
+        counted = await until(
+            pilot, lambda: (a := app.suggestions.get("nao1")) and a.reply, "the suggestion"
+        )
+        assert counted.plays >= 1 and counted.best_measured_m >= 0.7
 
 
 async def test_quitting_during_an_execution_stops_the_robot(stack, peer_session):
