@@ -21,7 +21,9 @@ from textual.binding import Binding, BindingType
 
 from models.vocab import Target
 from tui import offer
+from tui.auto import Auto
 from tui.dialogs import ConfirmNao, RejectReason
+from tui.messages import ExecutionAnswered, HoldNote, OutcomeSeen, SuggestAnswered
 from tui.operator import POSTURE_KEYS
 from tui.presence import PRESENCE_KEY
 from tui.shell import ConsoleShell
@@ -90,13 +92,73 @@ class DualsimApp(ConsoleShell):
         self.speed = reply.speed
         self._execute(reply.candidate)
 
-    def _execute(self, cid: str) -> None:
+    # --- auto mode (tui.auto): each handler runs beside the shell's for the same message --
+
+    def on_robot_view_auto(self, _: RobotView.Auto) -> None:
+        if self.auto is not None:
+            self.auto_off("switched off (A)")
+            return
+        robot, kind = self.target, self._target_kind()
+        if not kind:
+            self.notify("No robot for auto mode: no bridge state seen", severity="warning")
+            return
+
+        def start() -> None:
+            self.auto = Auto(robot)
+            self.log_line(f"auto mode on {robot}: its suggestions until the stop rule", "warning")
+            self.ask_suggestion(robot)
+            self.refresh_views("controls")
+
+        self._asked_on_a_nao(
+            kind,
+            f"Play [b]{robot}[/]'s suggestions on the [b red]real NAO[/] one after another "
+            "until the stop rule?\nStand by it, hand on the e-stop, and hold "
+            f"[b]{PRESENCE_KEY}[/] throughout: letting go ends auto mode.",
+            start,
+        )
+
+    def on_suggest_answered(self, m: SuggestAnswered) -> None:
+        auto = self.auto
+        if auto is None or m.robot != auto.robot:
+            return
+        if m.reply is None:
+            self.auto_off(f"no suggestion: {m.reason}")
+            return
+        step = auto.on_suggestion(m.reply)
+        if step.action == "stop":
+            self.auto_off(step.why)
+        elif self.target != auto.robot:
+            self.auto_off(f"the target is {self.target or 'none'} now, not {auto.robot}")
+        elif step.action == "play":
+            auto.sent(m.reply)
+            self.speed = m.reply.speed
+            if not self._execute(step.candidate, confirm=False):
+                self.auto_off(f"{step.candidate} could not be run: {self.operator.note}")
+
+    def on_outcome_seen(self, m: OutcomeSeen) -> None:
+        if self.auto is not None:
+            step = self.auto.on_outcome(m.outcome)
+            if step.action == "stop":
+                self.auto_off(step.why)
+
+    def on_execution_answered(self, m: ExecutionAnswered) -> None:
+        if self.auto is not None and m.robot == self.auto.robot and m.accepted is None:
+            self.auto_off(f"{m.robot} refused ({m.code}): {m.reason}")
+
+    def on_hold_note(self, m: HoldNote) -> None:
+        if self.auto is not None and m.severity == "error":  # the dead-man let go, unheld
+            self.auto_off(m.text)
+
+    def _execute(self, cid: str, confirm: bool = True) -> bool:
+        """Run ``cid`` on the target robot at the chosen speed; on a real NAO, asked
+        first unless ``confirm`` is off (auto mode asked once, when it started). False if
+        it is not even asked for (no robot, or the speed is not offered: it says why)."""
         robot, kind = self.target, self._target_kind()
         if not kind:
             self.notify("No robot to run on: no bridge state seen", severity="warning")
-            return
+            return False
         if not self._speed_offered(cid):
-            return
+            return False
         speed = self.speed
 
         def send() -> None:
@@ -104,6 +166,9 @@ class DualsimApp(ConsoleShell):
             self.refresh_views("controls")
             self._in_thread(job, "execute")
 
+        if not confirm:
+            send()
+            return True
         self._asked_on_a_nao(
             kind,
             f"Run [b]{cid}[/] on the [b red]real NAO[/] [b]{robot}[/] at speed "
@@ -111,6 +176,7 @@ class DualsimApp(ConsoleShell):
             f"Then hold [b]{PRESENCE_KEY}[/]: it moves only while you hold it.",
             send,
         )
+        return True
 
     def on_acting_view_posture(self, m: ActingView.Posture) -> None:
         """A posture key (``stand`` from the floor too: the robot gets up); on a real NAO,
@@ -201,6 +267,7 @@ class DualsimApp(ConsoleShell):
 
     def action_estop(self) -> None:
         self.report(self.operator.estop())
+        self.auto_off("the e-stop")
 
     def action_present(self) -> None:
         """The presence key, pressed or repeated by the terminal (see :mod:`tui.presence`)."""

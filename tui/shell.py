@@ -21,6 +21,7 @@ from textual.widgets import Footer, Static, TabbedContent, TabPane
 from models.vocab import CandidateState, ExecutionState
 from models.wire.robot_protocol import Outcome
 from tui import offer, status
+from tui.auto import Auto
 from tui.demo import DemoStack
 from tui.dialogs import BallTravel
 from tui.messages import (
@@ -88,6 +89,8 @@ class ConsoleShell(App[None]):
         self.target, self.speed = options.robot, options.speed
         #: Each robot's last answer to a suggest (its adaptation), asked by the operator.
         self.suggestions: dict[str, SuggestAnswered] = {}
+        #: Auto mode, while on (:mod:`tui.auto`; its keys and steps are the app's).
+        self.auto: Auto | None = None
         if not options.live:
             self.animation_level = "none"
 
@@ -233,6 +236,8 @@ class ConsoleShell(App[None]):
         """Ask the operator how far the ball went, and tell the evolver (a thread)."""
 
         def answered(ball_m: float | None) -> None:
+            if ball_m is None and self.auto is not None:
+                self.auto_off("the ball travel was not entered")
             if ball_m is not None:
                 job = partial(self.operator.measure, o.robot, o.execution, ball_m)
                 self.run_worker(job, thread=True, group="adaptation", exit_on_error=False)
@@ -368,7 +373,18 @@ class ConsoleShell(App[None]):
         asked = self.suggestions.get(self.target)
         if asked is None:
             return ""
-        return asked.reply.text() if asked.reply is not None else f"none: {asked.reason}"
+        said = asked.reply.text() if asked.reply is not None else f"none: {asked.reason}"
+        on = self.auto is not None and self.auto.robot == self.target
+        return f"AUTO · {said}" if on else said
+
+    def auto_off(self, why: str) -> None:
+        """End auto mode and say why (in the log and an alert: the operator must know)."""
+        if self.auto is None:
+            return
+        robot, self.auto = self.auto.robot, None
+        self.log_line(f"auto mode on {robot} ended: {why}", "warning")
+        self.notify(why, title=f"auto mode on {robot} ended", severity="warning")
+        self.refresh_views("controls")
 
     def log_line(self, text: str, severity: str = "info") -> None:
         self.event_log.add(text, severity, self.clock())

@@ -753,3 +753,64 @@ async def test_the_robot_view_suggests_a_kick_plays_it_and_counts_the_play(stack
                 None if outcome.state == "fell" else pytest.approx(outcome.summary.ball_m)
             )
             assert "adapt at speed 0.25: 1 plays" in plain(app, "#robot-controls")
+
+
+async def test_auto_mode_ends_at_once_on_an_estop_and_otherwise_plays_to_the_stop_rule(
+    stack, endpoint
+):
+    """On a robot of its own: A plays the robot's suggestions one after another, each
+    ticketed; the e-stop ends auto mode on the key, and nothing more goes out; started
+    again (the e-stop reset), it plays until the stop rule (or a fall) ends it."""
+    with (
+        another_mock() as naoqi,
+        another_bridge(
+            stack, endpoint, "auto", "--target", "mock", "--max-speed", "0.4", naoqi=naoqi
+        ) as bridge,
+    ):
+        app = robot_console(stack, bridge, "auto", operator="tester")
+        async with app.run_test(size=SIZE) as pilot:
+            robot = app.robots.robots
+            await until(pilot, lambda: "auto" in robot and robot["auto"].state, "the bridge")
+            await until(pilot, lambda: validated(app), "a validated candidate", timeout=180)
+            await pilot.press("3", "A")
+            first = await until(
+                pilot,
+                lambda: robot["auto"].state.progress > 0.05 and app.operator.running_ours(),
+                "the first play under way",
+                timeout=60,
+            )
+            assert "AUTO · auto at speed 0.25" in plain(app, "#robot-controls")
+            await pilot.press("space")
+            assert app.auto is None  # on the key, before any reply
+            assert "auto mode on auto ended: the e-stop" in log_text(app)
+            (execution,) = first
+            aborted = await until(
+                pilot,
+                lambda: (o := app.robots.outcomes.get(execution)) and o.final and o,
+                "the abort",
+                timeout=10,
+            )
+            assert aborted.state == "aborted" and "e-stop" in aborted.reason
+            await pilot.pause(2.0)
+            assert app.operator.ours == [execution]  # nothing more went out
+            await pilot.press("ctrl+r")
+            await until(pilot, lambda: isinstance(app.screen, ConfirmNao), "the reset question")
+            await pilot.press("y")
+            await until(pilot, lambda: not robot["auto"].state.estop, "the latch released")
+
+            await pilot.press("A")
+            said = await until(
+                pilot,
+                lambda: log_text(app).count("auto mode on auto ended: ") == 2 and log_text(app),
+                "auto mode to end by itself",
+                timeout=300,
+            )
+            why = said.rsplit("auto mode on auto ended: ", 1)[1].split("\n", 1)[0]
+            assert why.startswith("the stop rule: ") or " fell" in why, why
+            plays = app.operator.ours[1:]
+            assert plays and not app.operator.running_ours()
+            outcomes = [app.robots.outcomes[e] for e in plays]
+            assert all(o.final and o.ticket for o in outcomes)  # each one ticketed
+            assert all(o.state == "transferred" for o in outcomes[:-1])
+            counted = app.suggestions["auto"].reply
+            assert counted is not None and counted.plays == len(plays)

@@ -89,6 +89,7 @@ class RobotView(ActingView, can_focus=True):
         *ActingView.BINDINGS,
         Binding("s", "ask", "Suggest"),
         Binding("p", "play", "Play suggestion"),
+        Binding("A", "auto", "Auto"),
     ]
 
     class Suggest(Message):
@@ -97,11 +98,17 @@ class RobotView(ActingView, can_focus=True):
     class Play(Message):
         """Run the target robot's suggested play (a ticket, as any execution)."""
 
+    class Auto(Message):
+        """Switch auto mode on the target robot on or off (:mod:`tui.auto`)."""
+
     def action_ask(self) -> None:
         self.post_message(self.Suggest())
 
     def action_play(self) -> None:
         self.post_message(self.Play())
+
+    def action_auto(self) -> None:
+        self.post_message(self.Auto())
 
     def __init__(self, **kw: Any) -> None:
         super().__init__(**kw)
@@ -230,7 +237,7 @@ def controls(robot: RobotPicture | None, running: Outcome | None, c: Controls) -
         seen = f"the bridge saw it {age:.2f} s ago" if age >= 0 else "not seen by the bridge yet"
         lines.append(f"[b green]♥ Sending the operator heartbeat[/] ({seen})")
     if c.adaptation:
-        lines.append(f"Adaptation [dim](s asks, p plays)[/]: {escape(c.adaptation)}")
+        lines.append(f"Adaptation [dim](s asks, p plays, A auto)[/]: {escape(c.adaptation)}")
     if c.note:
         lines.append(escape(c.note))
     return "\n".join(lines)
