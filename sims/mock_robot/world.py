@@ -39,6 +39,8 @@ from sims.task.kick import fall_cause
 
 log = logging.getLogger("mock-robot")
 MAX_LAG_S = 0.1
+#: What the control thread may be asked to do at its next tick (as its errors say it).
+RESET, PLACE_BALL = "reset the world", "place the ball"
 #: Ground-truth joint speeds kept for measurements (ticks): the last 30 s.
 TRUTH_TICKS = 3000
 
@@ -86,8 +88,8 @@ class RealWorld:
         self._sensors = Sensors(profile, self.dt, self._rng)
         self._lock = threading.Lock()
         self._stiffness = np.ones(body.N_BODY)
-        self._reset_done: threading.Event | None = None
-        self._ball_placed: threading.Event | None = None
+        #: What the control thread is asked to do at its next tick, each with its event.
+        self._asked: dict[str, threading.Event] = {}
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._truth: collections.deque[tuple[float, np.ndarray]] = collections.deque(
@@ -126,24 +128,21 @@ class RealWorld:
 
     def reset(self, timeout: float = 5.0) -> None:
         """Stand the robot up at StandInit (done by the control thread at its next tick)."""
-        done = threading.Event()
-        with self._lock:
-            self._reset_done = done
-        if self._thread is None:
-            self._tick(time.monotonic())
-        elif not done.wait(timeout):
-            raise TimeoutError("the control loop did not reset the world")
+        self._at_next_tick(RESET, timeout)
 
     def place_ball(self, timeout: float = 5.0) -> None:
         """Put the ball back on its spot, at rest, and leave the robot as it is (done by
         the control thread at its next tick): the person beside the robot between plays."""
+        self._at_next_tick(PLACE_BALL, timeout)
+
+    def _at_next_tick(self, what: str, timeout: float) -> None:
         done = threading.Event()
         with self._lock:
-            self._ball_placed = done
+            self._asked[what] = done
         if self._thread is None:
             self._tick(time.monotonic())
         elif not done.wait(timeout):
-            raise TimeoutError("the control loop did not place the ball")
+            raise TimeoutError(f"the control loop did not {what}")
 
     def fastest_joint(self) -> float:
         """The fastest true joint speed (rad/s) at the latest tick."""
@@ -190,19 +189,17 @@ class RealWorld:
 
     def _tick(self, now: float) -> None:
         with self._lock:
-            done, self._reset_done = self._reset_done, None
-            placed, self._ball_placed = self._ball_placed, None
+            asked, self._asked = self._asked, {}
             stiffness = self._stiffness.copy()
-        if done is not None:
+        if RESET in asked:
             self._restart()
-        if placed is not None:
+        if PLACE_BALL in asked:
             self.engine.place_ball(self.profile.scenario)
         try:
             self._advance(now, stiffness)
         finally:
-            for event in (done, placed):
-                if event is not None:
-                    event.set()
+            for event in asked.values():
+                event.set()
 
     def _advance(self, now: float, stiffness: np.ndarray) -> None:
         """One control period: commands through delay, rate limit and backlash to the

@@ -702,21 +702,33 @@ async def test_falls_past_the_bridges_limit_refuse_executions_and_the_console_sa
         assert "check it and its floor" in log_text(app)
 
 
+@contextlib.contextmanager
+def own_robot(stack: DemoStack, endpoint: str, name: str) -> Iterator[str]:
+    """A mock robot and a bridge of their own (no other test's plays count there, and the
+    stack's bridge's maximum speed): the bridge's endpoint."""
+    with (
+        another_mock() as naoqi,
+        another_bridge(
+            stack, endpoint, name, "--target", "mock", "--max-speed", "0.4", naoqi=naoqi
+        ) as bridge,
+    ):
+        yield bridge
+
+
+async def own_robot_ready(pilot: Pilot, app: DualsimApp, name: str) -> None:
+    robot = app.robots.robots
+    await until(pilot, lambda: name in robot and robot[name].state, "the bridge")
+    await until(pilot, lambda: validated(app), "a validated candidate", timeout=180)
+
+
 async def test_the_robot_view_suggests_a_kick_plays_it_and_counts_the_play(stack, endpoint):
     """On a robot and bridge of their own (no other test's plays count there): s asks the
     evolver for the robot's next play, p plays it (ticketed as any execution), and once
     the evolver has stored it the suggestion counts it, with the ball the mock measured."""
-    with (
-        another_mock() as naoqi,
-        another_bridge(
-            stack, endpoint, "adapt", "--target", "mock", "--max-speed", "0.4", naoqi=naoqi
-        ) as bridge,
-    ):
+    with own_robot(stack, endpoint, "adapt") as bridge:
         app = robot_console(stack, bridge, "adapt", operator="tester")
         async with app.run_test(size=SIZE) as pilot:
-            robot = app.robots.robots
-            await until(pilot, lambda: "adapt" in robot and robot["adapt"].state, "the bridge")
-            await until(pilot, lambda: validated(app), "a validated candidate", timeout=180)
+            await own_robot_ready(pilot, app, "adapt")
             await pilot.press("3")
             await pilot.press("p")  # nothing asked yet: nothing to play
             assert "No suggestion to play for adapt: ask for one first (s)" in plain(
@@ -729,7 +741,7 @@ async def test_the_robot_view_suggests_a_kick_plays_it_and_counts_the_play(stack
             )
             assert (first.plays, first.stop, first.speed) == (0, False, 0.25)
             shown = plain(app, "#robot-controls")
-            assert "Adaptation (s asks, p plays): adapt at speed 0.25: 0 plays" in shown
+            assert "Adaptation (s asks, p plays, A auto): adapt at speed 0.25: 0 plays" in shown
             assert f"play {first.candidate}" in shown
             before = list(app.operator.ours)
             await pilot.press("p")
@@ -761,17 +773,11 @@ async def test_auto_mode_ends_at_once_on_an_estop_and_otherwise_plays_to_the_sto
     """On a robot of its own: A plays the robot's suggestions one after another, each
     ticketed; the e-stop ends auto mode on the key, and nothing more goes out; started
     again (the e-stop reset), it plays until the stop rule (or a fall) ends it."""
-    with (
-        another_mock() as naoqi,
-        another_bridge(
-            stack, endpoint, "auto", "--target", "mock", "--max-speed", "0.4", naoqi=naoqi
-        ) as bridge,
-    ):
+    with own_robot(stack, endpoint, "auto") as bridge:
         app = robot_console(stack, bridge, "auto", operator="tester")
         async with app.run_test(size=SIZE) as pilot:
             robot = app.robots.robots
-            await until(pilot, lambda: "auto" in robot and robot["auto"].state, "the bridge")
-            await until(pilot, lambda: validated(app), "a validated candidate", timeout=180)
+            await own_robot_ready(pilot, app, "auto")
             await pilot.press("3", "A")
             first = await until(
                 pilot,
