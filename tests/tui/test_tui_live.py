@@ -11,6 +11,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable, Iterator
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -576,12 +577,17 @@ def another_mock(*args: str) -> Iterator[str]:
         mock.wait(20)
 
 
-def robot_console(stack: DemoStack, bridge_endpoint: str, robot: str, **options: Any) -> DualsimApp:
+def robot_console(
+    stack: DemoStack, bridge_endpoint: str, robot: str, *more: str, **options: Any
+) -> DualsimApp:
+    """A console on the stack's evolver and the bridge at ``bridge_endpoint`` (and those
+    at ``more``), targeting ``robot``."""
+    bridges = [bridge_endpoint, *more]
     zenoh_options = ZenohOptions(
         None,
         (
             ("mode", '"peer"'),
-            ("connect/endpoints", json.dumps([stack.evolver_endpoint, bridge_endpoint])),
+            ("connect/endpoints", json.dumps([stack.evolver_endpoint, *bridges])),
             ("scouting/multicast/enabled", "false"),
         ),
     )
@@ -703,11 +709,11 @@ async def test_falls_past_the_bridges_limit_refuse_executions_and_the_console_sa
 
 
 @contextlib.contextmanager
-def own_robot(stack: DemoStack, endpoint: str, name: str) -> Iterator[str]:
-    """A mock robot and a bridge of their own (no other test's plays count there, and the
-    stack's bridge's maximum speed): the bridge's endpoint."""
+def own_robot(stack: DemoStack, endpoint: str, name: str, *mock: str) -> Iterator[str]:
+    """A mock robot (started with the flags ``mock``) and a bridge of their own (no other
+    test's plays count there; the stack's bridge's maximum speed): the bridge's endpoint."""
     with (
-        another_mock() as naoqi,
+        another_mock(*mock) as naoqi,
         another_bridge(
             stack, endpoint, name, "--target", "mock", "--max-speed", "0.4", naoqi=naoqi
         ) as bridge,
@@ -820,3 +826,53 @@ async def test_auto_mode_ends_at_once_on_an_estop_and_otherwise_plays_to_the_sto
             assert all(o.state == "transferred" for o in outcomes[:-1])
             counted = app.suggestions["auto"].reply
             assert counted is not None and counted.plays == len(plays)
+
+
+async def test_two_robots_on_two_realities_each_learn_from_their_own_plays(
+    stack, endpoint, endpoint2
+):
+    """The paper's "multiple robots": two mocks on two unseen realities, each behind its
+    own bridge, one console. A play on one counts for its own suggestion and opens its
+    own ramp's next step; the other's search and ramp stay where they were."""
+    unseen = Path(__file__).parents[1] / "data" / "unseen-realities"
+    left_reality = ("--reality", str(unseen / "robot-after-a-knee-repair.toml"))
+    right_reality = ("--reality", str(unseen / "rookie-v6-on-a-school-gym-floor.toml"))
+    with (
+        own_robot(stack, endpoint, "left", *left_reality) as left,
+        own_robot(stack, endpoint2, "right", *right_reality) as right,
+    ):
+        app = robot_console(stack, left, "left", right, operator="tester")
+        async with app.run_test(size=SIZE) as pilot:
+            await own_robot_ready(pilot, app, "left")
+            await own_robot_ready(pilot, app, "right")
+            await pilot.press("3", "s")
+            first = await until(
+                pilot, lambda: (a := app.suggestions.get("left")) and a.reply, "left's suggestion"
+            )
+            await pilot.press("p")
+            execution = await until(pilot, lambda: next(iter(app.operator.ours), ""), "go")
+            outcome = await until(
+                pilot,
+                lambda: (o := app.robots.outcomes.get(execution)) and o.final and o,
+                "the outcome",
+                timeout=60,
+            )
+            assert (outcome.robot, outcome.candidate) == ("left", first.candidate)
+            assert outcome.state in ("transferred", "fell"), outcome.reason
+            await until(
+                pilot, lambda: app.suggestions["left"].reply.plays == 1, "left's play counted"
+            )
+            while app.target != "right":
+                await pilot.press("t")
+            await pilot.press("s")
+            other = await until(
+                pilot, lambda: (a := app.suggestions.get("right")) and a.reply, "right's"
+            )
+            assert other.plays == 0 and not other.stop and other.best_measured_m is None
+            view = app.candidates.views[first.candidate]
+            steps = app.run_picture.ramp
+            right_ramp = view.ramp_position(steps, "right")
+            left_ramp = view.ramp_position(steps, "left")
+            assert right_ramp is not None and right_ramp.at == 0  # its first step only
+            assert left_ramp is not None
+            assert left_ramp.at == (1 if outcome.state == "transferred" else 0), left_ramp
