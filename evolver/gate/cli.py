@@ -37,8 +37,9 @@ from evolver.pool.local import WorkerStartError
 from evolver.store import RunStore
 from models.adaptation.suggest import BUDGET
 from models.errors import InputError
+from models.gate.selection import Selection, counts
 from models.gate.speeds import speed_text
-from models.vocab import TARGETS
+from models.vocab import TARGETS, CandidateState
 from models.wire.candidates import CandidateView, GateReply, GateRequest
 from models.wire.evaluation import decode_error
 from models.wire.keys import RUN_GATE
@@ -96,6 +97,24 @@ def build_parser() -> argparse.ArgumentParser:
         "--robot",
         help="predict transfer on this robot: the stored predictor shifted by the robot's "
         "own outcomes in the store (its executions), as far as they say",
+    )
+    listing.add_argument(
+        "--state",
+        action="append",
+        choices=[str(c) for c in CandidateState],
+        default=[],
+        help="only candidates in this state (repeatable)",
+    )
+    listing.add_argument(
+        "--validated-at", type=float, metavar="S", help="only candidates validated at speed S"
+    )
+    listing.add_argument(
+        "--top", type=int, metavar="N", help="only the N of highest primary fitness, best first"
+    )
+    listing.add_argument(
+        "--count",
+        action="store_true",
+        help="only how many there are in each state (of those chosen)",
     )
     approve = command("approve", "approve a validated candidate and print its execution ticket")
     approve.add_argument(
@@ -211,6 +230,15 @@ def _print_list(
         )
 
 
+def _print_counts(views: list[CandidateView], as_json: bool) -> None:
+    by_state = counts(views)
+    if as_json:
+        print(json.dumps({"total": len(views), "by_state": by_state}))
+        return
+    said = ", ".join(f"{n} {state}" for state, n in by_state.items())
+    print(f"{len(views)} candidates" + (f": {said}" if said else ""))
+
+
 def _offline(
     store: RunStore, args: argparse.Namespace, pools_at: PoolsAt, gate: Gate, request: GateRequest
 ) -> tuple[bool, Any]:
@@ -259,10 +287,14 @@ def run(args: argparse.Namespace) -> int:
     with RunStore(args.db) as store:
         gate = offline_gate(store, args.db, getattr(args, "ticket_key", None))
         if args.command == "list":
+            chosen = Selection(tuple(args.state), args.validated_at, args.top).apply(gate.listing())
+            if args.count:
+                _print_counts(chosen, args.json)
+                return 0
             predicted = predictions(gate.candidates, args.robot or "")
             if args.robot and not args.json:
                 print(_robot_line(args.robot, predicted))
-            _print_list(gate.listing(), args.json, predicted, args.robot or "")
+            _print_list(chosen, args.json, predicted, args.robot or "")
             return 0
         if args.command == "ledger":
             return _ledger(gate.candidates, args)

@@ -12,7 +12,7 @@ import uuid
 
 import pytest
 import zenoh
-from served_run import BIN, ask
+from served_run import BIN, ask, listed_json
 
 from models.wire.evaluation import decode_error
 from models.wire.keys import ROBOT_OUTCOME, RUN_GATE
@@ -32,9 +32,11 @@ def suggested(session: zenoh.Session, payload: bytes) -> tuple[bool, object]:
     return False, decode_error(reply.err.payload.to_bytes())
 
 
-def printed(db, *args: str) -> subprocess.CompletedProcess:
+def printed(db, *args: str, verb: str = "suggest") -> subprocess.CompletedProcess:
+    """``dualsim-gate VERB --db DB ARGS`` (suggest: for the test's robot)."""
+    robot = ("--robot", ROBOT) if verb == "suggest" else ()
     return subprocess.run(
-        [str(BIN / "dualsim-gate"), "suggest", "--db", str(db), "--robot", ROBOT, *args],
+        [str(BIN / "dualsim-gate"), verb, "--db", str(db), *robot, *args],
         capture_output=True,
         text=True,
         timeout=60,
@@ -130,3 +132,17 @@ def test_a_ball_measured_by_hand_makes_a_play_count(served_run):
         time.sleep(0.2)
     ok, why = measured(session, Measurement(ROBOT, execution, float("nan")))
     assert not ok and "ball_m" in why
+
+
+def test_a_long_listing_is_chosen_and_counted(served_run):
+    """``dualsim-gate list`` on a store of many: by state, validated speed, the best."""
+    db, _session, _ = served_run
+    every = listed_json(db)
+    best = listed_json(db, "--validated-at", "0.25", "--top", "1")
+    at = [c for c in every if any(s["speed"] == 0.25 and s["verdict"] == "validated"
+                                  for s in c["speeds"])]  # fmt: skip
+    assert [c["id"] for c in best] == [max(at, key=lambda c: c["fitness"])["id"]]
+    counted = json.loads(printed(db, "--count", "--json", verb="list").stdout)
+    assert counted["total"] == len(every) == sum(counted["by_state"].values())
+    said = printed(db, "--count", "--state", "validated", verb="list").stdout
+    assert said.startswith(f"{sum(c['state'] == 'validated' for c in every)} candidates")

@@ -169,9 +169,9 @@ def latest(updates: list[dict]) -> dict[str, dict]:
     return {u["id"]: u for u in updates}
 
 
-def listed_json(db: Path) -> list[dict]:
+def listed_json(db: Path, *args: str) -> list[dict]:
     listed = subprocess.run(
-        [str(BIN / "dualsim-gate"), "list", "--db", str(db), "--json"],
+        [str(BIN / "dualsim-gate"), "list", "--db", str(db), "--json", *args],
         capture_output=True,
         text=True,
         check=False,
