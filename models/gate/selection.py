@@ -10,6 +10,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from models.checks import integer, number
+from models.vocab import CandidateState
 from models.wire.candidates import CandidateView
 
 #: Speeds of a request and a verdict are the same floats; this says so without ==.
@@ -24,6 +25,8 @@ class Selection:
     validated_at: float | None = None
     #: Only this many, the highest primary fitness first (None: all, in the store's order).
     top: int | None = None
+    #: Only candidates an operator may run: validated at some speed, not rejected.
+    playable: bool = False
 
     def __post_init__(self) -> None:
         if self.validated_at is not None:
@@ -40,6 +43,7 @@ class Selection:
                 self.validated_at is None
                 or any(abs(s - self.validated_at) < SAME_SPEED for s in v.validated_speeds())
             )
+            and (not self.playable or (v.validated_speeds() and v.state != CandidateState.REJECTED))
         ]
         if self.top is not None:
             chosen = sorted(chosen, key=lambda v: (-v.fitness, v.id))[: self.top]

@@ -34,6 +34,7 @@ def test_the_selection_filters_then_takes_the_best():
     assert [v.id for v in Selection(validated_at=0.5).apply(VIEWS)] == ["c", "d"]
     assert [v.id for v in Selection(top=2).apply(VIEWS)] == ["d", "b"]
     assert [v.id for v in Selection(("validated",), 0.25, 1).apply(VIEWS)] == ["c"]
+    assert [v.id for v in Selection(playable=True).apply(VIEWS)] == ["a", "c"]  # d: rejected
 
 
 def test_counts_are_per_state_the_most_first_and_bad_bounds_are_refused():

@@ -190,6 +190,23 @@ def test_snapshot_gate_view(snap_compare):
     assert snap_compare(console(), terminal_size=SIZE, run_before=gate)
 
 
+@pytest.mark.asyncio
+async def test_f_shows_only_the_playable_candidates_and_every_count():
+    app = console()
+    async with app.run_test(size=SIZE) as pilot:
+        await live_data(pilot)
+        await pilot.press("2")
+        table = app.gate_view.table
+        assert table.row_count == len(VIEWS)
+        counts = "4 candidates: 1 validated, 1 marginal, 1 unstable, 1 validating · all shown"
+        assert counts in str(app.gate_view.counts.content)
+        await pilot.press("f")
+        assert [str(k.value) for k in table.rows] == ["c0005-0a1b2c3d"]  # validated at 0.25
+        assert "1 playable shown" in str(app.gate_view.counts.content)
+        await pilot.press("f")
+        assert table.row_count == len(VIEWS)
+
+
 def test_snapshot_robot_view_mid_kick(snap_compare):
     kick = STAND_INIT.copy()
     kick[JOINT_NAMES.index("RHipPitch")] = -0.9

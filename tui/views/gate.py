@@ -14,6 +14,7 @@ from textual.message import Message
 from textual.widgets import DataTable, Static
 
 from models.gate.lifecycle import PENDING
+from models.gate.selection import Selection, counts
 from models.wire.candidates import CandidateView
 from tui import fmt
 from tui.model import Candidates
@@ -34,6 +35,7 @@ class GateView(ActingView, inherit_bindings=False):
         Binding("a", "verdict('approve')", "Approve"),
         Binding("x", "verdict('reject')", "Reject"),
         Binding("v", "verdict('revalidate')", "Revalidate"),
+        Binding("f", "playable", "Playable only"),
         *ActingView.BINDINGS,
     ]
 
@@ -58,6 +60,9 @@ class GateView(ActingView, inherit_bindings=False):
         self.table: DataTable = DataTable(id="candidates", cursor_type="row", zebra_stripes=True)
         for name in COLUMNS:
             self.table.add_column(name, key=name)
+        #: Only the candidates an operator may run (f), among hundreds of elites.
+        self.playable = False
+        self.counts = Static("", id="gate-counts")
         self.detail = Static(
             "No candidates yet: a generation's best becomes one once it reaches the "
             "gate threshold.",
@@ -65,6 +70,7 @@ class GateView(ActingView, inherit_bindings=False):
         )
 
     def compose(self) -> ComposeResult:
+        yield self.counts
         yield self.table
         yield self.detail
 
@@ -72,6 +78,10 @@ class GateView(ActingView, inherit_bindings=False):
         """The table takes the view's focus: its cursor keys pick the candidate."""
         self.table.focus(scroll_visible)
         return self
+
+    def action_playable(self) -> None:
+        self.playable = not self.playable
+        self.post_message(self.Highlighted(self.selected))  # the app renders the view again
 
     def action_verdict(self, verb: str) -> None:
         self.post_message(self.Verdict(verb, self.selected))
@@ -86,7 +96,13 @@ class GateView(ActingView, inherit_bindings=False):
     def show(self, candidates: Candidates, tickets: dict[str, str]) -> None:
         """Render every candidate; ``tickets`` describes the unused ticket held per one."""
         table = self.table
-        for view in candidates.ordered():
+        every = candidates.ordered()
+        shown = Selection(playable=True).apply(every) if self.playable else every
+        put(self.counts, count_line(every, len(shown), self.playable))
+        keep = {v.id for v in shown}
+        for cid in [str(k.value) for k in table.rows if str(k.value) not in keep]:
+            table.remove_row(cid)
+        for view in shown:
             cells = row(view)
             if view.id in table.rows:
                 for name, value in zip(COLUMNS, cells, strict=True):
@@ -101,6 +117,14 @@ class GateView(ActingView, inherit_bindings=False):
         event.stop()
         if event.row_key is not None and event.row_key.value is not None:
             self.post_message(self.Highlighted(str(event.row_key.value)))
+
+
+def count_line(every: list[CandidateView], shown: int, playable: bool) -> str:
+    """How many candidates in each state, and which are shown."""
+    said = ", ".join(f"{n} {state}" for state, n in counts(every).items())
+    which = f"{shown} playable shown [dim](f: all)[/]" if playable else "all shown"
+    which += "" if playable else " [dim](f: the playable only)[/]"
+    return f"{len(every)} candidates" + (f": {said}" if said else "") + f" · {which}"
 
 
 def row(view: CandidateView) -> tuple[Text | str, ...]:
