@@ -9,9 +9,10 @@ stays the only writer; with no evolver running they act on the store directly
 refuse if an evolver holds it but does not answer. A ticket approved without an
 evolver is honoured only once one serves the run (a bridge asks it whether the ticket
 still stands). ``list --robot NAME`` predicts transfer on that robot with the store's
-predictor, shifted by the robot's own outcomes. Research (the study, the ablation,
-rejudge, the predictor's fitting) is ``dualsim-lab``: those verbs here are refused
-with their new spelling.
+predictor, shifted by the robot's own outcomes. ``measure`` records the ball travel of a
+play measured by hand, through the evolver as the acting verbs do. Research (the study,
+the ablation, rejudge, the predictor's fitting) is ``dualsim-lab``: those verbs here are
+refused with their new spelling.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ import zenoh
 from evolver.gate.adaptation import suggestion
 from evolver.gate.api import GateAPI
 from evolver.gate.ledger import format_ledger, ledger
+from evolver.gate.measure_cli import measure_command
 from evolver.gate.offline import PoolsAt, offline_gate, owned, worker_session
 from evolver.gate.predictor_model import describe
 from evolver.gate.predictor_store import Predicted, predictions
@@ -43,7 +45,7 @@ from models.vocab import TARGETS, CandidateState
 from models.wire.candidates import CandidateView, GateReply, GateRequest
 from models.wire.evaluation import decode_error
 from models.wire.keys import RUN_GATE
-from models.wire.suggestion import SUGGEST_VERB, SuggestRequest
+from models.wire.suggestion import MEASURE_VERB, SUGGEST_VERB, SuggestRequest
 from runtime.cli import ExitCode, dropped, fail, run_command, was_positional
 from runtime.logs import setup_logging
 from runtime.zenoh_cli import ZENOH_FLAGS, add_zenoh_arguments
@@ -169,6 +171,19 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"stop after this many plays at the speed (default {BUDGET})",
     )
     suggest.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    measured = command(
+        MEASURE_VERB,
+        "record how far the ball went forward in one of a robot's plays, measured by hand "
+        "(a NAO measures none): the play then counts for that robot's suggestions",
+        candidate=False,
+    )
+    measured.add_argument("--robot", required=True, help="the robot (its bridge's --robot)")
+    measured.add_argument(
+        "--execution", required=True, metavar="ID", help="the play (see ledger --robot NAME)"
+    )
+    measured.add_argument(
+        "--ball", type=float, required=True, metavar="M", help="metres forward (0: it did not move)"
+    )
     reject = command("reject", "take a candidate out of the running")
     reject.add_argument("--reason", default="", help="why (recorded)")
     command("revalidate", "run the validation chain again")
@@ -298,6 +313,8 @@ def run(args: argparse.Namespace) -> int:
             return 0
         if args.command == "ledger":
             return _ledger(gate.candidates, args)
+        if args.command == MEASURE_VERB:
+            return measure_command(args, gate)
         if args.command == SUGGEST_VERB:
             reply = suggestion(gate, SuggestRequest(args.robot, args.speed, args.budget))
             print(json.dumps(reply.to_dict()) if args.json else reply.text())

@@ -12,13 +12,14 @@ import uuid
 
 import pytest
 import zenoh
-from served_run import BIN, ask, listed_json
+from served_run import BIN, EVOLVERS, ask, listed_json, stop_evolver
 
 from models.wire.evaluation import decode_error
 from models.wire.keys import ROBOT_OUTCOME, RUN_GATE
 from models.wire.robot_protocol import Outcome
 from models.wire.suggestion import Measurement, SuggestReply, SuggestRequest
 from models.wire.tracking import Summary
+from runtime.zenoh_cli import free_endpoint
 
 pytestmark = pytest.mark.world
 ROBOT = "r1"
@@ -146,3 +147,31 @@ def test_a_long_listing_is_chosen_and_counted(served_run):
     assert counted["total"] == len(every) == sum(counted["by_state"].values())
     said = printed(db, "--count", "--state", "validated", verb="list").stdout
     assert said.startswith(f"{sum(c['state'] == 'validated' for c in every)} candidates")
+
+
+def test_dualsim_gate_measure_goes_through_the_evolver_or_else_the_store(served_run, endpoint2):
+    """(The served evolver listens on ``endpoint2``.)"""
+    db, session, _ = served_run
+    first = suggested(session, SuggestRequest(ROBOT).encode())[1]
+    execution = play(session, first.candidate, "transferred", None)
+    deadline = time.monotonic() + 30
+    while (done := measure_cli(db, endpoint2, execution, "0.4")).returncode != 0:
+        assert "no execution" in done.stderr, done.stderr  # until the outcome is stored
+        assert time.monotonic() < deadline, "the outcome was not stored"
+        time.sleep(0.2)
+    assert json.loads(done.stdout)["ball_m"] == 0.4
+    assert suggested(session, SuggestRequest(ROBOT).encode())[1].best_measured_m == 0.4
+    stop_evolver(EVOLVERS[db])  # none answers now: it writes the store itself
+    again = measure_cli(db, endpoint2, execution, "0.6")
+    assert again.returncode == 0, again.stderr
+    listed = printed(db, "--json")
+    assert json.loads(listed.stdout)["best_measured_m"] == 0.6
+    refused = measure_cli(db, endpoint2, "nothing", "0.6")
+    assert refused.returncode == 2 and "no execution 'nothing' is stored" in refused.stderr
+
+
+def measure_cli(db, evolver: str, execution: str, ball: str) -> subprocess.CompletedProcess:
+    return printed(
+        db, "--robot", ROBOT, "--execution", execution, "--ball", ball,
+        *("-e", evolver, "-l", free_endpoint()), verb="measure",
+    )  # fmt: skip

@@ -12,7 +12,7 @@ import pytest
 from evolver.gate import cli as gate_cli
 from lab import cli as lab_cli
 
-OPERATOR_VERBS = {"list", "approve", "ledger", "reject", "revalidate", "suggest"}
+OPERATOR_VERBS = {"list", "approve", "ledger", "reject", "revalidate", "suggest", "measure"}
 LAB_VERBS = {
     "study", "ablate", "rejudge", "elites", "predictor", "repertoire", "adapt", "report", "bench"
 }  # fmt: skip
