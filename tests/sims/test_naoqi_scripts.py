@@ -98,7 +98,13 @@ def test_the_reference_lists_every_method_the_mock_serves_and_no_other(robot):
     try:
         served = {
             (service, m["name"])
-            for service in ("ALMotion", "ALRobotPosture", "ALMemory", "ALAutonomousLife")
+            for service in (
+                "ALMotion",
+                "ALRobotPosture",
+                "ALMemory",
+                "ALAutonomousLife",
+                "DualsimField",
+            )
             for uid, m in session.service(service).metaObject()["methods"].items()
             if uid >= FIRST_SERVICE_METHOD_UID
         }
