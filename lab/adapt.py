@@ -20,12 +20,9 @@ from lab.repertoire import descriptors_of
 from lab.study import Rate
 from models.adaptation.pool import Kick, Play
 from models.errors import InputError
-from models.gate.speeds import SpeedVerdict, speed_text
+from models.gate.speeds import SpeedVerdict, at_speed, same_speed, speed_text
 from models.task.reality import reality
 from models.vocab import Strategy, Verdict
-
-#: Speeds of one study and one verdict are the same floats; this says so without ==.
-SAME_SPEED = 1e-9
 
 
 def _named(given: str, stored: set[str]) -> str:
@@ -65,7 +62,7 @@ def cells(
         if not here:
             raise _refusal(db, name, None)
         for speed in dict.fromkeys(speeds or sorted({r.speed for r in here})):
-            at = [r for r in here if abs(r.speed - speed) < SAME_SPEED]
+            at = [r for r in here if same_speed(r.speed, speed)]
             if not at:
                 raise _refusal(db, name, speed)
             out.append(_cell(name, speed, at, candidates, verdicts, places))
@@ -88,13 +85,9 @@ def _cell(
     kicks = []
     for cid in sorted(stored):
         place = places.get(candidates[cid].genome) if cid in candidates else None
-        validated = [
-            v
-            for v in verdicts.get(cid, ())
-            if abs(v.speed - speed) < SAME_SPEED and v.verdict == Verdict.VALIDATED
-        ]
-        if place is not None and validated:
-            kicks.append(Kick(cid, place, validated[0].predicted_ball_dx))
+        at = at_speed(verdicts.get(cid, ()), speed)
+        if place is not None and at is not None and at.verdict == Verdict.VALIDATED:
+            kicks.append(Kick(cid, place, at.predicted_ball_dx))
     return Cell(
         name,
         speed,

@@ -22,14 +22,11 @@ from evolver.store import EvalKey
 from models.adaptation.pool import Kick, Play
 from models.adaptation.suggest import suggest
 from models.errors import InputError
-from models.gate.speeds import speed_text
+from models.gate.speeds import at_speed, same_speed, speed_text
 from models.repertoire.descriptors import descriptor
 from models.vocab import CandidateState, ExecutionState, Verdict
 from models.wire.candidates import robot_ramp
 from models.wire.suggestion import Measurement, SuggestReply, SuggestRequest
-
-#: Speeds of a verdict, an execution and a request are the same floats; this says so.
-SAME_SPEED = 1e-9
 
 
 def adaptation_speed(gate: Gate, asked: float) -> float:
@@ -37,7 +34,7 @@ def adaptation_speed(gate: Gate, asked: float) -> float:
     speeds = gate.config.gate.speeds
     if not asked:
         return (gate.config.gate.ramp or tuple(sorted(speeds)))[0]
-    if not any(abs(asked - s) < SAME_SPEED for s in speeds):
+    if not any(same_speed(asked, s) for s in speeds):
         judged = ", ".join(speed_text(s) for s in sorted(speeds))
         raise InputError(f"speed {speed_text(asked)}: the gate judges only {judged}")
     return asked
@@ -63,12 +60,12 @@ def pool(gate: Gate, robot: str, speed: float) -> list[Kick]:
         if c.state == CandidateState.REJECTED:
             continue
         verdicts = store.speeds(c.id)
-        at = [v for v in verdicts if abs(v.speed - speed) < SAME_SPEED]
-        if not at or at[0].verdict != Verdict.VALIDATED:
+        at = at_speed(verdicts, speed)
+        if at is None or at.verdict != Verdict.VALIDATED:
             continue
         position = robot_ramp(ramp, verdicts, store.executions(c.id), robot)
         if position is None or position.allows(speed):
-            open_here.append((c, at[0].predicted_ball_dx))
+            open_here.append((c, at.predicted_ball_dx))
     places = _descriptors(gate, [c for c, _ in open_here])
     return [Kick(c.id, places[c.id], prior) for c, prior in open_here if c.id in places]
 
@@ -79,7 +76,7 @@ def plays(gate: Gate, robot: str, speed: float, kicks: Sequence[Kick]) -> list[P
     out = []
     for x in gate.candidates.robot_executions(robot):
         r = x.record
-        if x.candidate not in in_pool or abs(r.speed - speed) >= SAME_SPEED:
+        if x.candidate not in in_pool or not same_speed(r.speed, speed):
             continue
         fell = r.state == ExecutionState.FELL
         if fell or (r.state == ExecutionState.TRANSFERRED and r.summary.ball_m is not None):

@@ -10,11 +10,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from models.checks import integer, number
+from models.gate.speeds import same_speed
 from models.vocab import CandidateState
 from models.wire.candidates import CandidateView
-
-#: Speeds of a request and a verdict are the same floats; this says so without ==.
-SAME_SPEED = 1e-9
 
 
 @dataclass(frozen=True)
@@ -41,7 +39,7 @@ class Selection:
             if (not self.states or v.state in self.states)
             and (
                 self.validated_at is None
-                or any(abs(s - self.validated_at) < SAME_SPEED for s in v.validated_speeds())
+                or any(same_speed(s, self.validated_at) for s in v.validated_speeds())
             )
             and (not self.playable or (v.validated_speeds() and v.state != CandidateState.REJECTED))
         ]

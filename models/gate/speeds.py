@@ -13,6 +13,9 @@ from models.errors import InputError
 from models.gate.lifecycle import GateError
 from models.vocab import VERDICTS, Verdict
 
+#: Speeds of a request, a verdict, an execution and a study are the same floats: closer
+#: than this, they are one speed (never ``==`` on them).
+SAME_SPEED = 1e-9
 #: Verdicts from best to worst: the candidate's is its best speed's.
 RANK = (Verdict.VALIDATED, Verdict.MARGINAL, Verdict.UNSTABLE)
 
@@ -55,6 +58,15 @@ def speed_text(speed: float) -> str:
     return f"{speed:g}"
 
 
+def same_speed(a: float, b: float) -> bool:
+    return abs(a - b) < SAME_SPEED
+
+
+def at_speed(verdicts: Sequence[SpeedVerdict], speed: float) -> SpeedVerdict | None:
+    """The verdict at ``speed`` (None: the gate gave none there)."""
+    return next((v for v in verdicts if same_speed(v.speed, speed)), None)
+
+
 def summary(verdicts: Sequence[SpeedVerdict]) -> tuple[Verdict, str]:
     """The candidate's verdict (its best speed's) and a reason naming every speed."""
     if not verdicts:
@@ -72,7 +84,7 @@ def summary(verdicts: Sequence[SpeedVerdict]) -> tuple[Verdict, str]:
 
 def refuse_speed(verdicts: Sequence[SpeedVerdict], speed: float) -> None:
     """Raise GateError unless ``speed`` is one the gate validated, saying which are."""
-    at = next((v for v in verdicts if abs(v.speed - speed) < 1e-9), None)
+    at = at_speed(verdicts, speed)
     if at is not None and at.verdict == Verdict.VALIDATED:
         return
     passed = ", ".join(speed_text(v.speed) for v in verdicts if v.verdict == Verdict.VALIDATED)

@@ -31,7 +31,7 @@ from models.checks import number, text
 from models.errors import InputError
 from models.gate.ramp import RampPosition
 from models.gate.ramp import position as ramp_position
-from models.gate.speeds import SpeedVerdict
+from models.gate.speeds import SpeedVerdict, at_speed
 from models.gate.tickets import Ticket
 from models.motion.keyframes import Motion
 from models.vocab import (
@@ -179,7 +179,7 @@ class CandidateView:
         return robot_ramp(steps, self.speeds, self.executions, robot)
 
     def at_speed(self, speed: float) -> SpeedVerdict | None:
-        return next((s for s in self.speeds if abs(s.speed - speed) < 1e-9), None)
+        return at_speed(self.speeds, speed)
 
     def to_dict(self) -> dict[str, Any]:
         return {
