@@ -131,6 +131,13 @@ class Fields:
             raise self._bad(name, f"= {value} is outside [{lo}, {hi}]")
         return float(value)
 
+    def float_or_none(
+        self, name: builtins.str, lo: builtins.float | None = None, hi: builtins.float | None = None
+    ) -> builtins.float | None:
+        """A field that may say "not measured": None when absent or null, else as
+        :meth:`float`."""
+        return None if self.data.get(name) is None else self.float(name, lo, hi)
+
     def bool(self, name: builtins.str) -> builtins.bool:
         value = self._get(name)
         if not isinstance(value, bool):

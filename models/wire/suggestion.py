@@ -23,7 +23,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from models.adaptation.suggest import BUDGET, Suggestion
-from models.wire.codec import Fields, MessageError, pack, unpack
+from models.wire.codec import MessageError, pack, unpack
 from models.wire.tracking import BALL_RANGE_M
 
 #: The gate verbs the evolver suggests on and takes a measured ball travel on.
@@ -75,10 +75,6 @@ class Measurement:
             ball_m=f.float("ball_m", -BALL_RANGE_M, BALL_RANGE_M),
             operator=f.str("operator", 200) if f.optional("operator") else "operator",
         )
-
-
-def _metres(f: Fields, name: str) -> float | None:
-    return None if f.data.get(name) is None else f.float(name, -BALL_RANGE_M, BALL_RANGE_M)
 
 
 @dataclass(frozen=True)
@@ -135,10 +131,10 @@ class SuggestReply:
             why=f.str("why", 1000),
             candidate=f.str("candidate", 200),
             **{
-                name: _metres(f, name)
+                name: f.float_or_none(name, -BALL_RANGE_M, BALL_RANGE_M)
                 for name in ("travel_m", "low_m", "high_m", "best_measured_m", "best_predicted_m")
             },
-            p_fall=None if f.data.get("p_fall") is None else f.float("p_fall", 0.0, 1.0),
+            p_fall=f.float_or_none("p_fall", 0.0, 1.0),
         )
 
     def text(self) -> str:

@@ -105,7 +105,6 @@ class Summary:
     @classmethod
     def from_fields(cls, f: Fields) -> Summary:
         trajectory = f.data.get("trajectory", None)
-        ball = f.data.get("ball_m", None)
         return cls(
             duration_s=f.float("duration_s", 0.0),
             samples=f.int("samples", 0),
@@ -118,5 +117,5 @@ class Summary:
                 name: joint_angles(f, name, allow_empty=True) if f.optional(name) else []
                 for name in ("peak_temperature", "peak_current", "joint_load")
             },
-            ball_m=None if ball is None else f.float("ball_m", -BALL_RANGE_M, BALL_RANGE_M),
+            ball_m=f.float_or_none("ball_m", -BALL_RANGE_M, BALL_RANGE_M),
         )
