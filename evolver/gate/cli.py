@@ -24,13 +24,11 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import zenoh
-
 from evolver.gate.adaptation import suggestion
 from evolver.gate.api import GateAPI
 from evolver.gate.ledger import format_ledger, ledger
 from evolver.gate.measure_cli import measure_command
-from evolver.gate.offline import PoolsAt, offline_gate, owned, worker_session
+from evolver.gate.offline import PoolsAt, ask_evolver, offline_gate, owned, worker_session
 from evolver.gate.predictor_model import describe
 from evolver.gate.predictor_store import Predicted, predictions
 from evolver.gate.service import Gate
@@ -44,7 +42,6 @@ from models.gate.speeds import speed_text
 from models.vocab import TARGETS, CandidateState
 from models.wire.candidates import CandidateView, GateReply, GateRequest
 from models.wire.evaluation import decode_error
-from models.wire.keys import RUN_GATE
 from models.wire.suggestion import MEASURE_VERB, SUGGEST_VERB, SuggestRequest
 from runtime.cli import ExitCode, dropped, fail, run_command, was_positional
 from runtime.logs import setup_logging
@@ -190,18 +187,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _ask_evolver(
-    session: zenoh.Session, run_id: str, request: GateRequest
-) -> tuple[bool, Any] | None:
-    """(ok, reply) from the running evolver, or None if none answers."""
-    key = RUN_GATE.build(run=run_id, verb=request.verb)
-    for reply in session.get(key, payload=request.encode(), timeout=3.0):
-        if reply.ok is not None:
-            return True, GateReply.decode(reply.ok.payload.to_bytes())
-        return False, decode_error(reply.result.payload.to_bytes())
-    return None
-
-
 def _predicted(v: CandidateView, predicted: Predicted, robot: str) -> dict[str, Any]:
     speeds = [{"speed": s.speed, "probability": predicted.p.get((v.id, s.speed))} for s in v.speeds]
     on = (
@@ -330,13 +315,15 @@ def run(args: argparse.Namespace) -> int:
                 args.operator,
                 getattr(args, "robot", ""),
             )
-            answer = _ask_evolver(session, gate.run_id, request)
+            answer = ask_evolver(
+                session, gate.run_id, request.verb, request.encode(), GateReply.decode
+            )
             if answer is None:
                 with owned(args.db, f"no evolver answered {args.command} for run {gate.run_id}"):
                     log.info("no evolver answers for run %s; acting on %s", gate.run_id, args.db)
                     answer = _offline(store, args, pools_at, gate, request)
-    ok, body = answer
-    if not ok:
+    _, body = answer
+    if not isinstance(body, GateReply):  # the refusal
         return fail(PROG, f"refused: {body}")
     print(json.dumps(body.to_dict()))
     return 0

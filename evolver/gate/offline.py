@@ -12,6 +12,7 @@ import logging
 from collections.abc import Callable, Iterator
 from contextlib import AbstractContextManager
 from pathlib import Path
+from typing import TypeVar
 
 import zenoh
 
@@ -23,9 +24,14 @@ from evolver.store_access import StoreLocked, exclusive
 from models.errors import InputError
 from models.gate.tickets import load_or_create_key
 from models.runconfig import RunConfig
+from models.wire.evaluation import decode_error
+from models.wire.keys import RUN_GATE
 from runtime.sockets import announce
 from runtime.zenoh_cli import DEFAULT_ENDPOINT, zenoh_options
 
+T = TypeVar("T")
+#: How long a command waits for a running evolver to answer before it acts on the store.
+ASK_TIMEOUT_S = 3.0
 #: Where a command listens for the local workers it starts (study, offline revalidate).
 LOCAL_ENDPOINT = "tcp/127.0.0.1:7461"
 
@@ -47,6 +53,19 @@ def offline_gate(
         raise InputError(f"{db} holds no run")
     key = load_or_create_key(ticket_key or db.with_name(db.name + ".ticket-key"))
     return Gate(store, RunConfig.from_dict(record.config), record.id, key, pools or {})
+
+
+def ask_evolver(
+    session: zenoh.Session, run_id: str, verb: str, payload: bytes, decode: Callable[[bytes], T]
+) -> tuple[bool, T | str] | None:
+    """(True, the decoded answer) or (False, its refusal) from the evolver serving
+    ``run_id`` on gate ``verb``; None if none answers."""
+    key = RUN_GATE.build(run=run_id, verb=verb)
+    for reply in session.get(key, payload=payload, timeout=ASK_TIMEOUT_S):
+        if reply.ok is not None:
+            return True, decode(reply.ok.payload.to_bytes())
+        return False, decode_error(reply.result.payload.to_bytes())
+    return None
 
 
 @contextlib.contextmanager
