@@ -23,7 +23,7 @@ from evolver.store import RunRecord, RunStore
 from evolver.store_access import exclusive
 from models.errors import InputError
 from models.gate.tickets import load_or_create_key
-from models.runconfig import RunConfig, differences
+from models.runconfig import SEARCHES, RunConfig, differences
 from models.vocab import ENGINES, RunState
 from models.wire.keys import RUN_PROGRESS
 from models.wire.telemetry import Progress
@@ -65,6 +65,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--generations", type=int, help="generations (paper: 500)")
     run.add_argument("--seed", type=int, help="random seed (default 0)")
     run.add_argument("--engine", choices=ENGINES, help="primary engine (default bullet)")
+    run.add_argument(
+        "--search",
+        choices=SEARCHES,
+        help="what breeds each generation: the paper's GA (default) or MAP-Elites over the "
+        "repertoire's grid",
+    )
     run.add_argument(
         "--local-workers",
         type=int,
@@ -113,7 +119,11 @@ def _config(args: argparse.Namespace, base: RunConfig | None = None) -> RunConfi
     """The run file (or ``base``) with the flags given on the command line over it."""
     base = RunConfig.load(args.run_file) if args.run_file else (base or RunConfig())
     config = base.with_overrides(
-        population=args.population, generations=args.generations, seed=args.seed, engine=args.engine
+        population=args.population,
+        generations=args.generations,
+        seed=args.seed,
+        engine=args.engine,
+        search=args.search,
     )
     if args.gate_threshold is not None:
         config = config.with_overrides(gate=replace(config.gate, threshold=args.gate_threshold))
@@ -139,7 +149,7 @@ def _open_run(args: argparse.Namespace, store: RunStore) -> tuple[str, RunConfig
     record = store.run()
     given = args.run_file is not None or any(
         getattr(args, k) is not None
-        for k in ("population", "generations", "seed", "engine", "gate_threshold")
+        for k in ("population", "generations", "seed", "engine", "search", "gate_threshold")
     )
     if args.resume:
         if record is None:
@@ -220,9 +230,10 @@ def run(args: argparse.Namespace) -> int:
             ) as daemon,
         ):
             log.info(
-                "run %s: %s primary, population %d, %d generations; store %s",
+                "run %s: %s primary, %s, population %d, %d generations; store %s",
                 run_id,
                 config.engine,
+                config.search,
                 config.population,
                 config.generations,
                 args.db,

@@ -279,6 +279,19 @@ class RunStore:
         fitness = None if row[1] is None else np.frombuffer(row[1], dtype="<f8")
         return unpack_population(row[0]), fitness
 
+    def scored_checkpoints(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Every scored generation's population and fitness, from generation 0 on: what a
+        search replays to stand where a run stopped."""
+        with self.snapshot() as db:
+            rows = db.execute(
+                "SELECT generation, population, fitness FROM checkpoints"
+                " WHERE fitness IS NOT NULL ORDER BY generation"
+            ).fetchall()
+        for expected, (generation, _, _) in enumerate(rows):
+            if generation != expected:
+                raise InputError(f"the store has no scored checkpoint for generation {expected}")
+        return [(unpack_population(p), np.frombuffer(f, dtype="<f8")) for _, p, f in rows]
+
     def generations(self) -> list[GenerationStats]:
         with self.snapshot() as db:
             rows = db.execute(

@@ -16,7 +16,7 @@ import numpy as np
 from evolver.search.evolution import NOMINAL, playback_settings_id
 from evolver.store import RunStore
 from models.errors import InputError
-from models.repertoire.descriptors import AXES, descriptor, grid
+from models.repertoire.descriptors import AXES, descriptor
 from models.runconfig import RunConfig
 from models.task.episode import Episode
 
@@ -67,11 +67,10 @@ class Repertoire:
 
 def build(offers: Sequence[Offer]) -> Repertoire:
     """The best offer of each cell (the first of equals, in the order given)."""
-    # imported here: pyribs (numba) takes seconds to import, which only this needs
-    from ribs.archives import GridArchive
+    # imported here: pyribs takes seconds to import, which only this needs
+    from evolver.search.map_elites import grid_archive
 
-    dims, ranges = grid()
-    archive = GridArchive(solution_dim=1, dims=dims, ranges=ranges)
+    archive = grid_archive(solution_dim=1)
     if offers:
         archive.add(
             solution=np.arange(len(offers), dtype=float)[:, None],
@@ -89,7 +88,7 @@ def build(offers: Sequence[Offer]) -> Repertoire:
         for s, i in zip(data["solution"], data["index"], strict=True)
     ]
     elites.sort(key=lambda e: (-e.fitness, e.cell))
-    return Repertoire(tuple(elites), len(offers), int(np.prod(dims)))
+    return Repertoire(tuple(elites), len(offers), int(archive.cells))
 
 
 def _evolution_plays(store: RunStore) -> tuple[RunConfig, dict[str, dict[str, Episode]]]:

@@ -14,8 +14,10 @@
     world_fitness = "mean"  # a genome's fitness over its worlds: "mean" or "min" (its worst)
     seeds = []              # genomes (hex) evolved earlier, put first into generation 0; each
                             # that reaches the gate's threshold there becomes a candidate
+    search = "ga"           # "ga": the paper's GA; "map-elites": a pyribs scheduler breeding
+                            # the repertoire's elites (evolver/search/map_elites.py)
 
-    [ga]
+    [ga]                    # map-elites breeds with crossover_rate and mutation_rate too
     tournament_size = 3     # the paper gives none; 3 is mild pressure for 120
     crossover_rate = 0.2    # single-point, per pair (the paper)
     mutation_rate = 0.01    # per bit (the paper)
@@ -94,11 +96,14 @@ from models.wire.evaluation import MAX_REQUEST_STEPS, EvalItem, request_steps
 #: The ``[run]`` section's keys.
 RUN_KEYS = (
     "seed", "population", "generations", "engine", "speed", "settle_s", "perturbed_trials",
-    "world_fitness", "seeds",
+    "world_fitness", "seeds", "search",
 )  # fmt: skip
 #: How a genome's fitnesses over evolution's worlds become one: their mean, or the worst
 #: (a kick then counts only as far as it holds in every world).
 WORLD_FITNESS = ("mean", "min")
+#: What breeds each generation from the last: the paper's GA, or MAP-Elites over the
+#: repertoire's grid (a generation is then one batch the archive's emitter asks for).
+SEARCHES = ("ga", "map-elites")
 
 
 @dataclass(frozen=True)
@@ -130,6 +135,8 @@ class RunConfig:
     world_fitness: str = "mean"
     #: Genomes evolved earlier (hex), the first members of generation 0.
     seeds: tuple[str, ...] = ()
+    #: What breeds the next generation (:data:`SEARCHES`).
+    search: str = "ga"
     ga: GAConfig = field(default_factory=GAConfig)
     genome: GenomeCoding = field(default_factory=GenomeCoding)
     sim: dict[str, Any] = field(default_factory=dict)
@@ -159,6 +166,8 @@ class RunConfig:
                 f"run.world_fitness: {self.world_fitness!r} is not one of "
                 + ", ".join(WORLD_FITNESS)
             )
+        if self.search not in SEARCHES:
+            raise InputError(f"run.search: {self.search!r} is not one of {', '.join(SEARCHES)}")
         _check_seeds(self.seeds, self.population)
         item = EvalItem(0, genome="", speed=self.speed, settle_s=self.settle_s)
         steps = request_steps(self.sim_settings(), [item])  # refuses a bad [sim] table now

@@ -1,8 +1,9 @@
-"""The generation loop: ask the pool, tell the GA, checkpoint, tell the world.
+"""The generation loop: ask the pool, tell the search, checkpoint, tell the world.
 
 Generation g's checkpoint holds its population and the Generator state that
-will breed generation g + 1, so resuming from any checkpoint replays exactly
-what an uninterrupted run does. Fitness never depends on the Generator, and
+will breed generation g + 1 (the GA's; MAP-Elites replays the stored generations
+instead), so resuming from any checkpoint replays exactly what an uninterrupted
+run does. Fitness never depends on the Generator, and
 every finished batch is stored at once, so a generation interrupted half-way
 costs only its unfinished batches on resume.
 """
@@ -19,7 +20,9 @@ import numpy as np
 from evolver.pool.scheduler import Batch, PoolStopped, WorkerPool
 from evolver.search.ga import initial_population, next_generation
 from evolver.store import EvalKey, RunStore
+from models.errors import InputError
 from models.motion import genome
+from models.repertoire.descriptors import descriptor
 from models.runconfig import RunConfig
 from models.task.episode import Episode
 from models.task.scenario import Scenario
@@ -84,6 +87,7 @@ class Evolution:
                 self._tell(stored)
                 return RunState.FINISHED
             log.info("resuming at generation %d", start)
+        breed = self._breeder(population, rng)
         for g in range(start, self.config.generations):
             t0 = time.monotonic()
             outcome = self._evaluate(population)
@@ -91,7 +95,7 @@ class Evolution:
                 return RunState.STOPPED
             fitness, simulated, cached = outcome
             last = g + 1 == self.config.generations
-            nxt = None if last else next_generation(population, fitness, self.config.ga, rng)
+            nxt = None if last else breed(population, fitness)
             wall = time.monotonic() - t0
             best = int(np.argmax(fitness))
             stats = GenerationStats(
@@ -111,6 +115,37 @@ class Evolution:
             if nxt is not None:
                 population = nxt
         return RunState.FINISHED
+
+    def _breeder(
+        self, population: np.ndarray, rng: np.random.Generator
+    ) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+        """What makes the next generation from this one and its fitness: the GA, or the
+        MAP-Elites scheduler replayed to where the run stands."""
+        if self.config.search == "ga":
+            return lambda pop, fitness: next_generation(pop, fitness, self.config.ga, rng)
+        from evolver.search.map_elites import MapElites  # pyribs: seconds to import
+
+        scored = self.store.scored_checkpoints()
+        if scored:
+            log.info("replaying %d generations of MAP-Elites from the store", len(scored))
+        search = MapElites.resumed(self.config, scored, self.descriptors, population)
+        return lambda pop, fitness: search.breed(fitness, self.descriptors(pop))
+
+    def descriptors(self, population: np.ndarray) -> np.ndarray:
+        """Each genome's descriptor, from its stored play in the nominal world."""
+        hashes = [genome.decode(bits, self.config.genome).content_hash() for bits in population]
+        keys = [nominal_key(self.config, h) for h in hashes]
+        plays = self.store.cached(set(keys))
+        rows = []
+        for key in keys:
+            place = descriptor(plays[key]) if key in plays else None
+            if place is None:
+                raise InputError(
+                    f"motion {key.motion_hash} has no stored play with a path in the nominal "
+                    "world: MAP-Elites cannot place it in the archive"
+                )
+            rows.append(place)
+        return np.array(rows, dtype=float)
 
     def _tell(self, stats: GenerationStats) -> None:
         progress = self._progress(stats)

@@ -29,6 +29,7 @@ population = {population}
 generations = {generations}
 engine = "mujoco"
 seed = {seed}
+search = "{search}"
 
 [sim]
 episode_s = 1.5
@@ -38,9 +39,11 @@ validator_workers = 0    # validation shares the MuJoCo workers of these MuJoCo 
 """
 
 
-def run_file(tmp_path: Path, population=12, generations=5, seed=1) -> Path:
-    path = tmp_path / f"run-{population}-{generations}-{seed}.toml"
-    path.write_text(RUN_FILE.format(population=population, generations=generations, seed=seed))
+def run_file(tmp_path: Path, population=12, generations=5, seed=1, search="ga") -> Path:
+    path = tmp_path / f"run-{population}-{generations}-{seed}-{search}.toml"
+    path.write_text(
+        RUN_FILE.format(population=population, generations=generations, seed=seed, search=search)
+    )
     return path
 
 
@@ -134,8 +137,9 @@ def test_perturbed_trials_score_each_genome_over_the_runs_worlds(tmp_path, endpo
 
 
 @pytest.mark.world
-def test_kill_9_mid_generation_then_resume_equals_the_uninterrupted_run(tmp_path, endpoint):
-    config = run_file(tmp_path, population=10, generations=4, seed=3)
+@pytest.mark.parametrize("search", ["ga", "map-elites"])
+def test_kill_9_mid_generation_then_resume_equals_the_uninterrupted_run(tmp_path, endpoint, search):
+    config = run_file(tmp_path, population=10, generations=4, seed=3, search=search)
     whole = tmp_path / "whole.db"
     code, err = finish(
         evolver(whole, "--run-file", str(config), "--local-workers", "2", endpoint=endpoint)

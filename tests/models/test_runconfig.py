@@ -72,6 +72,7 @@ def test_a_toml_file_loads_with_its_overrides(tmp_path):
         engine = "mujoco"
         perturbed_trials = 2
         world_fitness = "min"
+        search = "map-elites"
 
         [ga]
         tournament_size = 5
@@ -104,6 +105,7 @@ def test_a_toml_file_loads_with_its_overrides(tmp_path):
     assert (c.seed, c.population, c.generations, c.engine) == (7, 50, 20, "mujoco")
     assert c.perturbed_trials == 2 and len(c.evolution_scenarios()) == 3
     assert c.world_fitness == "min" and RunConfig().world_fitness == "mean"
+    assert c.search == "map-elites" and RunConfig().search == "ga"
     assert c.gate.thresholds.kick_share == 0.4
     # what the store keeps (JSON) gives the same config back
     assert RunConfig.from_dict(json.loads(json.dumps(c.to_file_dict()))) == c
@@ -150,6 +152,10 @@ def test_an_unknown_friction_cone_is_refused_by_its_dotted_name(tmp_path):
 
 def test_an_unknown_world_fitness_is_refused_by_its_dotted_name(tmp_path):
     refused(tmp_path, '[run]\nworld_fitness = "median"\n', "run.world_fitness", "'median'", "min")
+
+
+def test_an_unknown_search_is_refused_by_its_dotted_name(tmp_path):
+    refused(tmp_path, '[run]\nsearch = "cma-es"\n', "run.search", "'cma-es'", "map-elites")
 
 
 def test_an_unknown_section_is_refused(tmp_path):
@@ -350,6 +356,7 @@ def test_config_id_is_stable_and_changes_with_any_value(tmp_path):
         RunConfig(sim={"episode_s": 4.0}),
         RunConfig(pool=PoolConfig(pipeline=3)),
         RunConfig(world_fitness="min"),
+        RunConfig(search="map-elites"),
     ]
     ids = [v.config_id() for v in variants]
     assert a.config_id() not in ids
