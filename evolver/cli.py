@@ -254,9 +254,9 @@ def run(args: argparse.Namespace) -> int:
                 store.set_state(state)
                 daemon.telemetry.set_state(state)
                 log.info("run %s %s", run_id, state)
-                if state == RunState.FINISHED and not daemon.gate.drain(
-                    timeout=args.validation_timeout
-                ):
+            if state == RunState.FINISHED:
+                daemon.gate.offer_elites()
+                if not finished and not daemon.gate.drain(timeout=args.validation_timeout):
                     log.warning(
                         "validation still running after %.0f s; stopping", args.validation_timeout
                     )

@@ -14,9 +14,9 @@ from pathlib import Path
 from typing import Any
 
 from evolver.gate.tables import Candidate, GateStore, StudyRow
+from evolver.search.repertoire import descriptors_of
 from evolver.store import RunStore
 from lab.adapt_search import ORACLE_SHARE, Cell, outcome, search
-from lab.repertoire import descriptors_of
 from lab.study import Rate
 from models.adaptation.pool import Kick, Play
 from models.errors import InputError

@@ -35,10 +35,11 @@ from pathlib import Path
 from evolver.gate.offline import offline_gate, owned, worker_session
 from evolver.gate.tables import GateStore
 from evolver.pool.local import WorkerStartError
+from evolver.search.repertoire import build, offers_of
 from evolver.store import RunStore
 from lab.adapt import adaptation, format_adaptation
 from lab.play import PLAY_COMMANDS, add_play_commands
-from lab.repertoire import build, format_repertoire, offers_of
+from lab.repertoire import format_repertoire
 from lab.report import cli as report_cli
 from lab.training import report_text, train
 from models.adaptation.suggest import BUDGET

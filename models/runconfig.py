@@ -39,6 +39,8 @@
 
     [gate]                  # see models/gate/rules.py for the verdict rule
     threshold = 1000.0      # primary fitness for a generation's best to become a candidate
+    elites = 200            # when evolution ends, the repertoire's best elites at or above
+                            # the threshold become candidates too (0: none)
     trials = 5              # K trials per validation stage and speed
     unstable_fraction = 0.5
     instability_tilt_deg = 30.0

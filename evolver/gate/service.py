@@ -12,6 +12,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+from evolver.gate.elites import add_elites, elites_to_offer
 from evolver.gate.posture_grant import grant_posture
 from evolver.gate.tables import Candidate, GateStore
 from evolver.gate.validation import Validation
@@ -79,6 +80,26 @@ class Gate:
             log.info("candidate %s (generation %d, fitness %.0f)", cid, generation, fitness)
             self._changed(cid)
             self._queue.put(cid)
+
+    def offer_elites(self) -> int:
+        """Once evolution has ended: the repertoire's best elites at or above the threshold
+        (at most ``[gate] elites``) become candidates, queued for validation like the
+        generations' bests. Returns how many were new (an elite offered before stays)."""
+        top = self.config.gate.elites
+        if top == 0:
+            return 0
+        picked, below = elites_to_offer(self._store, self.config, top)
+        added = add_elites(self._store, self.candidates, self.config, picked)
+        for cid in added:
+            self._changed(cid)
+            self._queue.put(cid)
+        log.info(
+            "repertoire: %d new candidates of %d elites at or above the threshold (%d below it)",
+            len(added),
+            len(picked),
+            below,
+        )
+        return len(added)
 
     def motion_of(self, genome_hex: str) -> Motion:
         return genome.decode(genome.from_hex(genome_hex), self.config.genome)

@@ -180,6 +180,9 @@ class Stage:
 class GateConfig:
     #: Primary fitness a generation's best needs to become a candidate.
     threshold: float = 1000.0
+    #: When evolution ends, the repertoire's best this many elites at or above the
+    #: threshold become candidates too, validated like the generations' bests.
+    elites: int = 200
     thresholds: Thresholds = field(default_factory=Thresholds)
     #: The validation chain after the primary engine, in order.
     stages: tuple[Stage, ...] = (Stage(),)
@@ -204,6 +207,7 @@ class GateConfig:
         object.__setattr__(self, "ramp", ramp)
         number("gate.settle_s", self.settle_s, 0.0, 60.0)
         integer("gate.validator_workers", self.validator_workers, 0, 256)
+        integer("gate.elites", self.elites, 0, 100_000)
         number("gate.ticket_ttl_s", self.ticket_ttl_s, 1.0, MAX_TTL_S)
         number("gate.max_speed", self.max_speed, 0.01, 1.0)
         if not self.stages or self.stages[0].kind != StageKind.ENGINE:

@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 import zenoh
 
-from evolver.store import unpack_population
+from evolver.search.repertoire import build, offers_of
+from evolver.store import RunStore, unpack_population
 from models.motion import genome
 from models.motion.seeds import shipped_seeds
 from models.wire.keys import RUN_PROGRESS, RUN_STATUS
@@ -117,7 +118,7 @@ def test_elitism_keeps_the_best_and_the_cache_skips_repeats(tmp_path, endpoint):
 def test_perturbed_trials_score_each_genome_over_the_runs_worlds(tmp_path, endpoint, combine):
     path = tmp_path / "robust.toml"
     path.write_text(
-        RUN_FILE.format(population=8, generations=3, seed=2).replace(
+        RUN_FILE.format(population=8, generations=3, seed=2, search="ga").replace(
             "seed = 2", f'seed = 2\nperturbed_trials = 2\nworld_fitness = "{combine}"'
         )
     )
@@ -382,7 +383,7 @@ def test_seeds_open_generation_0_and_each_that_reaches_the_threshold_is_a_candid
     tmp_path, endpoint
 ):
     seeds = shipped_seeds("demo").genomes[:2]
-    text = RUN_FILE.format(population=6, generations=1, seed=3).replace(
+    text = RUN_FILE.format(population=6, generations=1, seed=3, search="ga").replace(
         "[sim]", "seeds = [" + ", ".join(f'"{g}"' for g in seeds) + "]\n\n[sim]"
     )
     config = tmp_path / "seeded.toml"
@@ -403,3 +404,44 @@ def test_seeds_open_generation_0_and_each_that_reaches_the_threshold_is_a_candid
     scores = np.frombuffer(fitness, dtype="<f8")
     for i, seed in enumerate(seeds):  # threshold 0: every seed is a candidate, at its fitness
         assert candidates[seed] == pytest.approx(scores[i])
+
+
+@pytest.mark.world
+def test_when_evolution_ends_the_repertoires_best_elites_are_validated_as_candidates(
+    tmp_path, endpoint
+):
+    text = RUN_FILE.format(population=8, generations=3, seed=5, search="ga")
+    config = tmp_path / "elites.toml"
+    config.write_text(
+        text + "threshold = 0.0\nelites = 4\ntrials = 1\nspeeds = [1.0]\nramp = [1.0]\n"
+    )
+    db = tmp_path / "elites.db"
+    code, err = finish(
+        evolver(db, "--run-file", str(config), "--local-workers", "2", endpoint=endpoint)
+    )
+    assert code == 0, err
+    candidates = rows(db, "SELECT id, genome, state FROM candidates")
+    with RunStore(db) as store:
+        best = [e.genome for e in build(offers_of(store)).elites[:4]]
+    elites = [(cid, g) for cid, g, _ in candidates if cid.startswith("e")]
+    assert elites, "no elite became a candidate"
+    assert {g for _, g in elites} <= set(best)
+    assert set(best) <= {g for _, g, _ in candidates}  # each, or already a generation's best
+    assert all(state not in ("evolved", "validating") for _, _, state in candidates), candidates
+    causes = rows(db, "SELECT cause FROM transitions WHERE candidate LIKE 'e%' AND from_state = ''")
+    assert all(cause.startswith("elite of cell (") for (cause,) in causes)
+
+    # Served again, the finished run offers the same elites: none is added twice.
+    served = evolver(db, "--resume", "--serve", "--local-workers", "0", endpoint=endpoint)
+    try:
+        assert served.stderr is not None
+        for line in served.stderr:
+            if "repertoire:" in line:
+                assert f"0 new candidates of {len(best)} elites" in line, line
+                break
+        else:
+            pytest.fail("the served run never offered its elites")
+    finally:
+        served.send_signal(signal.SIGTERM)
+        served.communicate(timeout=60)
+    assert rows(db, "SELECT id, genome, state FROM candidates") == candidates

@@ -9,9 +9,10 @@ import time
 import pytest
 from served_run import lab_cli, listed_json
 
+from evolver.gate.elites import chosen
+from evolver.search.repertoire import Elite, build, offers_of
 from evolver.store import RunStore
-from lab.elites import chosen, copy_with_elites
-from lab.repertoire import Elite, build, offers_of
+from lab.elites import copy_with_elites
 from models.errors import InputError
 from models.runconfig import RunConfig
 

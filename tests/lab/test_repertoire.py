@@ -10,9 +10,9 @@ from pathlib import Path
 import pytest
 
 from evolver.search.evolution import playback_settings_id
+from evolver.search.repertoire import Offer, build, offers_of
 from evolver.store import EvalKey, RunStore
 from lab.cli import main as lab_main
-from lab.repertoire import Offer, build, offers_of
 from models.runconfig import RunConfig
 from models.task.episode import Episode
 
