@@ -17,6 +17,7 @@ from evolver.pool.scheduler import WorkerPool
 from evolver.store import RunStore
 from evolver.telemetry import Telemetry
 from models.runconfig import RunConfig
+from models.vocab import WorkerRole
 from models.wire.candidates import CandidateView
 from models.wire.keys import RUN_CANDIDATE
 from models.wire.telemetry import Progress
@@ -46,32 +47,34 @@ class Daemon(contextlib.ExitStack):
 
             # Every local worker starts before any pool and stops after every pool is closed,
             # so that the end of a run is not logged as workers leaving.
-            specs = [(config.engine, local_workers, "local")] + [
-                (e, config.gate.validator_workers, f"validate-{e}") for e in config.gate.engines
+            primary, validation = WorkerRole.PRIMARY, WorkerRole.VALIDATION
+            specs = [(config.engine, primary, local_workers, "local")] + [
+                (e, validation, config.gate.validator_workers, f"validate-{e}")
+                for e in config.gate.engines
             ]
-            for engine, local, suffix in specs:
+            for engine, role, local, suffix in specs:
                 self.enter_context(
                     LocalWorkers(
-                        local, engine, endpoint, log_path, f"{run_id}-{suffix}", worker_config
+                        local, engine, endpoint, log_path, f"{run_id}-{suffix}", worker_config, role
                     )
                 )
 
-            def pool(engine: str, use: str) -> WorkerPool:
-                """A pool of ``engine`` workers, wherever they are; closed with the daemon."""
+            def pool(engine: str, role: WorkerRole) -> WorkerPool:
+                """A pool of ``engine`` workers of ``role``, wherever they are; closed with the
+                daemon."""
                 made = WorkerPool(
                     session,
                     engine,
+                    role=role,
                     timeout_s=config.pool.batch_timeout_s,
                     pipeline=config.pool.pipeline,
-                    label=f"{engine} {use}",
+                    label=f"{engine} {role}",
                 )
                 self.callback(made.close)
                 return made
 
-            self.pool = pool(config.engine, "primary")
-            self._validators = {
-                engine: pool(engine, "validation") for engine in config.gate.engines
-            }
+            self.pool = pool(config.engine, primary)
+            self._validators = {engine: pool(engine, validation) for engine in config.gate.engines}
             self.telemetry = Telemetry(
                 session, run_id, config.to_dict(), settings, self.workers, history
             )

@@ -29,6 +29,15 @@ class Engine(Word):
     MUJOCO = "mujoco"
 
 
+class WorkerRole(Word):
+    """What a worker serves: evolution's primary pool, or the gate's validation pools. A
+    pool takes only workers of its role, so validation never takes evolution's workers
+    (nor evolution validation's), even where a stage plays on the primary's engine."""
+
+    PRIMARY = "primary"
+    VALIDATION = "validation"
+
+
 class Target(Word):
     """What a bridge drives: the mock robot or a real NAO."""
 
@@ -113,6 +122,7 @@ ENGINE_NAMES: dict[str, str] = {Engine.BULLET: "PyBullet", Engine.MUJOCO: "MuJoC
 #: Each word set as plain strings, for membership, argparse's choices and messages (a
 #: member's repr would name its class: ``<Engine.BULLET: 'bullet'>``).
 ENGINES: tuple[str, ...] = tuple(e.value for e in Engine)
+WORKER_ROLES: tuple[str, ...] = tuple(r.value for r in WorkerRole)
 TARGETS: tuple[str, ...] = tuple(t.value for t in Target)
 VERDICTS: tuple[str, ...] = tuple(v.value for v in Verdict)
 EXECUTION_STATES: tuple[str, ...] = tuple(s.value for s in ExecutionState)

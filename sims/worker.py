@@ -1,6 +1,7 @@
 """``dualsim-worker``: serve one engine's evaluator over Zenoh.
 
-Declares a liveliness token ``dualsim/worker/<engine>/<id>`` and a queryable
+Declares a liveliness token ``dualsim/worker/<role>/<engine>/<id>`` (the role: the pool
+it serves, evolution's primary one or the gate's validation one) and a queryable
 ``.../eval``. Queries are handed from Zenoh's callback to one evaluation
 thread through a queue (a blocking callback would hold up every later
 query), answered in arrival order, each with an ``episodes`` reply or an
@@ -23,7 +24,7 @@ import zenoh
 
 from models.errors import InputError
 from models.task.settings import SimSettings, default_settings
-from models.vocab import ENGINES
+from models.vocab import ENGINES, WORKER_ROLES, WorkerRole
 from models.wire.codec import MessageError
 from models.wire.evaluation import (
     MAX_REQUEST_STEPS,
@@ -112,13 +113,17 @@ class EvalService:
         self._evaluators.clear()
 
 
-def serve(session: zenoh.Session, service: EvalService, stop: threading.Event) -> None:
-    key = WORKER_EVAL.build(engine=service.engine, worker=service.worker_id)
+def serve(
+    session: zenoh.Session,
+    service: EvalService,
+    stop: threading.Event,
+    role: str = WorkerRole.PRIMARY,
+) -> None:
+    fields = {"role": role, "engine": service.engine, "worker": service.worker_id}
+    key = WORKER_EVAL.build(**fields)
     inbox = Inbox(session, "worker")
     inbox.add(key, service.handle, reply_on=key)
-    token = session.liveliness().declare_token(
-        WORKER_TOKEN.build(engine=service.engine, worker=service.worker_id)
-    )
+    token = session.liveliness().declare_token(WORKER_TOKEN.build(**fields))
     log.info("serving %s as %s", key, service.worker_id)
     try:
         inbox.run(stop)
@@ -136,6 +141,12 @@ def build_parser() -> argparse.ArgumentParser:
         ),
     )
     parser.add_argument("--engine", choices=ENGINES, required=True, help="physics engine to serve")
+    parser.add_argument(
+        "--role",
+        choices=WORKER_ROLES,
+        default=WorkerRole.PRIMARY.value,
+        help="the pool to serve: evolution's (primary, the default) or the gate's validation",
+    )
     parser.add_argument("--id", help="worker id (default: <host>-<pid>)")
     add_exit_with_parent(parser)
     parser.add_argument(
@@ -167,7 +178,7 @@ def work(args: argparse.Namespace, worker_id: str, stop: threading.Event) -> int
     with zenoh.open(config) as session:
         announce(log, f"worker {worker_id}")
         try:
-            serve(session, service, stop)
+            serve(session, service, stop, args.role)
         finally:
             service.close()
     log.info("stopped after %d evaluations in %.0f s", service.served, time.monotonic() - started)

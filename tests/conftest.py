@@ -98,13 +98,17 @@ class Workers:
                 self._alive.discard(worker)
             self._cond.notify_all()
 
-    def start(self, worker_id: str, engine: str = "mujoco") -> subprocess.Popen:
+    def start(
+        self, worker_id: str, engine: str = "mujoco", role: str = "primary"
+    ) -> subprocess.Popen:
         cmd = [
             sys.executable,
             "-m",
             "sims.worker",
             "--engine",
             engine,
+            "--role",
+            role,
             "--id",
             worker_id,
             "-e",

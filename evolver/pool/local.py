@@ -18,6 +18,7 @@ from typing import IO
 import zenoh
 
 from evolver.pool.scheduler import WorkerPool
+from models.vocab import WorkerRole
 from runtime.process import child_env
 
 log = logging.getLogger("evolver.local")
@@ -36,11 +37,13 @@ class LocalWorkers:
         log_path: Path,
         prefix: str,
         zenoh_config: Path | None = None,
+        role: str = WorkerRole.PRIMARY,
     ) -> None:
-        """Workers connect to ``endpoint``, or use ``zenoh_config`` (a deployment's
-        worker.json5) when given."""
+        """Workers of ``role`` connect to ``endpoint``, or use ``zenoh_config`` (a
+        deployment's worker.json5) when given."""
         self.count = count
         self.engine = engine
+        self.role = role
         self.zenoh_args = ["-c", str(zenoh_config)] if zenoh_config else ["-e", endpoint]
         self.log_path = log_path
         self.prefix = prefix
@@ -58,6 +61,8 @@ class LocalWorkers:
                 "sims.worker",
                 "--engine",
                 self.engine,
+                "--role",
+                self.role,
                 "--id",
                 f"{self.prefix}-{i}",
                 "--exit-with-parent",

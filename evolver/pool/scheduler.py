@@ -23,6 +23,7 @@ from models.errors import InputError
 from models.task.episode import Episode
 from models.task.scenario import Scenario
 from models.task.settings import SimSettings
+from models.vocab import WorkerRole
 from models.wire.evaluation import (
     MAX_REQUEST_STEPS,
     EvalItem,
@@ -96,14 +97,17 @@ class WorkerPool:
         session: zenoh.Session,
         engine: str,
         *,
+        role: str = WorkerRole.PRIMARY,
         timeout_s: float = 60.0,
         pipeline: int = 2,
         rest_s: float = 1.0,
         label: str = "",
         max_request_steps: int = MAX_REQUEST_STEPS,
     ) -> None:
-        """``max_request_steps``: physics steps a batch may take (the workers' limit)."""
+        """Every worker of ``engine`` serving ``role``; ``max_request_steps``: physics steps
+        a batch may take (the workers' limit)."""
         self.engine = engine
+        self.role = role
         self.label = label or engine
         self.max_request_steps = max_request_steps
         self._session = session
@@ -118,7 +122,7 @@ class WorkerPool:
         self._closed = False
         self._ids = itertools.count()
         self._subscriber = session.liveliness().declare_subscriber(
-            WORKER_TOKEN.wildcard(engine=engine), self._on_token, history=True
+            WORKER_TOKEN.wildcard(role=role, engine=engine), self._on_token, history=True
         )
 
     # --- membership ----------------------------------------------------------------
@@ -237,7 +241,7 @@ class WorkerPool:
         return results
 
     def _dispatch(self, state: WorkerState) -> None:
-        key = WORKER_EVAL.build(engine=self.engine, worker=state.id)
+        key = WORKER_EVAL.build(role=self.role, engine=self.engine, worker=state.id)
         while True:
             with self._cond:
                 while (

@@ -64,8 +64,9 @@ RUN_CANDIDATE = KeyFormat(f"{ROOT}/run/{{run}}/candidates/{{candidate}}")
 RUN_GATE = KeyFormat(f"{ROOT}/run/{{run}}/gate/{{verb}}")
 #: The evolver's queryable a bridge asks whether a ticket of the run still stands.
 RUN_TICKET = KeyFormat(f"{ROOT}/run/{{run}}/ticket")
-WORKER_TOKEN = KeyFormat(f"{ROOT}/worker/{{engine}}/{{worker}}")
-WORKER_EVAL = KeyFormat(f"{ROOT}/worker/{{engine}}/{{worker}}/eval")
+#: A worker's presence and its queryable, under the pool it serves (models.vocab.WorkerRole).
+WORKER_TOKEN = KeyFormat(f"{ROOT}/worker/{{role}}/{{engine}}/{{worker}}")
+WORKER_EVAL = KeyFormat(f"{ROOT}/worker/{{role}}/{{engine}}/{{worker}}/eval")
 ROBOT_STATE = KeyFormat(f"{ROOT}/robot/{{robot}}/state")
 ROBOT_EXECUTE = KeyFormat(f"{ROOT}/robot/{{robot}}/execute")
 ROBOT_OUTCOME = KeyFormat(f"{ROOT}/robot/{{robot}}/outcome/{{execution}}")

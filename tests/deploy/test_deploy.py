@@ -120,8 +120,10 @@ def test_access_control_keeps_each_role_to_its_own_keys(secure, fault_table):
     sessions = {r: role_session(secure, n) for r, n in names.items()}
     try:
         sub = sessions["console"].declare_subscriber("dualsim/**", on)
-        serve = lambda q: (q.reply("dualsim/worker/mujoco/w1/eval", b"ok"), q.drop())  # noqa: E731
-        queryable = sessions["worker"].declare_queryable("dualsim/worker/mujoco/w1/eval", serve)
+        serve = lambda q: (q.reply("dualsim/worker/primary/mujoco/w1/eval", b"ok"), q.drop())  # noqa: E731
+        queryable = sessions["worker"].declare_queryable(
+            "dualsim/worker/primary/mujoco/w1/eval", serve
+        )
         time.sleep(0.5)  # declarations travel through the router
         forged = [
             ("worker", "dualsim/run/x/progress"),
@@ -140,9 +142,13 @@ def test_access_control_keeps_each_role_to_its_own_keys(secure, fault_table):
             sessions[role].put(key, f"sent by {role}".encode())
         with arrived:
             assert arrived.wait_for(lambda: len(got) >= len(allowed), 10)
-        by_evolver = list(sessions["evolver"].get("dualsim/worker/mujoco/w1/eval", timeout=3))
-        by_console = list(sessions["console"].get("dualsim/worker/mujoco/w1/eval", timeout=3))
-        by_bridge = list(sessions["bridge"].get("dualsim/worker/mujoco/w1/eval", timeout=3))
+        by_evolver = list(
+            sessions["evolver"].get("dualsim/worker/primary/mujoco/w1/eval", timeout=3)
+        )
+        by_console = list(
+            sessions["console"].get("dualsim/worker/primary/mujoco/w1/eval", timeout=3)
+        )
+        by_bridge = list(sessions["bridge"].get("dualsim/worker/primary/mujoco/w1/eval", timeout=3))
         time.sleep(0.5)  # let anything forged that slipped through arrive too
         sub.undeclare()
         queryable.undeclare()

@@ -53,6 +53,25 @@ def test_work_is_spread_over_the_workers_and_every_item_comes_back(zsession, wor
     assert {b.worker for b in batches} == {"a", "b"}
 
 
+def test_a_pool_takes_only_the_workers_of_its_role(zsession, workers):
+    """Evolution's pool and the gate's, on the same engine: each worker serves one."""
+    workers.start("evolving", role="primary")
+    workers.start("validating", role="validation")
+    primary = WorkerPool(zsession, "mujoco", role="primary", timeout_s=30)
+    validation = WorkerPool(zsession, "mujoco", role="validation", timeout_s=30)
+    try:
+        assert primary.wait_for_workers(1, 10) and validation.wait_for_workers(1, 10)
+        _, by_primary, _ = run_pool(primary, items(4), 1)
+        _, by_validation, _ = run_pool(validation, items(4, 1), 1)
+        assert [w["id"] for w in primary.workers()] == ["evolving"]
+        assert [w["id"] for w in validation.workers()] == ["validating"]
+    finally:
+        primary.close()
+        validation.close()
+    assert {b.worker for b in by_primary} == {"evolving"}
+    assert {b.worker for b in by_validation} == {"validating"}
+
+
 def test_a_worker_killed_mid_batch_loses_nothing(zsession, workers):
     victim = workers.start("victim")
     workers.start("survivor")
@@ -94,7 +113,7 @@ def test_a_stalled_worker_times_out_and_its_batch_moves_on(zsession, workers):
 def test_a_worker_replying_garbage_is_survived(zsession, workers, peer):
     workers.start("honest")
     with peer() as liar:
-        key = WORKER_EVAL.build(engine="mujoco", worker="liar")
+        key = WORKER_EVAL.build(role="primary", engine="mujoco", worker="liar")
         asked = threading.Event()
 
         def garbage(query: zenoh.Query) -> None:
@@ -103,7 +122,9 @@ def test_a_worker_replying_garbage_is_survived(zsession, workers, peer):
             query.drop()
 
         queryable = liar.declare_queryable(key, garbage)
-        token = liar.liveliness().declare_token(WORKER_TOKEN.build(engine="mujoco", worker="liar"))
+        token = liar.liveliness().declare_token(
+            WORKER_TOKEN.build(role="primary", engine="mujoco", worker="liar")
+        )
         workers.wait(lambda alive: {"honest", "liar"} <= alive, "the liar's token")
         pool = WorkerPool(zsession, "mujoco", timeout_s=30, rest_s=0.2)
         try:

@@ -26,11 +26,15 @@ DESIGN_TABLE = [
     (keys.RUN_CANDIDATE, {"run": "r42", "candidate": "c7"}, "dualsim/run/r42/candidates/c7"),
     (keys.RUN_GATE, {"run": "r42", "verb": "approve"}, "dualsim/run/r42/gate/approve"),
     (keys.RUN_TICKET, {"run": "r42"}, "dualsim/run/r42/ticket"),
-    (keys.WORKER_TOKEN, {"engine": "bullet", "worker": "w-1"}, "dualsim/worker/bullet/w-1"),
+    (
+        keys.WORKER_TOKEN,
+        {"role": "primary", "engine": "bullet", "worker": "w-1"},
+        "dualsim/worker/primary/bullet/w-1",
+    ),
     (
         keys.WORKER_EVAL,
-        {"engine": "mujoco", "worker": "host.2"},
-        "dualsim/worker/mujoco/host.2/eval",
+        {"role": "validation", "engine": "mujoco", "worker": "host.2"},
+        "dualsim/worker/validation/mujoco/host.2/eval",
     ),
     (keys.ROBOT_STATE, {"robot": "nao1"}, "dualsim/robot/nao1/state"),
     (keys.ROBOT_EXECUTE, {"robot": "nao1"}, "dualsim/robot/nao1/execute"),
@@ -94,9 +98,9 @@ def test_parse_refuses_keys_of_every_other_format(fmt, data):
 
 def test_a_worker_eval_key_is_not_a_worker_token_and_back():
     with pytest.raises(InputError, match="dualsim/worker"):
-        keys.WORKER_TOKEN.parse("dualsim/worker/bullet/w1/eval")
+        keys.WORKER_TOKEN.parse("dualsim/worker/primary/bullet/w1/eval")
     with pytest.raises(InputError):
-        keys.WORKER_EVAL.parse("dualsim/worker/bullet/w1")
+        keys.WORKER_EVAL.parse("dualsim/worker/primary/bullet/w1")
     with pytest.raises(InputError):
         keys.ROBOT_TOKEN.parse("dualsim/robot/nao/state")
 
@@ -161,10 +165,13 @@ def test_wildcard_fills_every_unspecified_field_with_a_star(fmt):
 
 
 def test_wildcard_keeps_the_given_fields():
-    assert keys.WORKER_EVAL.wildcard() == "dualsim/worker/*/*/eval"
-    assert keys.WORKER_EVAL.wildcard(engine="bullet") == "dualsim/worker/bullet/*/eval"
-    assert keys.WORKER_EVAL.wildcard(worker="w1") == "dualsim/worker/*/w1/eval"
-    assert keys.WORKER_TOKEN.wildcard(engine="mujoco") == "dualsim/worker/mujoco/*"
+    assert keys.WORKER_EVAL.wildcard() == "dualsim/worker/*/*/*/eval"
+    assert keys.WORKER_EVAL.wildcard(engine="bullet") == "dualsim/worker/*/bullet/*/eval"
+    assert keys.WORKER_EVAL.wildcard(worker="w1") == "dualsim/worker/*/*/w1/eval"
+    assert (
+        keys.WORKER_TOKEN.wildcard(role="validation", engine="mujoco")
+        == "dualsim/worker/validation/mujoco/*"
+    )
     assert keys.RUN_CANDIDATE.wildcard(run="r1") == "dualsim/run/r1/candidates/*"
     assert keys.ROBOT_OUTCOME.wildcard(robot="nao") == "dualsim/robot/nao/outcome/*"
     assert keys.ROBOT_TOKEN.wildcard() == "dualsim/robot/*"

@@ -32,7 +32,7 @@ def ask(session: zenoh.Session, key: str, payload: bytes) -> tuple[bool, bytes]:
 
 def test_worker_answers_a_batch_exactly_as_the_evaluator_does(zsession, workers):
     workers.start("w-test")
-    key = WORKER_EVAL.build(engine="mujoco", worker="w-test")
+    key = WORKER_EVAL.build(role="primary", engine="mujoco", worker="w-test")
     settings = default_settings("mujoco").with_(episode_s=2.0)
     rng = __import__("numpy").random.default_rng(3)
     hexes = [genome.to_hex(rng.integers(0, 2, genome.N_BITS)) for _ in range(3)]
@@ -67,7 +67,7 @@ def test_worker_replies_to_garbage_with_an_error_and_keeps_serving(
     zsession, workers, payload, expected
 ):
     workers.start("w-garbage")
-    key = WORKER_EVAL.build(engine="mujoco", worker="w-garbage")
+    key = WORKER_EVAL.build(role="primary", engine="mujoco", worker="w-garbage")
     ok, reply = ask(zsession, key, payload)
     assert not ok
     assert expected in decode_error(reply)
@@ -85,7 +85,7 @@ def test_worker_replies_to_garbage_with_an_error_and_keeps_serving(
 
 def test_worker_refuses_another_engine_and_bad_items(zsession, workers):
     workers.start("w-strict")
-    key = WORKER_EVAL.build(engine="mujoco", worker="w-strict")
+    key = WORKER_EVAL.build(role="primary", engine="mujoco", worker="w-strict")
     wrong = EvalRequest(
         "b3", "bullet", default_settings("bullet"), Scenario(), (EvalItem(0, genome="7" * 104),)
     )
@@ -108,7 +108,7 @@ def test_worker_refuses_another_engine_and_bad_items(zsession, workers):
 
 def test_worker_refuses_a_request_of_too_many_physics_steps_and_keeps_serving(zsession, workers):
     workers.start("w-capped")
-    key = WORKER_EVAL.build(engine="mujoco", worker="w-capped")
+    key = WORKER_EVAL.build(role="primary", engine="mujoco", worker="w-capped")
     hours = default_settings("mujoco").with_(episode_s=3600.0, timestep=1e-5)
     huge = EvalRequest("b5", "mujoco", hours, Scenario(), (EvalItem(0, motion=sample_kick()),))
     ok, reply = ask(zsession, key, huge.encode())

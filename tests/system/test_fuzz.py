@@ -318,7 +318,7 @@ def eval_requests(draw: st.DrawFn) -> dict[str, Any]:
 
 def test_the_worker_answers_every_payload_and_keeps_serving(zsession, workers):
     proc = workers.start("fuzzed")
-    key = WORKER_EVAL.build(engine="mujoco", worker="fuzzed")
+    key = WORKER_EVAL.build(role="primary", engine="mujoco", worker="fuzzed")
 
     @fuzz(120)
     @given(payload=payloads(eval_requests()))
@@ -359,7 +359,7 @@ def test_the_pool_survives_every_reply_a_worker_can_send(zsession, peer):
     episode = synthetic_episode("mujoco", 0)
     good = message(EvalReply("b0", "liar", ((0, episode),)).encode())
     replies = st.tuples(st.sampled_from(["reply", "reply", "error"]), payloads(st.just(good)))
-    key = WORKER_EVAL.build(engine="mujoco", worker="liar")
+    key = WORKER_EVAL.build(role="primary", engine="mujoco", worker="liar")
     answer: list[tuple[str, bytes | None]] = []
 
     def liar(query: zenoh.Query) -> None:
@@ -375,7 +375,7 @@ def test_the_pool_survives_every_reply_a_worker_can_send(zsession, peer):
     with peer() as session:
         queryable = session.declare_queryable(key, liar)
         token = session.liveliness().declare_token(
-            WORKER_TOKEN.build(engine="mujoco", worker="liar")
+            WORKER_TOKEN.build(role="primary", engine="mujoco", worker="liar")
         )
         try:
 

@@ -1,7 +1,7 @@
 """Zero-cost workers: a test double for the simulator that speaks the real worker protocol.
 
 Each worker is its own Zenoh session: it declares the liveliness token
-``dualsim/worker/<engine>/<id>`` and the queryable ``.../eval``, decodes every
+``dualsim/worker/primary/<engine>/<id>`` and the queryable ``.../eval``, decodes every
 request as ``dualsim-worker`` does (:class:`~models.wire.evaluation.EvalRequest`, fully
 checked) and replies at once with an :class:`~models.wire.evaluation.EvalReply` holding one
 synthetic episode per item, nothing simulated. The episode's ``fitness`` is the
@@ -21,7 +21,7 @@ import zenoh
 
 from models.errors import InputError
 from models.task.episode import Episode
-from models.vocab import ENGINES, Engine
+from models.vocab import ENGINES, Engine, WorkerRole
 from models.wire.evaluation import EvalReply, EvalRequest, encode_error
 from models.wire.keys import WORKER_EVAL, WORKER_TOKEN
 from runtime.inbox import answer
@@ -39,12 +39,11 @@ class ZeroCostWorker:
         self.engine, self.id = engine, worker_id
         self.batches = self.items = 0
         self._lock = threading.Lock()
-        self._key = WORKER_EVAL.build(engine=engine, worker=worker_id)
+        fields = {"role": WorkerRole.PRIMARY, "engine": engine, "worker": worker_id}
+        self._key = WORKER_EVAL.build(**fields)
         self._session = zenoh.open(config)
         self._queryable = self._session.declare_queryable(self._key, self._on_query)
-        self._token = self._session.liveliness().declare_token(
-            WORKER_TOKEN.build(engine=engine, worker=worker_id)
-        )
+        self._token = self._session.liveliness().declare_token(WORKER_TOKEN.build(**fields))
 
     def handle(self, payload: bytes | None) -> tuple[bool, bytes]:
         """(ok, reply payload) for one eval query, like ``dualsim-worker``; never raises."""
