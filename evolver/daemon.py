@@ -92,9 +92,9 @@ class Daemon(contextlib.ExitStack):
 
     def workers(self) -> list[dict]:
         """Every pool's workers, each tagged with what it is used for."""
-        rows = [dict(w, role="primary") for w in self.pool.workers()]
+        rows = [dict(w, role=WorkerRole.PRIMARY.value) for w in self.pool.workers()]
         for engine, pool in self._validators.items():
-            rows += [dict(w, role=f"validation ({engine})") for w in pool.workers()]
+            rows += [dict(w, role=f"{WorkerRole.VALIDATION} ({engine})") for w in pool.workers()]
         return rows
 
     def _publish_candidate(self, view: CandidateView) -> None:

@@ -59,8 +59,12 @@ def beta_cdf(x: float, a: float, b: float) -> float:
         return 0.0
     if x >= 1.0:
         return 1.0
-    if x > (a + 1.0) / (a + b + 2.0):
-        return 1.0 - beta_cdf(1.0 - x, b, a)
+    if x > (a + 1.0) / (a + b + 2.0):  # flipped once: rounding may put 1 - x past b's side too
+        return 1.0 - _by_fraction(1.0 - x, b, a)
+    return _by_fraction(x, a, b)
+
+
+def _by_fraction(x: float, a: float, b: float) -> float:
     log_front = (
         math.lgamma(a + b) - math.lgamma(a) - math.lgamma(b) + a * math.log(x) + b * math.log1p(-x)
     )

@@ -59,6 +59,13 @@ def test_the_fall_bound_is_the_betas_quantile(a, b, q):
     assert beta_quantile(q, a, b) == pytest.approx(beta.ppf(q, a, b), abs=1e-9)
 
 
+def test_the_distribution_function_holds_where_rounding_puts_both_sides_past_the_flip():
+    """At a = 1/3, b = 3 bisection meets an x above a's side whose 1 - x is above b's side
+    too: the symmetry is taken once, not again and again."""
+    a, b = 1.0 / 3.0, 3.0
+    assert beta_quantile(1.0 / 3.0, a, b) == pytest.approx(beta.ppf(1.0 / 3.0, a, b), abs=1e-9)
+
+
 def test_with_no_play_it_says_what_the_gate_says():
     held = by_id([])
     assert {c: p.travel_m for c, p in held.items()} == {k.candidate: k.prior_m for k in POOL}

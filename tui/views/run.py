@@ -10,7 +10,7 @@ from textual.containers import Vertical
 from textual.widgets import DataTable, Static
 from textual_plotext import PlotextPlot
 
-from models.vocab import RunState
+from models.vocab import RunState, WorkerRole
 from tui import fmt
 from tui.model import RunPicture
 from tui.views import put
@@ -62,7 +62,9 @@ class RunView(Vertical):
         for w in run.workers:
             wid = str(w.get("id", "?"))
             role = str(w.get("role", ""))
-            engine = engines.get(wid) or (run.engine if role == "primary" else role_engine(role))
+            engine = engines.get(wid) or (
+                run.engine if role == WorkerRole.PRIMARY else role_engine(role)
+            )
             table.add_row(
                 wid,
                 role,
