@@ -48,14 +48,30 @@ class Daemon(contextlib.ExitStack):
             # Every local worker starts before any pool and stops after every pool is closed,
             # so that the end of a run is not logged as workers leaving.
             primary, validation = WorkerRole.PRIMARY, WorkerRole.VALIDATION
-            specs = [(config.engine, primary, local_workers, "local")] + [
-                (e, validation, config.gate.validator_workers, f"validate-{e}")
+            # Told to start no validator of its own, a stage on the primary's engine shares
+            # the local primary workers: they serve both pools.
+            share = config.gate.validator_workers == 0 and config.engine in config.gate.engines
+            specs = [
+                (
+                    config.engine,
+                    (primary, validation) if share else (primary,),
+                    local_workers,
+                    "local",
+                )
+            ] + [
+                (e, (validation,), config.gate.validator_workers, f"validate-{e}")
                 for e in config.gate.engines
             ]
-            for engine, role, local, suffix in specs:
+            for engine, roles, local, suffix in specs:
                 self.enter_context(
                     LocalWorkers(
-                        local, engine, endpoint, log_path, f"{run_id}-{suffix}", worker_config, role
+                        local,
+                        engine,
+                        endpoint,
+                        log_path,
+                        f"{run_id}-{suffix}",
+                        worker_config,
+                        roles,
                     )
                 )
 

@@ -46,7 +46,8 @@
     instability_tilt_deg = 30.0
     hold_ratio = 0.6
     kick_share = 0.5        # median trial ball travel, share of the unperturbed trial's
-    validator_workers = 1   # local workers per validation engine
+    validator_workers = 1   # local workers per validation engine (0: none; a stage on the
+                            # primary's engine then shares the local primary workers)
     ticket_ttl_s = 600.0     # s, at most 600 (a bridge also asks the evolver at execute time)
     max_speed = 1.0         # fastest speed factor a ticket may carry
     speeds = [0.25, 0.5, 1.0]   # validated one by one; a ticket only for a validated one

@@ -19,6 +19,7 @@ import socket
 import sys
 import threading
 import time
+from collections.abc import Sequence
 
 import zenoh
 
@@ -117,18 +118,22 @@ def serve(
     session: zenoh.Session,
     service: EvalService,
     stop: threading.Event,
-    role: str = WorkerRole.PRIMARY,
+    roles: Sequence[str] = (WorkerRole.PRIMARY,),
 ) -> None:
-    fields = {"role": role, "engine": service.engine, "worker": service.worker_id}
-    key = WORKER_EVAL.build(**fields)
+    """Serve each of ``roles``' pools (a token and a queryable each) from one queue."""
     inbox = Inbox(session, "worker")
-    inbox.add(key, service.handle, reply_on=key)
-    token = session.liveliness().declare_token(WORKER_TOKEN.build(**fields))
-    log.info("serving %s as %s", key, service.worker_id)
+    tokens = []
+    for role in dict.fromkeys(roles):
+        fields = {"role": role, "engine": service.engine, "worker": service.worker_id}
+        key = WORKER_EVAL.build(**fields)
+        inbox.add(key, service.handle, reply_on=key)
+        tokens.append(session.liveliness().declare_token(WORKER_TOKEN.build(**fields)))
+        log.info("serving %s as %s", key, service.worker_id)
     try:
         inbox.run(stop)
     finally:
-        token.undeclare()
+        for token in tokens:
+            token.undeclare()
         inbox.close()
 
 
@@ -143,9 +148,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--engine", choices=ENGINES, required=True, help="physics engine to serve")
     parser.add_argument(
         "--role",
+        action="append",
         choices=WORKER_ROLES,
-        default=WorkerRole.PRIMARY.value,
-        help="the pool to serve: evolution's (primary, the default) or the gate's validation",
+        help="a pool to serve: evolution's (primary, the default) or the gate's validation "
+        "(repeatable: a worker given both serves both)",
     )
     parser.add_argument("--id", help="worker id (default: <host>-<pid>)")
     add_exit_with_parent(parser)
@@ -178,7 +184,7 @@ def work(args: argparse.Namespace, worker_id: str, stop: threading.Event) -> int
     with zenoh.open(config) as session:
         announce(log, f"worker {worker_id}")
         try:
-            serve(session, service, stop, args.role)
+            serve(session, service, stop, args.role or [WorkerRole.PRIMARY])
         finally:
             service.close()
     log.info("stopped after %d evaluations in %.0f s", service.served, time.monotonic() - started)

@@ -27,13 +27,11 @@ from models.runconfig import RunConfig
 from models.wire.evaluation import decode_error
 from models.wire.keys import RUN_GATE
 from runtime.sockets import announce
-from runtime.zenoh_cli import DEFAULT_ENDPOINT, zenoh_options
+from runtime.zenoh_cli import DEFAULT_ENDPOINT, free_endpoint, zenoh_options
 
 T = TypeVar("T")
 #: How long a command waits for a running evolver to answer before it acts on the store.
 ASK_TIMEOUT_S = 3.0
-#: Where a command listens for the local workers it starts (study, offline revalidate).
-LOCAL_ENDPOINT = "tcp/127.0.0.1:7461"
 
 #: ``pools_at(engines, workers, log_suffix)``: local workers per engine and a pool over
 #: them, for as long as the context lasts; their log beside the store.
@@ -88,11 +86,11 @@ def worker_session(
     args: argparse.Namespace, log: logging.Logger, what: str
 ) -> Iterator[tuple[zenoh.Session, PoolsAt]]:
     """A Zenoh session that reaches a running evolver (``-e``, default its endpoint) and
-    that local workers of this command's own can reach (``-l``, default
-    :data:`LOCAL_ENDPOINT`), with the ``pools_at`` that starts them."""
-    local = args.listen[0] if args.listen else LOCAL_ENDPOINT
+    that local workers of this command's own can reach (``-l``, default a free loopback
+    port, so two such commands run side by side), with the ``pools_at`` that starts them."""
+    local = args.listen[0] if args.listen else free_endpoint()
     args.connect = args.connect or ([] if args.zenoh_config else [DEFAULT_ENDPOINT])
-    args.listen = args.listen or ([] if args.zenoh_config else [LOCAL_ENDPOINT])
+    args.listen = args.listen or ([] if args.zenoh_config else [local])
     with zenoh.open(zenoh_options(args).apply(zenoh.Config)) as session:
         announce(log, what)
 

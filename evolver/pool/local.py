@@ -37,13 +37,13 @@ class LocalWorkers:
         log_path: Path,
         prefix: str,
         zenoh_config: Path | None = None,
-        role: str = WorkerRole.PRIMARY,
+        roles: tuple[str, ...] = (WorkerRole.PRIMARY,),
     ) -> None:
-        """Workers of ``role`` connect to ``endpoint``, or use ``zenoh_config`` (a
-        deployment's worker.json5) when given."""
+        """Workers serving the pools of ``roles`` connect to ``endpoint``, or use
+        ``zenoh_config`` (a deployment's worker.json5) when given."""
         self.count = count
         self.engine = engine
-        self.role = role
+        self.roles = roles
         self.zenoh_args = ["-c", str(zenoh_config)] if zenoh_config else ["-e", endpoint]
         self.log_path = log_path
         self.prefix = prefix
@@ -61,8 +61,7 @@ class LocalWorkers:
                 "sims.worker",
                 "--engine",
                 self.engine,
-                "--role",
-                self.role,
+                *(arg for role in self.roles for arg in ("--role", role)),
                 "--id",
                 f"{self.prefix}-{i}",
                 "--exit-with-parent",

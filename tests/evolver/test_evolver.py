@@ -387,7 +387,9 @@ def test_seeds_open_generation_0_and_each_that_reaches_the_threshold_is_a_candid
         "[sim]", "seeds = [" + ", ".join(f'"{g}"' for g in seeds) + "]\n\n[sim]"
     )
     config = tmp_path / "seeded.toml"
-    config.write_text(text + "threshold = 0.0\ntrials = 1\nspeeds = [1.0]\nramp = [1.0]\n")
+    config.write_text(
+        text + "threshold = 0.0\nelites = 0\ntrials = 1\nspeeds = [1.0]\nramp = [1.0]\n"
+    )
     db = tmp_path / "seeded.db"
     code, err = finish(
         evolver(db, "--run-file", str(config), "--local-workers", "2", endpoint=endpoint)

@@ -1,15 +1,18 @@
 """The operator's command and the research command apart: ``dualsim-gate`` lists only what
 an operator does at the robot and refuses its old research verbs with their new
 spelling; ``dualsim-lab`` lists those and every benchmark, each with a --help that
-explains it. In this process: parsers only, no store, no world."""
+explains it. In this process: parsers only, no store, no world (but for the sessions
+of two commands side by side)."""
 
 from __future__ import annotations
 
 import argparse
+import logging
 
 import pytest
 
 from evolver.gate import cli as gate_cli
+from evolver.gate.offline import worker_session
 from lab import cli as lab_cli
 
 OPERATOR_VERBS = {"list", "approve", "ledger", "reject", "revalidate", "suggest", "measure"}
@@ -70,3 +73,16 @@ def test_every_lab_verb_explains_itself(words, capsys):
     assert out.startswith(f"usage: dualsim-lab {' '.join(words)} ")
     description = out.split("\n\n")[1]
     assert len(description.split()) >= 5, out
+
+
+@pytest.mark.world
+def test_two_commands_that_start_local_workers_listen_side_by_side(tmp_path):
+    """Two studies at once on one machine: each listens for its own workers on a port of
+    its own (a fixed default once made the second fail to start)."""
+    first, second = (
+        lab_cli.build_parser().parse_args(["study", "--db", str(tmp_path / f"{n}.db")])
+        for n in ("a", "b")
+    )
+    log = logging.getLogger("test")
+    with worker_session(first, log, "first"), worker_session(second, log, "second"):
+        assert first.listen != second.listen

@@ -13,6 +13,7 @@ episode_s = 2.5
 [gate]
 threshold = 50.0
 trials = 3
+elites = 0               # the gate's tests judge generation bests (elites: test_evolver)
 """
 #: The gate speeds and ramp both tests of the ramp use.
 RAMP_GATE = """validator_workers = 0

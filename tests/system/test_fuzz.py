@@ -425,6 +425,7 @@ seed = 3
 episode_s = 0.5
 [gate]
 threshold = 0.0
+elites = 0
 trials = 2
 validator_workers = 0
 max_speed = 0.5
