@@ -22,7 +22,7 @@ from evolver.search.ga import initial_population, next_generation
 from evolver.store import EvalKey, RunStore
 from models.errors import InputError
 from models.motion import genome
-from models.repertoire.descriptors import descriptor
+from models.repertoire.descriptors import AXES, descriptor
 from models.runconfig import RunConfig
 from models.task.episode import Episode
 from models.task.scenario import Scenario
@@ -129,23 +129,21 @@ class Evolution:
         if scored:
             log.info("replaying %d generations of MAP-Elites from the store", len(scored))
         search = MapElites.resumed(self.config, scored, self.descriptors, population)
-        return lambda pop, fitness: search.breed(fitness, self.descriptors(pop))
+        return lambda pop, fitness: search.breed(pop, fitness, self.descriptors(pop))
 
     def descriptors(self, population: np.ndarray) -> np.ndarray:
-        """Each genome's descriptor, from its stored play in the nominal world."""
+        """Each genome's descriptor, from its stored play in the nominal world (NaN where
+        the play has no path: the robot fell before its first sample)."""
         hashes = [genome.decode(bits, self.config.genome).content_hash() for bits in population]
         keys = [nominal_key(self.config, h) for h in hashes]
         plays = self.store.cached(set(keys))
-        rows = []
-        for key in keys:
-            place = descriptor(plays[key]) if key in plays else None
-            if place is None:
-                raise InputError(
-                    f"motion {key.motion_hash} has no stored play with a path in the nominal "
-                    "world: MAP-Elites cannot place it in the archive"
-                )
-            rows.append(place)
-        return np.array(rows, dtype=float)
+        missing = [k.motion_hash for k in keys if k not in plays]
+        if missing:
+            raise InputError(f"motion {missing[0]} has no stored play in the nominal world")
+        places = [descriptor(plays[k]) for k in keys]
+        return np.array(
+            [p if p is not None else (np.nan,) * len(AXES) for p in places], dtype=float
+        )
 
     def _tell(self, stats: GenerationStats) -> None:
         progress = self._progress(stats)

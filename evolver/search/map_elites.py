@@ -1,10 +1,14 @@
 """MAP-Elites (Mouret and Clune, 2015) over the repertoire's grid, for ``[run] search =
-"map-elites"``: a pyribs scheduler whose one emitter breeds the archive's elites with the
-paper's own operators (single-point crossover per pair, bit flips). The two searches differ
-only in who the parents are: the GA's tournament over the last generation, or elites drawn
-uniformly from every cell the archive holds.
+"map-elites"``: a pyribs grid archive and an emitter of pyribs' kind that breeds its elites
+with the paper's own operators (single-point crossover per pair, bit flips). The two
+searches differ only in who the parents are: the GA's tournament over the last
+generation, or elites drawn uniformly from every cell the archive holds.
 
-A generation is one batch the scheduler asks for (``population`` genomes); the first is
+The emitter is asked and the archive told directly, not through a pyribs scheduler: a
+scheduler must be told every genome it asked for, and a genome whose robot fell before
+its path's first sample (early, at a slow playback) has no place in the grid.
+
+A generation is one batch the emitter asks for (``population`` genomes); the first is
 the run's generation 0 (random, and the seeds). Each genome is told to the archive at its
 descriptor in the nominal world (:mod:`models.repertoire.descriptors`) with its fitness
 as the run scores it, so the archive is the repertoire the store holds.
@@ -21,7 +25,6 @@ from collections.abc import Callable, Sequence
 import numpy as np
 from ribs.archives import GridArchive
 from ribs.emitters import EmitterBase
-from ribs.schedulers import Scheduler
 
 from evolver.search.ga import crossover, mutate
 from models.errors import InputError
@@ -41,24 +44,30 @@ def grid_archive(solution_dim: int, seed: int = 0) -> GridArchive:
 
 
 class BitEmitter(EmitterBase):
-    """Asks for ``len(initial)`` genomes: ``initial`` while the archive is empty, then
-    children of elites drawn uniformly with replacement, two per pair, crossed with
-    probability ``crossover_rate`` and each bit flipped with ``mutation_rate``."""
+    """Asks for ``len(initial)`` genomes: ``initial`` first, then children of elites drawn
+    uniformly with replacement (of ``initial`` while the archive is still empty), two per
+    pair, crossed with probability ``crossover_rate`` and each bit flipped with
+    ``mutation_rate``."""
 
     def __init__(self, archive: GridArchive, initial: np.ndarray, ga: GAConfig, seed: int) -> None:
         super().__init__(
             archive, solution_dim=N_BITS, bounds=None, lower_bounds=None, upper_bounds=None
         )
-        self._initial = np.asarray(initial, dtype=float)
+        self._initial = np.asarray(initial, dtype=np.uint8)
         self._ga = ga
         self._rng = np.random.default_rng(seed)
+        self._asked = 0
 
     def ask(self) -> np.ndarray:
-        if self.archive.empty:
-            return self._initial.copy()
+        self._asked += 1
+        if self._asked == 1:
+            return self._initial.astype(float)
         size = len(self._initial)
         pairs = (size + 1) // 2
-        parents = self.archive.sample_elites(2 * pairs)["solution"].astype(np.uint8)
+        if self.archive.empty:
+            parents = self._initial[self._rng.integers(0, size, 2 * pairs)]
+        else:
+            parents = self.archive.sample_elites(2 * pairs)["solution"].astype(np.uint8)
         children: list[np.ndarray] = []
         for a, b in zip(parents[0::2], parents[1::2], strict=True):
             if self._rng.random() < self._ga.crossover_rate:
@@ -69,23 +78,31 @@ class BitEmitter(EmitterBase):
 
 
 class MapElites:
-    """The scheduler, asked for a batch and told its scores in turn."""
+    """The emitter asked for a batch, the archive told its scores, in turn."""
 
     def __init__(self, config: RunConfig, initial: np.ndarray) -> None:
         archive_seed, emitter_seed = np.random.SeedSequence([config.seed, 1]).generate_state(2)
         self.archive = grid_archive(N_BITS, int(archive_seed))
-        emitter = BitEmitter(self.archive, initial, config.ga, int(emitter_seed))
-        self._scheduler = Scheduler(self.archive, [emitter])
+        self._emitter = BitEmitter(self.archive, initial, config.ga, int(emitter_seed))
 
     def ask(self) -> np.ndarray:
-        return self._scheduler.ask().astype(np.uint8)
+        return self._emitter.ask().astype(np.uint8)
 
-    def tell(self, fitness: np.ndarray, descriptors: np.ndarray) -> None:
-        self._scheduler.tell(np.asarray(fitness, dtype=float), np.asarray(descriptors, float))
+    def tell(self, population: np.ndarray, fitness: np.ndarray, descriptors: np.ndarray) -> None:
+        """Each genome with a place (a descriptor row without NaN) offered to the archive."""
+        placed = ~np.isnan(descriptors).any(axis=1)
+        if placed.any():
+            self.archive.add(
+                np.asarray(population, dtype=float)[placed],
+                np.asarray(fitness, dtype=float)[placed],
+                np.asarray(descriptors, dtype=float)[placed],
+            )
 
-    def breed(self, fitness: np.ndarray, descriptors: np.ndarray) -> np.ndarray:
-        """The batch after the one just scored."""
-        self.tell(fitness, descriptors)
+    def breed(
+        self, population: np.ndarray, fitness: np.ndarray, descriptors: np.ndarray
+    ) -> np.ndarray:
+        """The batch after ``population``, just scored."""
+        self.tell(population, fitness, descriptors)
         return self.ask()
 
     @classmethod
@@ -103,7 +120,7 @@ class MapElites:
         search = cls(config, scored[0][0] if scored else current)
         for g, (population, fitness) in enumerate(scored):
             search._expect(g, population)
-            search.tell(fitness, describe(population))
+            search.tell(population, fitness, describe(population))
         search._expect(len(scored), current)
         return search
 

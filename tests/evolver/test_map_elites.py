@@ -41,7 +41,7 @@ def test_without_operators_every_child_is_an_elite_of_the_archive():
     places = PLACES.copy()
     places[1] = places[0]
     fitness = np.arange(8, dtype=float)
-    child = search.breed(fitness, places)
+    child = search.breed(first, fitness, places)
     elites = rows(first) - {first[0].tobytes()}
     assert rows(child) <= elites
     assert len(rows(child)) > 1  # drawn from several cells, not one
@@ -50,7 +50,7 @@ def test_without_operators_every_child_is_an_elite_of_the_archive():
 def test_crossover_splices_two_elites_at_one_point():
     search = MapElites(config(crossover=1.0, mutation=0.0), initial())
     first = search.ask()
-    children = search.breed(np.ones(8), PLACES)
+    children = search.breed(first, np.ones(8), PLACES)
     for child in children:
         spliced = any(
             np.array_equal(child[:cut], a[:cut]) and np.array_equal(child[cut:], b[cut:])
@@ -64,8 +64,7 @@ def test_crossover_splices_two_elites_at_one_point():
 def test_the_same_seed_asks_the_same_and_another_seed_otherwise():
     def second(seed: int) -> np.ndarray:
         search = MapElites(config(seed=seed), initial())
-        search.ask()
-        return search.breed(np.arange(8.0), PLACES)
+        return search.breed(search.ask(), np.arange(8.0), PLACES)
 
     assert np.array_equal(second(1), second(1))
     assert not np.array_equal(second(1), second(2))
@@ -86,12 +85,30 @@ def test_a_resumed_search_asks_what_the_uninterrupted_one_does():
     population = whole.ask()
     for _ in range(4):
         scored.append((population, score(population)))
-        population = whole.breed(score(population), describe(population))
+        population = whole.breed(population, score(population), describe(population))
     resumed = MapElites.resumed(config(), scored, describe, population)
     assert np.array_equal(
-        resumed.breed(score(population), describe(population)),
-        whole.breed(score(population), describe(population)),
+        resumed.breed(population, score(population), describe(population)),
+        whole.breed(population, score(population), describe(population)),
     )
+
+
+def test_a_genome_without_a_place_stays_out_of_the_archive():
+    search = MapElites(config(), initial())
+    first = search.ask()
+    places = PLACES.copy()
+    places[3] = np.nan  # its robot fell before the path's first sample
+    search.tell(first, np.full(8, 100.0), places)
+    kept = rows(search.archive.data("solution"))
+    assert len(kept) == 7 and first[3].tobytes() not in kept
+
+
+def test_with_no_place_yet_it_breeds_from_the_first_batch():
+    search = MapElites(config(crossover=0.0, mutation=0.0), initial())
+    first = search.ask()
+    second = search.breed(first, np.ones(8), np.full((8, 3), np.nan))
+    assert len(search.archive) == 0
+    assert rows(second) <= rows(first) and not np.array_equal(second, first)
 
 
 def test_a_store_the_search_did_not_write_is_refused_on_resume():
