@@ -14,8 +14,8 @@
     world_fitness = "mean"  # a genome's fitness over its worlds: "mean" or "min" (its worst)
     seeds = []              # genomes (hex) evolved earlier, put first into generation 0; each
                             # that reaches the gate's threshold there becomes a candidate
-    search = "ga"           # "ga": the paper's GA; "map-elites": a pyribs scheduler breeding
-                            # the repertoire's elites (evolver/search/map_elites.py)
+    search = "ga"           # "ga": the paper's GA; "map-elites": bred from the elites of
+                            # a pyribs archive (evolver/search/map_elites.py)
 
     [ga]                    # map-elites breeds with crossover_rate and mutation_rate too
     tournament_size = 3     # the paper gives none; 3 is mild pressure for 120

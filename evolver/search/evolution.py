@@ -120,7 +120,7 @@ class Evolution:
         self, population: np.ndarray, rng: np.random.Generator
     ) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
         """What makes the next generation from this one and its fitness: the GA, or the
-        MAP-Elites scheduler replayed to where the run stands."""
+        MAP-Elites archive and emitter replayed to where the run stands."""
         if self.config.search == "ga":
             return lambda pop, fitness: next_generation(pop, fitness, self.config.ga, rng)
         from evolver.search.map_elites import MapElites  # pyribs: seconds to import
