@@ -107,6 +107,8 @@ WORLD_FITNESS = ("mean", "min")
 #: What breeds each generation from the last: the paper's GA, or MAP-Elites over the
 #: repertoire's grid (a generation is then one batch the archive's emitter asks for).
 SEARCHES = ("ga", "map-elites")
+#: How people write them.
+SEARCH_NAMES = {"ga": "GA", "map-elites": "MAP-Elites"}
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,7 @@ from textual.containers import Vertical
 from textual.widgets import DataTable, Static
 from textual_plotext import PlotextPlot
 
+from models.runconfig import SEARCH_NAMES
 from models.vocab import RunState, WorkerRole
 from tui import fmt
 from tui.model import RunPicture
@@ -109,10 +110,11 @@ def summary(run: RunPicture, now: float) -> str:
         else ""
     )
     gate = run.config.get("gate", {})
+    search = run.config.get("search", "ga")  # an evolver from before the choice ran the GA
     head = (
-        f"Run [b]{run.run}[/] · {run.state} · {fmt.engine(run.engine)} primary · population "
-        f"{run.config.get('population', '?')} · gate from fitness {gate.get('threshold', '?')}"
-        f"{lost}"
+        f"Run [b]{run.run}[/] · {run.state} · {fmt.engine(run.engine)} primary · "
+        f"{SEARCH_NAMES.get(search, search)} · population {run.config.get('population', '?')} · "
+        f"gate from fitness {gate.get('threshold', '?')}{lost}"
     )
     p = run.latest
     if p is None:
