@@ -63,6 +63,22 @@ def rows(db: Path, sql: str) -> list[tuple]:
         return con.execute(sql).fetchall()
 
 
+#: More of the run file's [gate]: every genome reaches the threshold, judged by one trial at 1.
+EVERY_GENOME_ONE_TRIAL = "threshold = 0.0\ntrials = 1\nspeeds = [1.0]\nramp = [1.0]\n"
+
+
+def finished_run(tmp_path: Path, endpoint: str, name: str, text: str) -> Path:
+    """The store of the run file ``text``, evolved to its end by two local workers."""
+    config = tmp_path / f"{name}.toml"
+    config.write_text(text)
+    db = tmp_path / f"{name}.db"
+    code, err = finish(
+        evolver(db, "--run-file", str(config), "--local-workers", "2", endpoint=endpoint)
+    )
+    assert code == 0, err
+    return db
+
+
 STATS = "SELECT generation, best, mean, worst, best_genome FROM generations ORDER BY generation"
 LAST_POPULATION = "SELECT population FROM checkpoints ORDER BY generation DESC LIMIT 1"
 
@@ -386,15 +402,7 @@ def test_seeds_open_generation_0_and_each_that_reaches_the_threshold_is_a_candid
     text = RUN_FILE.format(population=6, generations=1, seed=3, search="ga").replace(
         "[sim]", "seeds = [" + ", ".join(f'"{g}"' for g in seeds) + "]\n\n[sim]"
     )
-    config = tmp_path / "seeded.toml"
-    config.write_text(
-        text + "threshold = 0.0\nelites = 0\ntrials = 1\nspeeds = [1.0]\nramp = [1.0]\n"
-    )
-    db = tmp_path / "seeded.db"
-    code, err = finish(
-        evolver(db, "--run-file", str(config), "--local-workers", "2", endpoint=endpoint)
-    )
-    assert code == 0, err
+    db = finished_run(tmp_path, endpoint, "seeded", text + "elites = 0\n" + EVERY_GENOME_ONE_TRIAL)
 
     with sqlite3.connect(db) as con:
         population, fitness = con.execute(
@@ -413,15 +421,7 @@ def test_when_evolution_ends_the_repertoires_best_elites_are_validated_as_candid
     tmp_path, endpoint
 ):
     text = RUN_FILE.format(population=8, generations=3, seed=5, search="ga")
-    config = tmp_path / "elites.toml"
-    config.write_text(
-        text + "threshold = 0.0\nelites = 4\ntrials = 1\nspeeds = [1.0]\nramp = [1.0]\n"
-    )
-    db = tmp_path / "elites.db"
-    code, err = finish(
-        evolver(db, "--run-file", str(config), "--local-workers", "2", endpoint=endpoint)
-    )
-    assert code == 0, err
+    db = finished_run(tmp_path, endpoint, "elites", text + "elites = 4\n" + EVERY_GENOME_ONE_TRIAL)
     candidates = rows(db, "SELECT id, genome, state FROM candidates")
     with RunStore(db) as store:
         best = [e.genome for e in build(offers_of(store)).elites[:4]]
