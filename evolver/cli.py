@@ -258,7 +258,9 @@ def run(args: argparse.Namespace) -> int:
                 daemon.gate.offer_elites()
                 if not finished and not daemon.gate.drain(timeout=args.validation_timeout):
                     log.warning(
-                        "validation still running after %.0f s; stopping", args.validation_timeout
+                        "validation still running after %.0f s; stopping (what waits is "
+                        "validated when the run is served again: --resume --serve)",
+                        args.validation_timeout,
                     )
             if args.serve and state == RunState.FINISHED:
                 log.info("serving status and the gate until interrupted")
