@@ -139,7 +139,8 @@ class SuggestReply:
 
     def text(self) -> str:
         """One line for the operator."""
-        head = f"{self.robot} at speed {self.speed:g}: {self.plays} plays, pool of {self.pool}"
+        plays = f"{self.plays} play{'' if self.plays == 1 else 's'}"
+        head = f"{self.robot} at speed {self.speed:g}: {plays}, pool of {self.pool}"
         if self.stop:
             kept = f"; keep {self.candidate}" if self.candidate else ""
             return f"{head}: stop ({self.why}){kept}"

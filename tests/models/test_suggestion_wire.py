@@ -37,6 +37,7 @@ def test_a_go_and_a_stop_round_trip_and_read_as_one_line():
     stop = SuggestReply.of("nao1", 0.25, 2, suggest(KICKS, [Play("a", 0.9, False)]))
     assert SuggestReply.decode(stop.encode()) == stop and stop.stop
     assert stop.candidate == "a" and stop.text().endswith("; keep a")
+    assert stop.text().startswith("nao1 at speed 0.25: 1 play, pool of 2")
     none = SuggestReply.of("nao1", 0.25, 2, suggest(KICKS, [Play("a", 0, True)], budget=1))
     assert none.stop and none.candidate == "" and SuggestReply.decode(none.encode()) == none
 

@@ -770,7 +770,7 @@ async def test_the_robot_view_suggests_a_kick_plays_it_and_counts_the_play(stack
             assert after.best_measured_m == (
                 None if outcome.state == "fell" else pytest.approx(outcome.summary.ball_m)
             )
-            assert "adapt at speed 0.25: 1 plays" in plain(app, "#robot-controls")
+            assert "adapt at speed 0.25: 1 play," in plain(app, "#robot-controls")
 
 
 async def test_auto_mode_ends_at_once_on_an_estop_and_otherwise_plays_to_the_stop_rule(
