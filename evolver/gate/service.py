@@ -88,6 +88,7 @@ class Gate:
         top = self.config.gate.elites
         if top == 0:
             return 0
+        log.info("building the repertoire to offer its best %d elites", top)
         picked, below = elites_to_offer(self._store, self.config, top)
         added = add_elites(self._store, self.candidates, self.config, picked)
         for cid in added:
