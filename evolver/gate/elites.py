@@ -45,8 +45,9 @@ def elites_to_offer(store: RunStore, config: RunConfig, top: int) -> tuple[list[
 def add_elites(
     store: RunStore, gate: GateStore, config: RunConfig, picked: Sequence[Elite]
 ) -> list[str]:
-    """Each elite in ``picked`` as a candidate waiting for validation (the ids added: an
-    elite that already is a candidate, by its id, is left as it is)."""
+    """Each elite in ``picked`` as a candidate waiting for validation; the ids added (an
+    elite whose genome already is a candidate, a generation's best or an elite offered
+    before, is left as it is)."""
     generations = first_generations(store)
     added = []
     for e in picked:
