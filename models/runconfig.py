@@ -104,11 +104,11 @@ RUN_KEYS = (
 #: How a genome's fitnesses over evolution's worlds become one: their mean, or the worst
 #: (a kick then counts only as far as it holds in every world).
 WORLD_FITNESS = ("mean", "min")
-#: What breeds each generation from the last: the paper's GA, or MAP-Elites over the
-#: repertoire's grid (a generation is then one batch the archive's emitter asks for).
-SEARCHES = ("ga", "map-elites")
-#: How people write them.
+#: What breeds each generation from the last, by its word in a run file and as people
+#: write it: the paper's GA, or MAP-Elites over the repertoire's grid (a generation is
+#: then one batch the archive's emitter asks for).
 SEARCH_NAMES = {"ga": "GA", "map-elites": "MAP-Elites"}
+SEARCHES = tuple(SEARCH_NAMES)
 
 
 @dataclass(frozen=True)

@@ -21,12 +21,12 @@ ELITE_PREFIX = "e"
 
 
 def first_generations(store: RunStore) -> dict[str, int]:
-    """The generation each genome was first in the population of (from the checkpoints)."""
+    """The generation each genome was first in the population of (from the scored
+    checkpoints, read at once)."""
     first: dict[str, int] = {}
-    for stats in store.generations():
-        population, _ = store.checkpoint_fitness(stats.generation)
+    for generation, (population, _) in enumerate(store.scored_checkpoints()):
         for bits in population:
-            first.setdefault(genome.to_hex(bits), stats.generation)
+            first.setdefault(genome.to_hex(bits), generation)
     return first
 
 
